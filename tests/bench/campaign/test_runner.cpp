@@ -134,6 +134,14 @@ TEST(Runner, PaperWheels2And4DownStillReachTheGoal) {
   EXPECT_GT(count_frames(run.candump, 0x41, 1.7), 100);  // wheels 1 and 3 are still driven
   EXPECT_GT(count_frames(run.candump, 0x43, 1.7), 100);
   EXPECT_GT(count_frames(run.candump, 0x42, 0.0), 0);    // before the fault they were
+  // The events name nodes, never controller indices (node 2 is controller 1).
+  bool node2_off = false, node4_off = false;
+  for (const auto& e : run.result.events) {
+    EXPECT_EQ(e.find("controller"), std::string::npos) << e;
+    node2_off = node2_off || (e.find("node 2 ") != std::string::npos && e.find("-> bus-off") != std::string::npos);
+    node4_off = node4_off || (e.find("node 4 ") != std::string::npos && e.find("-> bus-off") != std::string::npos);
+  }
+  EXPECT_TRUE(node2_off && node4_off);
   const CriterionResult* nc = find(run.result, "no_commands_to_failed_wheels");
   ASSERT_NE(nc, nullptr);
   EXPECT_TRUE(nc->passed()) << nc->evidence;

@@ -85,11 +85,17 @@ void Recorder::on_event(const can::BenchEvent& ev) {
     r.node = static_cast<std::int16_t>(s->node);
     metrics_.add(r);
     transitions_.push_back({s->time_ns, s->node, static_cast<int>(s->to)});
-    events_.push_back(fmt::format("{:9.3f} s  controller {} {} -> {} (TEC {}, REC {})", to_s(s->time_ns),
-                                  s->node, can::to_string(s->from), can::to_string(s->to), s->tec, s->rec));
+    events_.push_back(fmt::format("{:9.3f} s  {} {} -> {} (TEC {}, REC {})", to_s(s->time_ns), node_name(s->node),
+                                  can::to_string(s->from), can::to_string(s->to), s->tec, s->rec));
   }
 }
 
+
+std::string Recorder::node_name(int ctrl) const {
+  const auto i = static_cast<std::size_t>(ctrl);
+  if (ctrl >= 0 && i < node_of_ctrl_.size() && node_of_ctrl_[i] > 0) return fmt::format("node {}", node_of_ctrl_[i]);
+  return fmt::format("controller {} (no node)", ctrl);
+}
 
 void Recorder::add_line(const can::TimedFrame& tf) {
   char buf[can::kMaxCandumpLineChars];

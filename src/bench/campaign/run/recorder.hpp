@@ -59,6 +59,9 @@ class Recorder final : public BusTraceSink {
   std::vector<Transition> transitions_;
   TimeNs home_ns_ = -1;
   bool leader_changed_ = false;
+  std::vector<int> node_of_ctrl_;  // the node number of each controller index (0: none)
+  /// "node N" of a controller index, as events name it.
+  std::string node_name(int ctrl) const;
 
  private:
   const Catalogue& cat_;

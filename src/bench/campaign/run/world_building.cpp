@@ -141,6 +141,10 @@ void Run::build() {
     cc.name = node_name_of(n);
     Mcp2515& m = bus_.add_controller(cc);
     ctrl_[static_cast<std::size_t>(n - 1)] = m.index();
+    if (recorder_.node_of_ctrl_.size() <= static_cast<std::size_t>(m.index())) {
+      recorder_.node_of_ctrl_.resize(static_cast<std::size_t>(m.index()) + 1, 0);
+    }
+    recorder_.node_of_ctrl_[static_cast<std::size_t>(m.index())] = n;
   }
   bus_.add_sink(&recorder_);
   for (int n = 1; n <= kNodeCount; ++n) {
