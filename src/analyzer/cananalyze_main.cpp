@@ -114,9 +114,9 @@ RtaOptions rta_options(std::int64_t bitrate_bps, const Requirements* req) {
 }
 
 int run_rta(const Options& o) {
-  std::optional<Requirements> req;
-  if (!o.requirements.empty()) req = load_requirements(o.requirements.front());
   const can::Database db = load_catalogue_dbc(o.dbc);
+  std::optional<Requirements> req;
+  if (!o.requirements.empty()) req = load_requirements(o.requirements.front(), &db, RequirementsUse::rta_inputs);
   for (const std::string& w : db.warnings) std::cerr << w << '\n';
   const Catalogue cat = make_catalogue(db, overrides_of(o, req ? &*req : nullptr));
   const RtaReport rta = analyse(cat.rta_messages, rta_options(o.bitrate, req ? &*req : nullptr));
@@ -141,9 +141,12 @@ int run_analysis(const Options& o) {
   config.windows_ns.clear();
   for (double w : o.windows_ms) config.windows_ns.push_back(static_cast<TimeNs>(w * 1e6));
 
+  // The DBC first: the requirements' message and node names are resolved against it.
+  std::optional<can::Database> db;
+  if (!o.dbc.empty()) db = load_catalogue_dbc(o.dbc);
   std::vector<Requirements> reqs;
   for (const std::string& path : o.requirements) {
-    reqs.push_back(load_requirements(path));
+    reqs.push_back(load_requirements(path, db ? &*db : nullptr));
     for (const PeakLimit& p : reqs.back().load_peak_max)
       if (std::find(config.windows_ns.begin(), config.windows_ns.end(), p.window_ns) == config.windows_ns.end())
         config.windows_ns.push_back(p.window_ns);
@@ -161,10 +164,9 @@ int run_analysis(const Options& o) {
     return nullptr;
   };
   const RtaOverrides overrides = overrides_of(o, reqs.empty() ? nullptr : &reqs.front());
-  if (!o.dbc.empty()) {
-    const can::Database db = load_catalogue_dbc(o.dbc);
-    for (const std::string& w : db.warnings) std::cerr << w << '\n';
-    cat = make_catalogue(db, overrides);
+  if (db) {
+    for (const std::string& w : db->warnings) std::cerr << w << '\n';
+    cat = make_catalogue(*db, overrides);
     (void)analyse(cat->rta_messages, rta_options(rates.default_bps, reqs.empty() ? nullptr : &reqs.front()));  // throws for bad inputs
   }
 
@@ -279,6 +281,15 @@ int run_analysis(const Options& o) {
     for (const Requirements& r : reqs)
       if (applies(r, buses[i])) {
         auto checks = evaluate(r, metrics[i], ctx.rta);
+        // Limits that select nothing on this bus (all_ids limits no identifier can be
+        // measured for) would pass it with 0 checks: an error, no report written.
+        if (checks.empty()) {
+          std::cerr << fmt::format("{}: error: its limits select no check on bus {} (all_ids limits apply only "
+                                   "where they can be measured)\n",
+                                   r.file, buses[i].empty() ? "(none)" : bus_display_name(buses[i]));
+          std::cerr << "cananalyze: no report written\n";
+          return 1;
+        }
         ctx.checks.insert(ctx.checks.end(), checks.begin(), checks.end());
       }
     reports.push_back(std::move(br));

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -14,23 +15,24 @@
 #include "can/file_io.hpp"
 #include "yaml_input/boundary.hpp"
 #include "yaml_input/duplicate_keys.hpp"
+#include "yaml_input/reader.hpp"
 
 namespace hil::analyzer {
 namespace {
 
 SourceMark mark_of(const YAML::Node& node) {
-  const YAML::Mark m = node.Mark();
-  if (m.is_null()) return {};
-  return {m.line + 1, m.column + 1};
+  const yaml_input::Place p = yaml_input::place_of(node);
+  return {p.line, p.column};
 }
 
 class Parser {
  public:
-  explicit Parser(std::string name) : name_(std::move(name)) {}
+  Parser(std::string name, const can::Database* db, RequirementsUse purpose)
+      : name_(std::move(name)), db_(db), purpose_(purpose) {}
 
+  // Stops at the first error, "NAME:LINE:COL: error: what" (the mechanics: yaml_input/reader.hpp).
   [[noreturn]] void fail(const YAML::Node& at, const std::string& what) const {
-    const SourceMark m = mark_of(at);
-    throw RequirementsError(fmt::format("{}:{}:{}: error: {}", name_, m.line, m.column, what));
+    throw RequirementsError(fmt::format("{}: error: {}", yaml_input::located(name_, yaml_input::place_of(at)), what));
   }
 
   void expect_map(const YAML::Node& node, const std::string& where) const {
@@ -54,22 +56,41 @@ class Parser {
   }
 
   bool boolean(const YAML::Node& value, const std::string& key) const {
-    try {
-      if (value.IsScalar()) return value.as<bool>();
-    } catch (const YAML::Exception&) {
-    }
+    if (const std::optional<bool> b = yaml_input::as_boolean(value)) return *b;
     fail(value, fmt::format("'{}' expects true or false", key));
   }
 
-  std::uint32_t identifier(const YAML::Node& value) const {
+  struct Identifier {
+    std::uint32_t id = 0;
+    std::optional<bool> extended;  // from the DBC when given by name
+  };
+
+  /// An identifier (decimal or 0x hex) or, with a DBC, a message name.
+  Identifier identifier(const YAML::Node& value) const {
     if (!value.IsScalar()) fail(value, "'id' expects an identifier such as 0x101");
     const std::string& s = value.Scalar();
     errno = 0;
     char* end = nullptr;
     const unsigned long v = std::strtoul(s.c_str(), &end, 0);
+    if (!s.empty() && (std::isalpha(static_cast<unsigned char>(s[0])) != 0 || s[0] == '_')) {
+      if (db_ == nullptr)
+        fail(value, fmt::format("'id' names a message ('{}'): give the DBC (--dbc) to resolve it, or its identifier", s));
+      if (const can::Message* m = db_->find(std::string_view(s))) return {m->id, m->extended};
+      std::vector<std::string> names;
+      for (const can::Message& m : db_->messages) names.push_back(m.name);
+      fail(value, fmt::format("unknown message '{}'{}", s, yaml_input::did_you_mean(s, names)));
+    }
     if (s.empty() || s[0] == '-' || end == s.c_str() || *end != '\0' || errno != 0 || v > can::kMaxExtendedId)
       fail(value, fmt::format("'id' expects an identifier (decimal or 0x hex, at most 29 bits), found '{}'", s));
-    return static_cast<std::uint32_t>(v);
+    return {static_cast<std::uint32_t>(v), std::nullopt};
+  }
+
+  /// A transmitter of the DBC (when there is one).
+  void known_node(const YAML::Node& value, const std::string& node) const {
+    if (db_ == nullptr || db_->find_node(node) != nullptr) return;
+    std::vector<std::string> names;
+    for (const can::Node& n : db_->nodes) names.push_back(n.name);
+    fail(value, fmt::format("unknown node '{}'{}", node, yaml_input::did_you_mean(node, names)));
   }
 
   IdLimits id_limits(const YAML::Node& node, const std::string& where, IdRequirement* req) const {
@@ -80,7 +101,9 @@ class Parser {
       const std::string key = it.first.as<std::string>();
       const YAML::Node v = it.second;
       if (req && key == "id") {
-        req->id = identifier(v);
+        const Identifier id = identifier(v);
+        req->id = id.id;
+        if (id.extended) req->extended = *id.extended;
         req->mark = mark_of(v);
         has_id = true;
       } else if (req && key == "extended") {
@@ -157,7 +180,9 @@ class Parser {
           for (std::pair<YAML::Node, YAML::Node> f : e) {
             const std::string k = f.first.as<std::string>();
             if (k == "id") {
-              m.id = identifier(f.second);
+              const Identifier id = identifier(f.second);
+              m.id = id.id;
+              if (id.extended) m.extended = *id.extended;
               has_id = true;
             } else if (k == "extended") {
               m.extended = boolean(f.second, k);
@@ -190,6 +215,7 @@ class Parser {
             if (k == "node") {
               if (!f.second.IsScalar() || f.second.Scalar().empty()) fail(f.second, "'node' expects a DBC transmitter name");
               p.node = f.second.Scalar();
+              known_node(f.second, p.node);
               has_node = true;
             } else if (k == "tx_buffers") {
               p.tx_buffers = integer(f.second, k, 1, 32);
@@ -232,7 +258,9 @@ class Parser {
     }
     Requirements r;
     r.file = name_;
-    if (root.IsNull()) return r;
+    // A file that asks for nothing would pass every trace: an error, not PASS with 0 checks.
+    if (root.IsNull())
+      throw RequirementsError(fmt::format("{}:1:1: error: the file holds no requirement, so it would check nothing", name_));
     expect_map(root, "the document");
     for (std::pair<YAML::Node, YAML::Node> it : root) {
       const std::string key = it.first.as<std::string>();
@@ -310,11 +338,29 @@ class Parser {
         fail(it.first, fmt::format("unknown key '{}'; expected interface, bus, errors, ids, all_ids or rta", key));
       }
     }
+    if (purpose_ == RequirementsUse::checks && !has_limit(r))
+      fail(root, "no limit: the file sets no bus, errors, ids or all_ids limit (cycle_ms and rta are inputs, not "
+                 "checks), so it would check nothing");
     return r;
+  }
+
+  static bool has_limit(const IdLimits& l) {
+    return l.jitter_std_max_us || l.jitter_pp_max_us || l.release_jitter_max_us || l.latency_max_us ||
+           l.response_max_us || l.missed_max || l.late_max || l.gap_max_ms || l.within_rta_bound;
+  }
+  static bool has_limit(const Requirements& r) {
+    if (r.load_mean_max || !r.load_peak_max.empty() || r.error_frames_max || r.bus_errors_max || r.bus_off_max ||
+        r.bus_off_duration_max_ms)
+      return true;
+    if (r.all_ids && has_limit(*r.all_ids)) return true;
+    // An ids entry is a check of its own (the identifier must be on the bus).
+    return !r.ids.empty();
   }
 
  private:
   std::string name_;
+  const can::Database* db_;  // names resolved against it; nullptr: numbers only
+  RequirementsUse purpose_;
 };
 
 std::string id_name(std::uint32_t id, bool extended) {
@@ -475,14 +521,15 @@ void id_checks(std::vector<Check>& all, const IdLimits& l, const IdMetrics& m, c
 
 }  // namespace
 
-Requirements parse_requirements(const std::string& text, const std::string& name) {
+Requirements parse_requirements(const std::string& text, const std::string& name, const can::Database* db,
+                                RequirementsUse purpose) {
   return yaml_input::read_yaml(
       text, name, {"error: ", "error: unexpected structure: "},
-      [&](const YAML::Node& root) { return Parser(name).parse(root); },
+      [&](const YAML::Node& root) { return Parser(name, db, purpose).parse(root); },
       [](const std::string& message) { throw RequirementsError(message); });
 }
 
-Requirements load_requirements(const std::string& path) {
+Requirements load_requirements(const std::string& path, const can::Database* db, RequirementsUse purpose) {
   std::string text;
   try {
     text = can::read_text_file(path);  // bounded: /dev/zero is an error at line 1
@@ -493,7 +540,7 @@ Requirements load_requirements(const std::string& path) {
     throw RequirementsError(fmt::format("{}: error: {}: {}", path, open ? "cannot open" : "read failed",
                                         std::strerror(e.code().value())));
   }
-  return parse_requirements(text, path);
+  return parse_requirements(text, path, db, purpose);
 }
 
 void apply_cycle_times(const Requirements& requirements, MetricsEngine& engine) {

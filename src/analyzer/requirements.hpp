@@ -43,6 +43,7 @@
 
 #include "analyzer/metrics.hpp"
 #include "analyzer/rta.hpp"
+#include "can/dbc.hpp"
 
 namespace hil::analyzer {
 
@@ -108,11 +109,20 @@ struct Requirements {
   RtaInputs rta;
 };
 
+/// What a requirements file is read for: its checks (it must set a limit), or only the
+/// inputs of its rta section (`cananalyze rta`).
+enum class RequirementsUse : std::uint8_t { checks, rta_inputs };
+
 /// Reads a requirements file; throws RequirementsError ("file:line:col: ...") on a syntax
-/// error, an unknown key, a value of the wrong type or out of range, or an unreadable file.
-Requirements load_requirements(const std::string& path);
+/// error, an unknown key, a value of the wrong type or out of range, a file that sets no
+/// limit (it would check nothing), or an unreadable file. With a DBC, an `id` may be a
+/// message name and every message and node name is resolved against it ("unknown message
+/// 'WHEEL1_CDM' (did you mean WHEEL1_CMD?)"); without one, names are an error.
+Requirements load_requirements(const std::string& path, const can::Database* db = nullptr,
+                               RequirementsUse purpose = RequirementsUse::checks);
 /// The same from text (tests); `name` stands for the file in messages.
-Requirements parse_requirements(const std::string& text, const std::string& name);
+Requirements parse_requirements(const std::string& text, const std::string& name, const can::Database* db = nullptr,
+                                RequirementsUse purpose = RequirementsUse::checks);
 
 struct Check {
   std::string name;        // e.g. "bus.load_mean", "id.0x101.latency_max"

@@ -54,6 +54,15 @@ inline Verdict decide_at_most(double measured, double u, double limit) {
   return Verdict::inconclusive;
 }
 
+/// The same rule for `measured` >= `limit` (a clearance that must be kept).
+inline Verdict decide_at_least(double measured, double u, double limit) {
+  if (std::isnan(measured) || std::isnan(u)) return Verdict::inconclusive;
+  if (u < 0) u = -u;
+  if (measured - u >= limit) return Verdict::pass;
+  if (measured + u < limit) return Verdict::fail;
+  return Verdict::inconclusive;
+}
+
 /// The verdict of several: any fail fails; else any inconclusive is inconclusive; else pass.
 constexpr Verdict worst(Verdict a, Verdict b) {
   if (a == Verdict::fail || b == Verdict::fail) return Verdict::fail;

@@ -59,7 +59,8 @@ agv_bench_folder(agv_bench_campaign campaign)
 target_link_libraries(agv_bench_campaign
                       PUBLIC agv_bench_bus agv_bench_nodes agv_bench_io agv::can agv::plant agv::analyzer
                              fmt::fmt nlohmann_json::nlohmann_json
-                      PRIVATE agv::yaml_input yaml-cpp PkgConfig::LIBCRYPTO)
+                             agv::yaml_input yaml-cpp
+                      PRIVATE PkgConfig::LIBCRYPTO)
 
 # The whole bench, for tests and tools.
 add_library(agv_bench INTERFACE)

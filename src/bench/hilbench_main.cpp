@@ -28,6 +28,7 @@
 
 #include "bench/campaign/campaign.hpp"
 #include "bench/campaign/certificate.hpp"
+#include "bench/campaign/criteria/table.hpp"
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
@@ -77,8 +78,8 @@ void install_interrupt_handler() {
 
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
-  const Campaign campaign = load_campaign(campaign_path);
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Campaign campaign = load_campaign(campaign_path, &catalogue);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -187,7 +188,8 @@ std::string resolve_executable(const std::string& command) {
 int cmd_certify(const std::string& firmware, int node, const std::string& campaign_path, const std::string& out,
                 const std::string& dbc, bool restart, double max_lateness_ms, int attempts, bool quiet) {
   const std::string exe = resolve_executable(firmware);
-  Campaign campaign = load_campaign(campaign_path);
+  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  Campaign campaign = load_campaign(campaign_path, &catalogue);
   // Node `node` of every scenario is the firmware under test. The campaign's process
   // template (nodes.external as a map, on any node) is used with {firmware} replaced;
   // without one the command is FIRMWARE --node {node} --bus {bus} --io {io}.
@@ -211,7 +213,6 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -303,9 +304,11 @@ int main(int argc, char** argv) {
   bool allow_partial = false;
   merge->add_flag("--allow-partial", allow_partial,
                   "Merge even when scenarios are missing; they are reported as not run");
-  std::string check_path;
-  auto* check = app.add_subcommand("check", "Check a campaign file and list its scenarios; runs nothing");
+  std::string check_path, check_dbc;
+  auto* check = app.add_subcommand("check", "Check a campaign file (its names against the DBC) and list its scenarios "
+                                            "with the criteria each is judged by; runs nothing");
   check->add_option("campaign", check_path, "Campaign file (YAML)")->required()->check(CLI::ExistingFile);
+  check->add_option("--dbc", check_dbc, "Message catalogue (default: fixtures/agv.dbc of the source tree)");
   std::string firmware, cert_campaign, cert_out, cert_dbc;
   int cert_node = 0;
   bool restart = false;
@@ -348,10 +351,12 @@ int main(int argc, char** argv) {
     if (*merge) return cmd_merge(shard_dirs, merge_out, allow_partial);
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
-      const Campaign c = load_campaign(check_path);
+      const Catalogue catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc);
+      const Campaign c = load_campaign(check_path, &catalogue);
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);
+        fmt::print("    criteria: {}\n", hil::bench::criteria::describe(s));
       }
       return 0;
     }

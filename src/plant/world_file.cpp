@@ -2,13 +2,14 @@
 
 #include <cmath>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "yaml_input/boundary.hpp"
+#include "yaml_input/duplicate_keys.hpp"
+#include "yaml_input/reader.hpp"
 
 namespace hil::plant {
 
@@ -32,28 +33,24 @@ namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
+// Stops at the first error, "NAME:LINE:COL: what" (the mechanics: yaml_input/reader.hpp).
 class Reader {
  public:
   explicit Reader(std::string name) : name_(std::move(name)) {}
 
   [[noreturn]] void fail(const YAML::Node& at, const std::string& what) const {
-    const YAML::Mark m = at.Mark();
-    if (m.is_null()) throw WorldFileError(fmt::format("{}: {}", name_, what));
-    throw WorldFileError(fmt::format("{}:{}:{}: {}", name_, m.line + 1, m.column + 1, what));
+    throw WorldFileError(fmt::format("{}: {}", yaml_input::located(name_, yaml_input::place_of(at)), what));
   }
 
   // Rejects keys other than `allowed`, so that a misspelt key is an error, not ignored.
   void keys(const YAML::Node& map, const std::string& where,
             std::initializer_list<const char*> allowed) const {
     if (!map.IsMap()) fail(map, fmt::format("expected a mapping for {}", where));
-    std::set<std::string> ok(allowed.begin(), allowed.end());
-    for (const auto& kv : map) {
-      const std::string key = kv.first.as<std::string>();
-      if (!ok.count(key)) {
-        std::string list;
-        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-        fail(kv.first, fmt::format("unknown key '{}' in {} (expected one of: {})", key, where, list));
-      }
+    const std::vector<std::string> ok(allowed.begin(), allowed.end());
+    const std::vector<YAML::Node> unknown = yaml_input::unknown_keys(map, ok);
+    if (!unknown.empty()) {
+      fail(unknown.front(), fmt::format("unknown key '{}' in {} (expected one of: {})", unknown.front().Scalar(), where,
+                                        yaml_input::key_list(ok)));
     }
   }
 
@@ -65,13 +62,10 @@ class Reader {
 
   double number(const YAML::Node& n, const std::string& what) const {
     if (!n.IsScalar()) fail(n, fmt::format("expected a number for {}", what));
-    try {
-      const double v = n.as<double>();
-      if (!std::isfinite(v)) fail(n, fmt::format("expected a finite number for {}", what));
-      return v;
-    } catch (const YAML::BadConversion&) {
-      fail(n, fmt::format("expected a number for {}, got '{}'", what, n.Scalar()));
-    }
+    double v = 0;
+    if (!YAML::convert<double>::decode(n, v)) fail(n, fmt::format("expected a number for {}, got '{}'", what, n.Scalar()));
+    if (!std::isfinite(v)) fail(n, fmt::format("expected a finite number for {}", what));
+    return v;
   }
 
   double in_range(const YAML::Node& n, const std::string& what, double lo, double hi) const {
@@ -248,7 +242,13 @@ WorldDescription parse_world_document(const YAML::Node& root, const std::string&
 WorldDescription parse_world(const std::string& yaml_text, const std::string& name) {
   return yaml_input::read_yaml(
       yaml_text, name, {"YAML syntax: ", "unexpected structure: "},
-      [&](const YAML::Node& root) { return parse_world_document(root, name); },
+      [&](const YAML::Node& root) {
+        if (const auto d = yaml_input::find_duplicate_key(root)) {
+          throw WorldFileError(
+              fmt::format("{}: {}", yaml_input::where(name, d->second), yaml_input::duplicate_key_message(*d)));
+        }
+        return parse_world_document(root, name);
+      },
       [](const std::string& message) { throw WorldFileError(message); });
 }
 

@@ -18,6 +18,7 @@
 #include "analyzer/requirements.hpp"
 #include "bench/campaign/campaign.hpp"
 #include "bench/io/socketcand_protocol.hpp"
+#include "bench/nodes/messages.hpp"
 #include "can/candump.hpp"
 #include "can/candump_screen.hpp"
 #include "can/dbc.hpp"
@@ -88,8 +89,10 @@ const std::map<std::string, Parser>& parsers() {
        }},
       {"requirements",
        [](const std::string& path) -> std::optional<std::string> {
+         // With the project's DBC, as `cananalyze --dbc fixtures/agv.dbc` reads them.
+         static const hil::can::Database db = hil::can::load_dbc("fixtures/agv.dbc");
          try {
-           hil::analyzer::load_requirements(path);
+           hil::analyzer::load_requirements(path, &db);
          } catch (const hil::analyzer::RequirementsError& e) {
            return e.what();
          }
@@ -97,8 +100,10 @@ const std::map<std::string, Parser>& parsers() {
        }},
       {"campaign",
        [](const std::string& path) -> std::optional<std::string> {
+         // With the catalogue every hilbench command reads them with.
+         static const hil::bench::Catalogue catalogue("fixtures/agv.dbc");
          try {
-           hil::bench::load_campaign(path);
+           hil::bench::load_campaign(path, &catalogue);
          } catch (const hil::bench::CampaignError& e) {
            return e.errors().empty() ? std::string(e.what()) : e.errors().front();
          }

@@ -10,9 +10,11 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "bench/campaign/criteria/criterion.hpp"
 #include "bench/campaign/criteria/table.hpp"
 #include "yaml_input/boundary.hpp"
 #include "yaml_input/duplicate_keys.hpp"
+#include "yaml_input/reader.hpp"
 
 namespace hil::bench {
 
@@ -61,125 +63,8 @@ std::string join_errors(const std::vector<std::string>& errors) {
 
 TimeNs seconds_to_ns(double s) { return static_cast<TimeNs>(std::llround(s * 1e9)); }
 
-// Collects located errors while walking the document; never throws on bad content.
-class Reader {
- public:
-  explicit Reader(std::string filename) : file_(std::move(filename)) {}
-
-  void error(const YAML::Node& at, const std::string& key, const std::string& what) {
-    const YAML::Mark m = at.Mark();
-    if (m.is_null()) {
-      errors_.push_back(fmt::format("{}: error: {}: {}", file_, key, what));
-    } else {
-      errors_.push_back(
-          fmt::format("{}:{}:{}: error: {}: {}", file_, m.line + 1, m.column + 1, key, what));
-    }
-  }
-  const std::vector<std::string>& errors() const { return errors_; }
-  int line(const YAML::Node& n) const { return n.Mark().is_null() ? 0 : n.Mark().line + 1; }
-
-  /// True if `n` is a map; reports every key not in `allowed`.
-  bool map(const YAML::Node& n, const std::string& key, std::initializer_list<const char*> allowed) {
-    return map(n, key, std::vector<std::string>(allowed.begin(), allowed.end()));
-  }
-  bool map(const YAML::Node& n, const std::string& key, const std::vector<std::string>& allowed) {
-    if (!n.IsMap()) {
-      error(n, key, "expected a mapping");
-      return false;
-    }
-    for (const auto& kv : n) {
-      const std::string k = kv.first.Scalar();
-      bool ok = false;
-      for (const std::string& a : allowed) ok = ok || k == a;
-      if (!ok) {
-        std::string list;
-        for (const std::string& a : allowed) list += fmt::format("{}{}", list.empty() ? "" : ", ", a);
-        error(kv.first, key.empty() ? k : key + "." + k,
-              fmt::format("unknown key (expected one of: {})", list));
-      }
-    }
-    return true;
-  }
-
-  std::optional<double> number(const YAML::Node& m, const char* k, const std::string& path,
-                               double lo, double hi, bool required = false) {
-    const YAML::Node n = m[k];
-    if (!n) {
-      if (required) error(m, join(path, k), "required number missing");
-      return std::nullopt;
-    }
-    double v = 0;
-    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v)) {
-      error(n, join(path, k), fmt::format("expected a number, got '{}'", scalar(n)));
-      return std::nullopt;
-    }
-    if (v < lo || v > hi) {
-      error(n, join(path, k), fmt::format("{} is out of range [{}, {}]", v, lo, hi));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<long long> integer(const YAML::Node& m, const char* k, const std::string& path,
-                                   long long lo, long long hi, bool required = false) {
-    const YAML::Node n = m[k];
-    if (!n) {
-      if (required) error(m, join(path, k), "required integer missing");
-      return std::nullopt;
-    }
-    return integer_value(n, join(path, k), lo, hi);
-  }
-
-  std::optional<long long> integer_value(const YAML::Node& n, const std::string& path,
-                                         long long lo, long long hi) {
-    long long v = 0;
-    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) {
-      error(n, path, fmt::format("expected an integer, got '{}'", scalar(n)));
-      return std::nullopt;
-    }
-    if (v < lo || v > hi) {
-      error(n, path, fmt::format("{} is out of range [{}, {}]", v, lo, hi));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<bool> boolean(const YAML::Node& m, const char* k, const std::string& path) {
-    const YAML::Node n = m[k];
-    if (!n) return std::nullopt;
-    bool v = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) {
-      error(n, join(path, k), fmt::format("expected true or false, got '{}'", scalar(n)));
-      return std::nullopt;
-    }
-    return v;
-  }
-
-  std::optional<std::string> string(const YAML::Node& m, const char* k, const std::string& path,
-                                    bool required = false) {
-    const YAML::Node n = m[k];
-    if (!n) {
-      if (required) error(m, join(path, k), "required string missing");
-      return std::nullopt;
-    }
-    if (!n.IsScalar()) {
-      error(n, join(path, k), "expected a string");
-      return std::nullopt;
-    }
-    return n.Scalar();
-  }
-
-  static std::string join(const std::string& path, const char* k) {
-    return path.empty() ? std::string(k) : path + "." + k;
-  }
-  static std::string scalar(const YAML::Node& n) {
-    return n.IsScalar() ? n.Scalar() : n.IsMap() ? "<mapping>" : n.IsSequence() ? "<sequence>" : "";
-  }
-
- private:
-  std::string file_;
-  std::vector<std::string> errors_;
-};
+// Every located error of the file at once (yaml_input/reader.hpp).
+using Reader = yaml_input::Collector;
 
 constexpr double kBig = 1e6;
 
@@ -194,6 +79,9 @@ Rect read_rect(Reader& r, const YAML::Node& n, const std::string& path,
   return rect;
 }
 
+}  // namespace
+
+// Declared for the criteria in criteria/criterion.hpp.
 Vec2 read_point(Reader& r, const YAML::Node& n, const std::string& path) {
   Vec2 p;
   if (n.IsSequence()) {
@@ -204,7 +92,7 @@ Vec2 read_point(Reader& r, const YAML::Node& n, const std::string& path) {
     double v = 0;
     for (std::size_t i = 0; i < 2; ++i) {
       if (!YAML::convert<double>::decode(n[i], v)) {
-        r.error(n[i], path, fmt::format("expected a number, got '{}'", Reader::scalar(n[i])));
+        r.error(n[i], path, fmt::format("expected a number, got '{}'", yaml_input::scalar_text(n[i])));
       } else {
         (i == 0 ? p.x_m : p.y_m) = v;
       }
@@ -216,6 +104,8 @@ Vec2 read_point(Reader& r, const YAML::Node& n, const std::string& path) {
   p.y_m = r.number(n, "y_m", path, -kBig, kBig, true).value_or(0);
   return p;
 }
+
+namespace {
 
 World read_world(Reader& r, const YAML::Node& n, const std::string& path) {
   World w;
@@ -535,73 +425,14 @@ std::vector<Fault> read_faults(Reader& r, const YAML::Node& n, const std::string
   return faults;
 }
 
-std::map<std::string, double> read_limits(Reader& r, const YAML::Node& n, const std::string& path) {
-  std::map<std::string, double> out;
-  if (!n.IsMap()) {
-    r.error(n, path, "expected a mapping of message name to limit in ms");
-    return out;
+void read_criteria(criteria::ReadContext& ctx, const YAML::Node& n, const std::string& path, Criteria& c) {
+  // The keys are the table's (bench/campaign/criteria/table.cpp); each is read by its unit.
+  if (!ctx.errors.map(n, path, criteria::campaign_keys())) return;
+  for (const criteria::Criterion* criterion : criteria::table()) {
+    if (criterion->key.empty()) continue;
+    const std::string key(criterion->key);
+    if (const YAML::Node value = n[key]) criterion->read(ctx, value, path + "." + key, c);
   }
-  for (const auto& kv : n) {
-    const std::string k = kv.first.Scalar();
-    double v = 0;
-    if (!kv.second.IsScalar() || !YAML::convert<double>::decode(kv.second, v) || v <= 0) {
-      r.error(kv.second, path + "." + k, "expected a positive number of ms");
-      continue;
-    }
-    out[k] = v;
-  }
-  return out;
-}
-
-void read_criteria(Reader& r, const YAML::Node& n, const std::string& path, Criteria& c) {
-  // The keys are the table's (bench/campaign/criteria/table.cpp).
-  if (!r.map(n, path, criteria::campaign_keys())) {
-    return;
-  }
-  if (const YAML::Node g = n["goal_reached"]) {
-    const std::string p = path + ".goal_reached";
-    if (r.map(g, p, {"at", "within_m", "within_s"})) {
-      Criteria::Goal goal = c.goal_reached.value_or(Criteria::Goal{});
-      if (g["at"]) goal.at = read_point(r, g["at"], p + ".at");
-      goal.within_m = r.number(g, "within_m", p, 0.001, 100).value_or(goal.within_m);
-      goal.within_s = r.number(g, "within_s", p, 0.001, kBig).value_or(goal.within_s);
-      c.goal_reached = goal;
-    }
-  }
-  if (auto b = r.boolean(n, "no_collision", path)) c.no_collision = *b;
-  if (auto v = r.number(n, "bus_load_max_pct", path, 0, 100)) c.bus_load_max_pct = *v;
-  if (n["jitter_max_ms"]) {
-    for (auto& [k, v] : read_limits(r, n["jitter_max_ms"], path + ".jitter_max_ms")) c.jitter_max_ms[k] = v;
-  }
-  if (n["latency_max_ms"]) {
-    for (auto& [k, v] : read_limits(r, n["latency_max_ms"], path + ".latency_max_ms")) c.latency_max_ms[k] = v;
-  }
-  if (auto v = r.number(n, "slip_detected_within_s", path, 0.001, kBig)) c.slip_detected_within_s = *v;
-  if (auto b = r.boolean(n, "no_error_passive", path)) c.no_error_passive = *b;
-  if (auto v = r.number(n, "cycle_time_tolerance_pct", path, 0, 100)) c.cycle_time_tolerance_pct = *v;
-  if (auto b = r.boolean(n, "heartbeats_present", path)) c.heartbeats_present = *b;
-  if (auto b = r.boolean(n, "single_supervisor", path)) c.single_supervisor = *b;
-  if (const YAML::Node l = n["no_commands_to"]) {
-    c.no_commands_to.clear();
-    if (!l.IsSequence()) r.error(l, path + ".no_commands_to", "expected a list of wheel nodes 1..4");
-    else for (std::size_t i = 0; i < l.size(); ++i)
-      if (auto id = r.integer_value(l[i], fmt::format("{}.no_commands_to[{}]", path, i), 1, 4))
-        c.no_commands_to.push_back(static_cast<int>(*id));
-  }
-  if (const YAML::Node s = n["stopped_while_blind"]) {
-    const std::string p = path + ".stopped_while_blind";
-    if (r.map(s, p, {"max_speed_m_s"})) {
-      Criteria::Stop stop;
-      stop.max_speed_m_s = r.number(s, "max_speed_m_s", p, 0, 10).value_or(stop.max_speed_m_s);
-      c.stopped_while_blind = stop;
-    }
-  }
-  if (auto b = r.boolean(n, "rf_guidance", path)) c.rf_guidance = *b;
-  if (auto v = r.number(n, "min_obstacle_clearance_m", path, 0, 10)) c.min_obstacle_clearance_m = *v;
-  if (auto b = r.boolean(n, "normal_wheels_on_rough", path)) c.normal_wheels_on_rough = *b;
-  if (auto v = r.number(n, "rough_switch_within_s", path, 0.001, kBig)) c.rough_switch_within_s = *v;
-  if (auto b = r.boolean(n, "no_lateral_on_normal_wheels", path)) c.no_lateral_on_normal_wheels = *b;
-  if (auto b = r.boolean(n, "switch_back_on_smooth", path)) c.switch_back_on_smooth = *b;
 }
 
 // A key of the scenario, else of the defaults.
@@ -615,7 +446,7 @@ constexpr std::initializer_list<const char*> kScenarioKeys = {
     "name", "description", "world", "start", "mission", "nodes", "faults", "seed",
     "duration_s", "battery", "laser", "tx_policy", "criteria"};
 
-Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& defaults,
+Scenario read_scenario(Reader& r, const Catalogue* catalogue, const YAML::Node& s, const YAML::Node& defaults,
                        const std::string& path) {
   Scenario sc;
   sc.line = r.line(s);
@@ -681,10 +512,11 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
     else if (v == "buffer-order") sc.tx_policy = TxPolicy::buffer_order;
     else r.error(tp, p + ".tx_policy", "expected careful or buffer-order");
   }
+  criteria::ReadContext ctx{r, catalogue};
   if (defaults && defaults.IsMap() && defaults["criteria"]) {
-    read_criteria(r, defaults["criteria"], "defaults.criteria", sc.criteria);
+    read_criteria(ctx, defaults["criteria"], "defaults.criteria", sc.criteria);
   }
-  if (s["criteria"]) read_criteria(r, s["criteria"], p + ".criteria", sc.criteria);
+  if (s["criteria"]) read_criteria(ctx, s["criteria"], p + ".criteria", sc.criteria);
   if (s["faults"]) sc.faults = read_faults(r, s["faults"], p + ".faults", duration_s);
   for (const Fault& f : sc.faults) {
     if ((f.kind == Fault::Kind::node_crash || f.kind == Fault::Kind::bus_off) && f.node >= 1 &&
@@ -693,6 +525,8 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
               fmt::format("fault on line {} targets node {}, which is not emulated", f.line, f.node));
     }
   }
+  // Each criterion's setting against the rest of the scenario (faults, nodes).
+  for (const criteria::Criterion* criterion : criteria::table()) criterion->check(sc, p + ".criteria", r);
   return sc;
 }
 
@@ -701,7 +535,7 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
 CampaignError::CampaignError(std::vector<std::string> errors)
     : std::runtime_error(join_errors(errors)), errors_(std::move(errors)) {}
 
-Campaign parse_campaign(const std::string& text, const std::string& filename) {
+Campaign parse_campaign(const std::string& text, const std::string& filename, const Catalogue* catalogue) {
   return yaml_input::read_yaml(
       text, filename, {"error: YAML syntax: ", "error: unexpected structure: "},
       [&](const YAML::Node& root) {
@@ -724,7 +558,7 @@ Campaign parse_campaign(const std::string& text, const std::string& filename) {
         } else {
           std::set<std::string> names;
           for (std::size_t i = 0; i < list.size(); ++i) {
-            Scenario sc = read_scenario(r, list[i], defaults, fmt::format("scenarios[{}]", i));
+            Scenario sc = read_scenario(r, catalogue, list[i], defaults, fmt::format("scenarios[{}]", i));
             if (!sc.name.empty() && !names.insert(sc.name).second) {
               r.error(list[i]["name"], fmt::format("scenarios[{}].name", i),
                       fmt::format("duplicate scenario name '{}'", sc.name));
@@ -738,13 +572,13 @@ Campaign parse_campaign(const std::string& text, const std::string& filename) {
       [](const std::string& message) { throw CampaignError({message}); });
 }
 
-Campaign load_campaign(const std::string& path) {
+Campaign load_campaign(const std::string& path, const Catalogue* catalogue) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open campaign file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw std::runtime_error(fmt::format("{}: read error", path));
-  return parse_campaign(ss.str(), path);
+  return parse_campaign(ss.str(), path, catalogue);
 }
 
 std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenario) {

@@ -7,12 +7,14 @@
 // "FILE:LINE:COLUMN: KEY: what was expected", every error in the file at once, and
 // load_campaign() throws CampaignError without returning a campaign.
 
+#include <any>
 #include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "analyzer/rta.hpp"
@@ -50,39 +52,28 @@ struct Fault {
 };
 const char* to_string(Fault::Kind kind);
 
-struct Criteria {
-  struct Goal {
-    std::optional<Vec2> at;   // absent: the last go_to target (or the charger for home)
-    double within_m = 0.3;
-    double within_s = 60.0;
-  };
-  std::optional<Goal> goal_reached;
-  bool no_collision = false;
-  std::optional<double> bus_load_max_pct;
-  std::map<std::string, double> jitter_max_ms;   // message name -> limit ("*" for all)
-  std::map<std::string, double> latency_max_ms;  // message name -> limit ("*" for all)
-  std::optional<double> slip_detected_within_s;  // after entering a low-friction patch
-  bool no_error_passive = false;                 // unless injected on that node
-  std::vector<int> no_commands_to;               // wheel nodes that must get no command
-  struct Stop {
-    double max_speed_m_s = 0.02;
-  };
-  std::optional<Stop> stopped_while_blind;       // both obstacle sensors down -> stop
-  std::optional<bool> rf_guidance;               // navigation used the RF wire only
-  std::optional<double> min_obstacle_clearance_m;
-  std::optional<bool> normal_wheels_on_rough;
-  std::optional<double> rough_switch_within_s;   // from entering rough floor to WHEEL_MODE_CMD normal
-  bool no_lateral_on_normal_wheels = false;      // no WHEELn_CMD set asks for sideways motion
-  bool switch_back_on_smooth = false;            // the Mecanum wheels return off the rough floor
-  /// Every periodic message an external node sends: |mean period / GenMsgCycleTime - 1|
-  /// in percent must stay within this.
-  std::optional<double> cycle_time_tolerance_pct;
-  /// Every present node's heartbeat is heard, never more than kHeartbeatTimeoutNs apart
-  /// (from the start of the run to its end).
-  bool heartbeats_present = false;
-  /// At most one node issues TASK at a time (criteria/single_supervisor.hpp); on unless
-  /// a scenario says `single_supervisor: false`.
-  bool single_supervisor = true;
+/// A scenario's criteria: per campaign key, the setting its criterion's unit read
+/// (bench/campaign/criteria/criterion.hpp); only the unit knows the setting's type. A key
+/// the scenario (or its defaults) does not mention takes the unit's default (on or off);
+/// a key turned off (`single_supervisor: false`) is mentioned with no setting.
+class Criteria {
+ public:
+  /// The setting of `key`, or nullptr when not set or not a T.
+  template <class T>
+  const T* find(std::string_view key) const {
+    const auto it = settings_.find(key);
+    return it == settings_.end() ? nullptr : std::any_cast<T>(&it->second);
+  }
+  /// The scenario mentions `key` (set or turned off).
+  bool mentions(std::string_view key) const { return settings_.find(key) != settings_.end(); }
+  template <class T>
+  void set(std::string key, T setting) {
+    settings_[std::move(key)] = std::any(std::move(setting));
+  }
+  void turn_off(std::string key) { settings_[std::move(key)].reset(); }
+
+ private:
+  std::map<std::string, std::any, std::less<>> settings_;
 };
 
 /// An external node played by a firmware process (bench/firmware_process.hpp) joined
@@ -149,9 +140,14 @@ class CampaignError : public std::runtime_error {
   std::vector<std::string> errors_;
 };
 
+class Catalogue;
+
 /// Reads and checks `path`; throws CampaignError (or std::runtime_error if unreadable).
-Campaign load_campaign(const std::string& path);
+/// With a catalogue, every message, signal and node name of the criteria is resolved
+/// against it ("unknown message 'WHEEL1_CDM' (did you mean WHEEL1_CMD?)"); without one
+/// (fuzzing, tests of the format) names are taken as written.
+Campaign load_campaign(const std::string& path, const Catalogue* catalogue = nullptr);
 /// Same from text; `filename` is used in messages.
-Campaign parse_campaign(const std::string& text, const std::string& filename);
+Campaign parse_campaign(const std::string& text, const std::string& filename, const Catalogue* catalogue = nullptr);
 
 }  // namespace hil::bench

@@ -34,6 +34,10 @@ struct RunOptions {
   /// finish, so every verdict written is a whole one.
   const std::atomic<bool>* stop = nullptr;
   std::string version;        // of the bench, in summary.json (merge refuses mixed ones)
+  /// Real-time runs: added to every 100 ms slice's measured host delay D_j, as if the
+  /// kernel had kept the firmware waiting that much longer (tests: a host delay injected
+  /// deterministically, seen by the verdicts as a measured one). 0 in every real run.
+  double added_host_delay_ms = 0;
 };
 
 /// What one scenario run produced besides its verdict (kept for tests).

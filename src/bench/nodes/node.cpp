@@ -257,10 +257,9 @@ void NodeFirmware::supervise() {
   const Observations obs = observations();
   decision_ = supervisor_.step(obs);
   // A node that has just booted has not heard the others yet: it listens for one
-  // heartbeat timeout before it may take charge.
-  if (now() < listen_until_ns_) decision_.in_charge = false;
-  // A lower-numbered node issues TASK: it is in charge, whatever this node has heard of it.
-  if (lower_task_ns_ >= 0 && now() - lower_task_ns_ <= kHeartbeatTimeoutNs) decision_.in_charge = false;
+  // heartbeat timeout before it may take charge; and a lower-numbered node that issues
+  // TASK is in charge, whatever this node has heard of it (supervisor.hpp).
+  decision_.in_charge = acts_in_charge(decision_.in_charge, now(), listen_until_ns_, lower_task_ns_);
   if (!decision_.in_charge) return;
 
   const TimeNs t = now();

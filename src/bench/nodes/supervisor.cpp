@@ -63,6 +63,11 @@ int node_in_charge(const std::array<bool, kNodeCount>& healthy,
   return 0;
 }
 
+bool acts_in_charge(bool in_charge, TimeNs now_ns, TimeNs listen_until_ns, TimeNs lower_task_ns) {
+  if (!in_charge || now_ns < listen_until_ns) return false;
+  return lower_task_ns < 0 || now_ns - lower_task_ns > kHeartbeatTimeoutNs;
+}
+
 ObstacleSource choose_obstacle_sensor(bool laser_ok, bool ultrasonic_ok) {
   if (laser_ok) return ObstacleSource::laser;  // the default obstacle sensor
   if (ultrasonic_ok) return ObstacleSource::ultrasonic;

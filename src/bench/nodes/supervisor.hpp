@@ -97,6 +97,13 @@ inline constexpr TimeNs kBootCandidateNs = kHeartbeatTimeoutNs - 200'000'000;
 int node_in_charge(const std::array<bool, kNodeCount>& healthy,
                    const std::array<bool, kNodeCount>& booting = {});
 
+/// The handover rule on top of node_in_charge(): a node the rule puts in charge acts on it
+/// (issues TASK and wheel commands) only when it is not still listening after its own boot
+/// (`now_ns` < `listen_until_ns`) and no lower-numbered node issued TASK within
+/// kHeartbeatTimeoutNs (`lower_task_ns`: the last such TASK heard, -1 none): it yields to
+/// that node at once, whatever its own view of the heartbeats is.
+bool acts_in_charge(bool in_charge, TimeNs now_ns, TimeNs listen_until_ns, TimeNs lower_task_ns);
+
 enum class ObstacleSource : std::uint8_t { laser, ultrasonic, none };
 ObstacleSource choose_obstacle_sensor(bool laser_ok, bool ultrasonic_ok);
 const char* to_string(ObstacleSource s);

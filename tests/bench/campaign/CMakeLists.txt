@@ -6,3 +6,8 @@ add_test(NAME bench.certify
                  $<TARGET_FILE:wheel_node> $<TARGET_FILE:wheel_node_drift>
                  ${PROJECT_SOURCE_DIR}/fixtures/campaigns/certify-wheel.yaml)
 set_tests_properties(bench.certify PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+
+# The whole-run host-delay tests of test_runner.cpp drive the sample firmware builds.
+target_compile_definitions(test_bench_campaign PRIVATE AGV_WHEEL_NODE="$<TARGET_FILE:wheel_node>"
+                                                       AGV_WHEEL_NODE_DRIFT="$<TARGET_FILE:wheel_node_drift>")
+add_dependencies(test_bench_campaign wheel_node wheel_node_drift)

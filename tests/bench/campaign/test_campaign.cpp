@@ -1,4 +1,6 @@
 #include "bench/campaign/campaign.hpp"
+#include "bench/campaign/criteria/criterion.hpp"
+#include "bench/campaign/criteria/table.hpp"
 
 #include <algorithm>
 #include <numbers>
@@ -17,6 +19,13 @@ const Scenario& by_name(const Campaign& c, const std::string& name) {
   return *it;
 }
 
+// The setting of criterion `key` in the scenario as its unit writes it; "" when not judged.
+std::string setting_of(const Scenario& s, std::string_view key) {
+  const criteria::Criterion* c = criteria::find(key);
+  if (c == nullptr) throw std::runtime_error("no criterion " + std::string(key));
+  return c->describe(s);
+}
+
 TEST(Campaign, PaperFileHoldsThePapersCases) {
   const Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
   EXPECT_EQ(c.name, "paper");
@@ -30,17 +39,15 @@ TEST(Campaign, PaperFileHoldsThePapersCases) {
   EXPECT_EQ(s24.faults[0].kind, Fault::Kind::bus_off);
   EXPECT_EQ(s24.faults[0].node, 2);
   EXPECT_EQ(s24.faults[0].at_ns, 1'000'000'000);
-  EXPECT_EQ(s24.criteria.no_commands_to, (std::vector<int>{2, 4}));
+  EXPECT_EQ(setting_of(s24, "no_commands_to"), "[2, 4]");
   // Defaults merged: criteria from defaults plus the scenario's own.
-  EXPECT_TRUE(s24.criteria.no_collision);
-  ASSERT_TRUE(s24.criteria.goal_reached);
-  EXPECT_DOUBLE_EQ(s24.criteria.goal_reached->within_s, 140.0);
+  EXPECT_EQ(setting_of(s24, "no_collision"), "true");
+  EXPECT_EQ(setting_of(s24, "goal_reached"), "{at: the last target, within_m: 0.3, within_s: 140}");
   EXPECT_EQ(s24.mission.size(), 3U);
   EXPECT_EQ(s24.seed, 20070101U);
   // The nominal scenario overrides one field of goal_reached only.
   const Scenario& nom = by_name(c, "nominal");
-  EXPECT_DOUBLE_EQ(nom.criteria.goal_reached->within_s, 60.0);
-  EXPECT_DOUBLE_EQ(nom.criteria.goal_reached->within_m, 0.3);
+  EXPECT_EQ(setting_of(nom, "goal_reached"), "{at: the last target, within_m: 0.3, within_s: 60}");
   EXPECT_EQ(nom.world.obstacles.size(), 3U);
   EXPECT_EQ(nom.world.rf_wire.size(), 3U);
   EXPECT_EQ(nom.duration_ns, 150'000'000'000);
@@ -172,8 +179,11 @@ TEST(Campaign, ExternalNodeAsAProcessAndCertificationCriteria) {
   EXPECT_FALSE(s.processes[0].has_value());
   EXPECT_EQ(s.processes[1]->argv, (std::vector<std::string>{"fw", "--node", "{node}", "--bus", "{bus}"}));
   EXPECT_TRUE(s.processes[1]->restart);
-  EXPECT_EQ(s.criteria.cycle_time_tolerance_pct, 5.0);
-  EXPECT_TRUE(s.criteria.heartbeats_present);
+  ASSERT_NE(s.criteria.find<double>("cycle_time_tolerance_pct"), nullptr);
+  EXPECT_EQ(*s.criteria.find<double>("cycle_time_tolerance_pct"), 5.0);
+  EXPECT_EQ(setting_of(s, "heartbeats_present"), "true");
+  EXPECT_EQ(setting_of(s, "no_collision"), "");  // not asked for
+  EXPECT_EQ(setting_of(s, "single_supervisor"), "true");  // on by default
 }
 
 TEST(Campaign, ExternalProcessErrorsAreLocated) {

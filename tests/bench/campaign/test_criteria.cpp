@@ -42,23 +42,32 @@ TEST(CriteriaTable, NamesAndKeysAreUniqueAndEveryOneHasItsDocumentation) {
       EXPECT_TRUE(keys.insert(c->key).second) << c->key;
     }
     EXPECT_FALSE(c->doc.empty()) << c->name;
-    EXPECT_NE(c->evaluate, nullptr) << c->name;
   }
   EXPECT_EQ(criteria::campaign_keys().size(), keys.size());
 }
 
-TEST(CriteriaTable, DocsBenchListsEveryCriterionWithItsKey) {
+TEST(CriteriaTable, DocsBenchHoldsTheListTheTableGenerates) {
+  // docs/bench.md's list of criteria is the table's own text (key, verdict, what it reads,
+  // default, documentation), so the doc cannot drift from the code.
   const std::string section = criteria_section();
   ASSERT_FALSE(section.empty()) << "docs/bench.md has no '## Criteria' section";
+  const std::string list = criteria::doc_list();
+  EXPECT_NE(section.find("\n\n" + list + "\n"), std::string::npos)
+      << "the list of criteria in docs/bench.md is not the table's; put this list there:\n"
+      << list;
   for (const criteria::Criterion* c : criteria::table()) {
-    const std::string line = c->key.empty() ? fmt::format("- `{}`", c->name)
-                                            : fmt::format("- `{}` (verdict `{}`)", c->key, c->name);
-    EXPECT_NE(section.find(line), std::string::npos) << "docs/bench.md does not list: " << line;
+    const std::string line = c->key.empty() ? fmt::format("- `{}` (", c->name)
+                                            : fmt::format("- `{}` (verdict `{}`;", c->key, c->name);
+    EXPECT_NE(list.find(line), std::string::npos) << line;
   }
 }
 
-TEST(CriteriaTable, DocsCheckFailsForAKeyTheDocDoesNotList) {
-  // The check above must be able to fail: a key no criterion has is not in the section.
+TEST(CriteriaTable, DocsCheckFailsForADocThatDriftedFromTheTable) {
+  // The check above must be able to fail: a line of the list with other words is not in
+  // the section, nor is a key no criterion has.
+  std::string drifted = criteria::doc_list();
+  drifted.replace(drifted.find(": "), 2, ": in the past, ");
+  EXPECT_EQ(criteria_section().find(drifted), std::string::npos);
   EXPECT_EQ(criteria_section().find("- `no_such_criterion`"), std::string::npos);
 }
 
@@ -149,7 +158,11 @@ TEST(SingleSupervisor, ASecondIssuerFailsEvenForOneFrame) {
 }
 
 TEST(SingleSupervisor, OnByDefaultAndTurnedOffByTheCampaign) {
-  EXPECT_TRUE(hil::bench::Criteria{}.single_supervisor);
-  const auto c = parse_campaign(campaign_with_criterion("single_supervisor: false"), "t.yaml");
-  EXPECT_FALSE(c.scenarios.at(0).criteria.single_supervisor);
+  const hil::bench::criteria::Criterion* c = hil::bench::criteria::find("single_supervisor");
+  ASSERT_NE(c, nullptr);
+  EXPECT_TRUE(c->on_by_default());
+  EXPECT_EQ(c->describe(hil::bench::Scenario{}), "true");
+  const auto off = parse_campaign(campaign_with_criterion("single_supervisor: false"), "t.yaml");
+  EXPECT_TRUE(off.scenarios.at(0).criteria.mentions("single_supervisor"));
+  EXPECT_EQ(c->describe(off.scenarios.at(0)), "");
 }

@@ -510,3 +510,69 @@ TEST(Runner, PaperRoughFloorInertialDownKeepsTheNormalWheelsDown) {
   ASSERT_EQ(run.result.wheel_switches.size(), 1U);
   EXPECT_TRUE(run.result.wheel_switches[0].normal);
 }
+
+// Whole runs in real time with a firmware process as node 2 and a host delay added to
+// every slice's measurement (RunOptions::added_host_delay_ms), as the kernel's schedstat
+// would report a firmware kept waiting: the verdicts see it as a measured delay.
+namespace host_delay {
+
+std::string certify_like_campaign(const std::string& firmware, const std::string& criteria) {
+  return "campaign: host-delay\n"
+         "scenarios:\n"
+         "  - name: drive\n"
+         "    world: {width_m: 10, length_m: 6}\n"
+         "    start: {x_m: 1.5, y_m: 3.0, yaw_deg: 0}\n"
+         "    mission: [{go_to: [4.5, 3.0], speed_m_s: 0.5}]\n"
+         "    seed: 11\n"
+         "    duration_s: 3\n"
+         "    nodes:\n"
+         "      external:\n"
+         "        2: {process: [\"" + firmware + "\", --node, \"{node}\", --bus, \"{bus}\", --io, \"{io}\"]}\n"
+         "    criteria: " + criteria + "\n";
+}
+
+ScenarioResult run_with_delay(const std::string& firmware, const std::string& criteria, double added_ms) {
+  const Campaign c = parse_campaign(certify_like_campaign(firmware, criteria), "host-delay.yaml", &catalogue());
+  RunOptions opt;
+  opt.realtime = true;
+  opt.added_host_delay_ms = added_ms;
+  return run_scenario(c, 0, catalogue(), opt).result;
+}
+
+}  // namespace host_delay
+
+TEST(Runner, AHostDelayMakesATimingVerdictInconclusiveNotFailed) {
+  // The good build against limits no process on a shared host can prove (period std-dev
+  // 0.001 ms, mean period within 0.0001 %): with 80 ms of host delay in every slice the
+  // measurement cannot tell, so the verdicts are INCONCLUSIVE, and none FAILs.
+  const ScenarioResult r = host_delay::run_with_delay(
+      AGV_WHEEL_NODE, "{jitter_max_ms: {HEARTBEAT_N2: 0.001}, cycle_time_tolerance_pct: 0.0001, heartbeats_present: true}",
+      80.0);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_GE(r.host.delay_max_ms, 80.0);
+  for (const char* name : {"jitter_max", "cycle_time"}) {
+    const CriterionResult* c = find(r, name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_EQ(c->verdict, Verdict::inconclusive) << name << ": " << c->evidence;
+    EXPECT_GT(c->measured, c->limit) << name;  // without U this would be a FAIL
+    EXPECT_GT(c->uncertainty, 0.0) << name;
+  }
+  const CriterionResult* hb = find(r, "heartbeats_present");
+  ASSERT_NE(hb, nullptr);
+  EXPECT_NE(hb->verdict, Verdict::fail) << hb->evidence;
+  for (const auto& c : r.criteria) EXPECT_NE(c.verdict, Verdict::fail) << c.name << ": " << c.evidence;
+  EXPECT_EQ(r.verdict, Verdict::inconclusive);
+}
+
+TEST(Runner, AHostDelayLeavesARealFaultFailed) {
+  // The drift build's status period is 24.6 % long: 80 ms of host delay in every slice
+  // gives U of a few percent, and the verdict stays FAIL.
+  const ScenarioResult r = host_delay::run_with_delay(AGV_WHEEL_NODE_DRIFT, "{cycle_time_tolerance_pct: 5}", 80.0);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const CriterionResult* c = find(r, "cycle_time");
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->verdict, Verdict::fail) << c->evidence;
+  EXPECT_GT(c->uncertainty, 0.0);
+  EXPECT_GT(c->measured - c->uncertainty, c->limit);
+  EXPECT_EQ(r.verdict, Verdict::fail);
+}

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "analyzer/verdict.hpp"
 
 namespace hil::bench {
@@ -62,6 +65,50 @@ TEST(Uncertainty, CycleTimeIsInconclusiveWhenAFewPeriodsMeetALongDelay) {
 TEST(Uncertainty, NotMeasuredMeansNoUncertainty) {
   EXPECT_EQ(u::jitter_ms(HostTiming{}), 0.0);
   EXPECT_EQ(u::cycle_pct(HostTiming{}, 600, 25.0), 0.0);
+  EXPECT_EQ(u::gap_ms(HostTiming{}), 0.0);
+  EXPECT_EQ(u::loop_lag_s(HostTiming{}), 0.0);
+}
+
+// heartbeats_present: a gap between two stamps of an outside node is off by up to D_max.
+TEST(Uncertainty, HeartbeatGapPassesAndFailsWhateverTheHost) {
+  EXPECT_EQ(u::gap_ms(busy_host()), 30.0);
+  EXPECT_EQ(hil::decide_at_most(205.0, u::gap_ms(busy_host()), 600.0), Verdict::pass);
+  // A node that stopped for 2 s fails, whatever the host did.
+  EXPECT_EQ(hil::decide_at_most(2000.0, u::gap_ms(busy_host()), 600.0), Verdict::fail);
+}
+
+TEST(Uncertainty, HeartbeatGapIsInconclusiveWhenTheHostCouldHaveMadeIt) {
+  // 620 ms measured against 600 ms: a FAIL without U; 30 ms of host delay explains it.
+  EXPECT_EQ(hil::decide_at_most(620.0, 0.0, 600.0), Verdict::fail);
+  EXPECT_EQ(hil::decide_at_most(620.0, u::gap_ms(busy_host()), 600.0), Verdict::inconclusive);
+}
+
+// goal_reached: the arrival time lags by up to 2 D_max; never arriving fails.
+TEST(Uncertainty, ArrivalTimeOfTheLoopThroughAnOutsideNode) {
+  EXPECT_NEAR(u::loop_lag_s(busy_host()), 0.060, 1e-12);
+  EXPECT_EQ(hil::decide_at_most(11.0, u::loop_lag_s(busy_host()), 12.0), Verdict::pass);
+  EXPECT_EQ(hil::decide_at_most(12.03, u::loop_lag_s(busy_host()), 12.0), Verdict::inconclusive);
+  EXPECT_EQ(hil::decide_at_most(12.5, u::loop_lag_s(busy_host()), 12.0), Verdict::fail);
+  EXPECT_EQ(hil::decide_at_most(std::numeric_limits<double>::infinity(), u::loop_lag_s(busy_host()), 12.0),
+            Verdict::fail);
+}
+
+// min_obstacle_clearance: measured >= limit, U = top speed x loop lag.
+TEST(Uncertainty, ClearanceIsJudgedAtLeastWithTheLagDistance) {
+  const double U = 0.5 * u::loop_lag_s(busy_host());  // 0.5 m/s: 3 cm
+  EXPECT_NEAR(U, 0.03, 1e-12);
+  EXPECT_EQ(hil::decide_at_least(0.40, U, 0.30), Verdict::pass);
+  EXPECT_EQ(hil::decide_at_least(0.31, U, 0.30), Verdict::inconclusive);
+  EXPECT_EQ(hil::decide_at_least(0.29, U, 0.30), Verdict::inconclusive);
+  EXPECT_EQ(hil::decide_at_least(0.20, U, 0.30), Verdict::fail);
+  EXPECT_EQ(hil::decide_at_least(0.29, 0.0, 0.30), Verdict::fail);
+}
+
+// no_collision's validity bound: an idle host's lag stays below the contact tolerance, a
+// busy one's does not.
+TEST(Uncertainty, ContactToleranceSeparatesAnIdleFromABusyHost) {
+  EXPECT_LT(0.5 * u::loop_lag_s(idle_host()), u::kContactToleranceM);
+  EXPECT_GT(0.5 * u::loop_lag_s(busy_host()), u::kContactToleranceM);
 }
 
 }  // namespace

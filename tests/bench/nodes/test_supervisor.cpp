@@ -337,3 +337,63 @@ TEST(SupervisorStrategy, InertialDownKeepsTheNormalWheelsDownWhereTheWorldHasRou
   o.pose = Pose2{5, 1, 0};
   EXPECT_FALSE(rough.step(o).normal_wheels);
 }
+
+namespace {
+
+using hil::bench::acts_in_charge;
+using hil::bench::HealthTracker;
+using hil::bench::kBootCandidateNs;
+using hil::bench::kHeartbeatTimeoutNs;
+using hil::bench::node_in_charge;
+
+// The booting rule: a node whose heartbeat says Boot is no candidate for kBootCandidateNs
+// from its first Boot heartbeat, then it leads again if it is the lowest healthy node.
+TEST(SupervisorRule, ABootingNodeIsNoCandidateUntilItHasListened) {
+  HealthTracker h(3);
+  for (int n = 1; n <= 8; ++n) h.heard(n, 0, true);
+  // Node 1 rebooted: its heartbeats at 1 s and 1.2 s say Boot.
+  h.heard(1, 1'000'000'000, true, true);
+  h.heard(1, 1'200'000'000, true, true);
+  for (int n = 2; n <= 8; ++n) h.heard(n, 1'000'000'000, true);
+  const hil::TimeNs during = 1'000'000'000 + kBootCandidateNs - 1;
+  EXPECT_TRUE(h.booting_all(during)[0]);
+  EXPECT_EQ(node_in_charge(h.healthy_all(during), h.booting_all(during)), 2);
+  // Ignoring the Boot state would put node 1 back in charge at once: the rule must not.
+  EXPECT_EQ(node_in_charge(h.healthy_all(during)), 1);
+  // From its first Boot heartbeat plus kBootCandidateNs it is a candidate again.
+  const hil::TimeNs after = 1'000'000'000 + kBootCandidateNs;
+  h.heard(1, after, true, true);
+  for (int n = 2; n <= 8; ++n) h.heard(n, after, true);
+  EXPECT_FALSE(h.booting_all(after)[0]);
+  EXPECT_EQ(node_in_charge(h.healthy_all(after), h.booting_all(after)), 1);
+}
+
+TEST(SupervisorRule, AnOrdinaryHeartbeatEndsTheBootAndANodeNeverSeesItselfBooting) {
+  HealthTracker h(2);
+  h.heard(1, 0, true, true);
+  EXPECT_TRUE(h.booting_all(100)[0]);
+  h.heard(1, 200, true, false);  // NodeState Run: booted
+  EXPECT_FALSE(h.booting_all(300)[0]);
+  h.heard(2, 0, true, true);  // its own Boot heartbeat does not count
+  EXPECT_FALSE(h.booting_all(100)[1]);
+}
+
+// The yield rule: in charge by the rule, a node acts only after its listening time and
+// while no lower-numbered node issued TASK within the heartbeat timeout.
+TEST(SupervisorRule, ANodeInChargeActsWhenNothingSaysOtherwise) {
+  EXPECT_TRUE(acts_in_charge(true, 5'000'000'000, 600'000'000, -1));
+  // The lower node's last TASK is older than the heartbeat timeout: it is gone.
+  EXPECT_TRUE(acts_in_charge(true, 5'000'000'000, 0, 5'000'000'000 - kHeartbeatTimeoutNs - 1));
+}
+
+TEST(SupervisorRule, ANodeYieldsToALowerNodesTaskAndWaitsOutItsBoot) {
+  // A lower-numbered node issued TASK 100 ms ago: yield, whatever the heartbeats say.
+  EXPECT_FALSE(acts_in_charge(true, 5'000'000'000, 0, 4'900'000'000));
+  EXPECT_FALSE(acts_in_charge(true, 5'000'000'000, 0, 5'000'000'000 - kHeartbeatTimeoutNs));
+  // Still listening after its own boot.
+  EXPECT_FALSE(acts_in_charge(true, 500'000'000, 600'000'000, -1));
+  // Not in charge by the rule.
+  EXPECT_FALSE(acts_in_charge(false, 5'000'000'000, 0, -1));
+}
+
+}  // namespace

@@ -12,35 +12,40 @@ namespace hil::bench::criteria {
 
 namespace {
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (!c.latency_max_ms.empty()) {
-    double worst = 0;
-    std::string worst_name = "-";
-    bool ok = true;
-    for (const auto& msg : v.catalogue.db().messages) {
-      const auto lim = periodic::limit_for(c.latency_max_ms, msg.name);
-      if (!lim || !periodic::judged(v, msg)) continue;
-      const analyzer::IdMetrics* im = v.metrics.find(msg.id, msg.extended);
-      if (!im || im->latency.samples == 0) continue;
-      const double l = static_cast<double>(im->latency.max_ns) / 1e6;
-      if (l > *lim) ok = false;
-      if (l > worst) {
-        worst = l;
-        worst_name = msg.name;
-      }
+void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vector<Judgement>& out) {
+  double worst = 0;
+  std::string worst_name = "-";
+  bool ok = true;
+  for (const auto& msg : v.catalogue.db().messages) {
+    const auto lim = limits.limit_for(msg.name);
+    if (!lim || !periodic::judged(v, msg)) continue;
+    const analyzer::IdMetrics* im = v.metrics.find(msg.id, msg.extended);
+    if (!im || im->latency.samples == 0) continue;
+    const double l = static_cast<double>(im->latency.max_ns) / 1e6;
+    if (l > *lim) ok = false;
+    if (l > worst) {
+      worst = l;
+      worst_name = msg.name;
     }
-    const double lim = periodic::limit_for(c.latency_max_ms, worst_name).value_or(c.latency_max_ms.begin()->second);
-    out.push_back(judge("latency_max", ok, worst, lim, "ms",
-                        fmt::format("worst arbitration latency (TX buffer to SOF, exact) {}", worst_name)));
   }
+  const double lim = limits.limit_for(worst_name).value_or(limits.limits.begin()->second);
+  out.push_back(judge("latency_max", ok, worst, lim, "ms",
+                      fmt::format("worst arbitration latency (TX buffer to SOF, exact) {}", worst_name)));
 }
+
+std::optional<setting::MessageLimits> read(ReadContext& ctx, const YAML::Node& value, const std::string& path,
+                                           const setting::MessageLimits* previous) {
+  return setting::message_limits(ctx, value, path, previous);
+}
+std::string describe(const setting::MessageLimits& s) { return setting::text(s); }
+
+const Unit<setting::MessageLimits> unit{"latency_max_ms", "latency_max", {true, false, false, true},
+                     "`{MESSAGE: ms, \"*\": ms}`: worst arbitration latency (TX buffer to SOF, exact), on the messages jitter_max_ms judges.",
+    {read, evaluate, describe}};
 
 }  // namespace
 
-extern const Criterion latency_max;
-const Criterion latency_max{"latency_max_ms", "latency_max", {true, false, false, true},
-                     "`{MESSAGE: ms, \"*\": ms}`: worst arbitration latency (TX buffer to SOF, exact), on the messages jitter_max_ms judges.",
-                     evaluate};
+extern const Criterion& latency_max;
+const Criterion& latency_max = unit;
 
 }  // namespace hil::bench::criteria

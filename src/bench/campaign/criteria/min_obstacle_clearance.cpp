@@ -6,6 +6,8 @@
 
 #include <fmt/format.h>
 
+#include "bench/campaign/criteria/uncertainty.hpp"
+
 namespace hil::bench::criteria {
 
 namespace {
@@ -34,32 +36,44 @@ double chassis_clearance(const plant::Pose2& p, double len, double wid, const Re
   return best;
 }
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (c.min_obstacle_clearance_m) {
-    const auto& ch = v.plant.config().vehicle.chassis;
-    double best = kInf;
-    double at = 0;
-    for (const Truth& tr : v.truth) {
-      for (const Rect& o : v.scenario.world.obstacles) {
-        const double d = chassis_clearance({tr.x, tr.y, tr.yaw}, ch.length_m, ch.width_m, o);
-        if (d < best) {
-          best = d;
-          at = to_s(tr.t_ns);
-        }
+void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out) {
+  const auto& ch = v.plant.config().vehicle.chassis;
+  double best = kInf;
+  double at = 0;
+  for (const Truth& tr : v.truth) {
+    for (const Rect& o : v.scenario.world.obstacles) {
+      const double d = chassis_clearance({tr.x, tr.y, tr.yaw}, ch.length_m, ch.width_m, o);
+      if (d < best) {
+        best = d;
+        at = to_s(tr.t_ns);
       }
     }
-    out.push_back(judge("min_obstacle_clearance", best >= *c.min_obstacle_clearance_m, best,
-                        *c.min_obstacle_clearance_m, "m",
-                        fmt::format("closest approach of the chassis to an obstacle at {:.2f} s", at)));
   }
+  // U = the distance covered during the loop lag an outside node's host delay adds, at
+  // the run's top speed (criteria/uncertainty.hpp).
+  double vmax = 0;
+  for (const Truth& tr : v.truth) vmax = std::max(vmax, tr.speed);
+  const double u = v.any_outside() ? vmax * uncertainty::loop_lag_s(v.result.host) : 0.0;
+  std::string evidence = fmt::format("closest approach of the chassis to an obstacle at {:.2f} s", at);
+  if (u > 0) {
+    evidence += fmt::format(" (U = top speed {} m/s x loop lag 2 x host delay max {} ms)", format_number(vmax),
+                            format_number(v.result.host.delay_max_ms));
+  }
+  out.push_back(judge_at_least("min_obstacle_clearance", best, u, limit, "m", std::move(evidence)));
 }
+
+std::optional<double> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const double*) {
+  return setting::number(ctx, value, path, 0, 10);
+}
+std::string describe(const double& s) { return setting::text(s); }
+
+const Unit<double> unit{"min_obstacle_clearance_m", "min_obstacle_clearance", {false, true, true, false},
+                     "metres: the chassis outline never comes closer to an obstacle; measured: the closest approach.",
+    {read, evaluate, describe}};
 
 }  // namespace
 
-extern const Criterion min_obstacle_clearance;
-const Criterion min_obstacle_clearance{"min_obstacle_clearance_m", "min_obstacle_clearance", {false, true, true, false},
-                     "metres: the chassis outline never comes closer to an obstacle; measured: the closest approach.",
-                     evaluate};
+extern const Criterion& min_obstacle_clearance;
+const Criterion& min_obstacle_clearance = unit;
 
 }  // namespace hil::bench::criteria

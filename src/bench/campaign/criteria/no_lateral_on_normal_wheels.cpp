@@ -19,9 +19,7 @@ constexpr double kLimitM_s = 0.01;
 // is four commands, one per wheel, all after the last WHEEL_MODE_CMD and within this.
 constexpr TimeNs kSetSpanNs = 10 * kMs;
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (!c.no_lateral_on_normal_wheels) return;
+void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out) {
   const double r = v.plant.config().vehicle.kinematics.wheel_radius_m;
   std::array<double, 4> rate{};
   std::array<TimeNs, 4> at{-1, -1, -1, -1};
@@ -65,14 +63,20 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
                                                  judged, to_s(worst_at))));
 }
 
-}  // namespace
+std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {
+  return setting::flag(ctx, value, path, previous);
+}
+std::string describe(const bool& s) { return setting::text(s); }
 
-extern const Criterion no_lateral_on_normal_wheels;
-const Criterion no_lateral_on_normal_wheels{
-    "no_lateral_on_normal_wheels", "no_lateral_on_normal_wheels", {true, false, true, false},
+const Unit<bool> unit{"no_lateral_on_normal_wheels", "no_lateral_on_normal_wheels", {true, false, true, false},
     "`true`: while WHEEL_MODE_CMD asks for the normal wheels, every set of four WHEELn_CMD rates (one decision, "
     "all four wheel nodes) asks for no sideways motion (Mecanum kinematics, at most 0.01 m/s); FAIL when no "
     "such set was sent.",
-    evaluate};
+    {read, evaluate, describe}};
+
+}  // namespace
+
+extern const Criterion& no_lateral_on_normal_wheels;
+const Criterion& no_lateral_on_normal_wheels = unit;
 
 }  // namespace hil::bench::criteria

@@ -11,9 +11,7 @@ namespace {
 // the cylinders may take from the first wheel on rough floor.
 constexpr TimeNs kGraceNs = 2 * kS;
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (!c.normal_wheels_on_rough) return;
+void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out) {
   // Seconds with a wheel on rough floor on the Mecanum wheels, beyond kGraceNs after
   // each arrival on it (ground truth every 10 ms; the plant's wheel sets).
   TimeNs on_since = -1, last = -1, worst_at = -1;
@@ -44,13 +42,19 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
                                                  rough_s, to_s(worst_at))));
 }
 
-}  // namespace
+std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {
+  return setting::flag(ctx, value, path, previous);
+}
+std::string describe(const bool& s) { return setting::text(s); }
 
-extern const Criterion normal_wheels_on_rough;
-const Criterion normal_wheels_on_rough{
-    "normal_wheels_on_rough", "normal_wheels_on_rough", {false, true, false, false},
+const Unit<bool> unit{"normal_wheels_on_rough", "normal_wheels_on_rough", {false, true, false, false},
     "`true`: from 2 s after a wheel first touches rough floor until none does, the plant's normal wheels carry "
     "the vehicle; measured: seconds on rough floor on the Mecanum wheels beyond that.",
-    evaluate};
+    {read, evaluate, describe}};
+
+}  // namespace
+
+extern const Criterion& normal_wheels_on_rough;
+const Criterion& normal_wheels_on_rough = unit;
 
 }  // namespace hil::bench::criteria

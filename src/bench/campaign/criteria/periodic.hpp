@@ -3,8 +3,6 @@
 // injected (a crashed sender's gap is the fault, not jitter); supervisor messages only
 // when the supervisor never changed, wheel commands only to wheels without a fault.
 
-#include <map>
-#include <optional>
 #include <string>
 
 #include "bench/campaign/criteria/criterion.hpp"
@@ -21,13 +19,6 @@ inline bool judged(const RunView& v, const can::Message& msg) {
   const auto si = static_cast<std::size_t>(sender - 1);
   return sender != 0 && !v.faulted.count(sender) &&
          (v.scenario.nodes[si] == NodeMode::emulated || (v.scenario.nodes[si] == NodeMode::external && v.scenario.played_outside(si)));
-}
-
-/// The limit for `name`: its own, else "*", else none.
-inline std::optional<double> limit_for(const std::map<std::string, double>& limits, const std::string& name) {
-  if (auto it = limits.find(name); it != limits.end()) return it->second;
-  if (auto it = limits.find("*"); it != limits.end()) return it->second;
-  return std::nullopt;
 }
 
 }  // namespace hil::bench::criteria::periodic

@@ -7,7 +7,7 @@ namespace hil::bench::criteria {
 
 namespace {
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
+void evaluate(const RunView& v, const Always&, std::vector<Judgement>& out) {
   if (v.result.realtime && v.options.max_lateness_ms > 0) {
     // A bench that fell behind real time cannot judge the firmware's timing: the run is
     // inconclusive, never a failure of the firmware (docs/verdicts.md).
@@ -21,11 +21,13 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
   }
 }
 
+const Unit<Always> unit{"", "realtime_kept", {false, false, false, true},
+                     "Real-time runs with `hilbench run --max-lateness-ms L` (and every certify run): the latest event against CLOCK_MONOTONIC, in ms, must stay within L; beyond it the run is inconclusive (the bench, not the firmware, fell behind).",
+    {nullptr, evaluate, nullptr, nullptr, Always{}}};
+
 }  // namespace
 
-extern const Criterion realtime_kept;
-const Criterion realtime_kept{"", "realtime_kept", {false, false, false, true},
-                     "Real-time runs with `hilbench run --max-lateness-ms L` (and every certify run): the latest event against CLOCK_MONOTONIC, in ms, must stay within L; beyond it the run is inconclusive (the bench, not the firmware, fell behind).",
-                     evaluate};
+extern const Criterion& realtime_kept;
+const Criterion& realtime_kept = unit;
 
 }  // namespace hil::bench::criteria

@@ -7,9 +7,7 @@ namespace hil::bench::criteria {
 
 namespace {
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (!c.rough_switch_within_s) return;
+void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out) {
   // Entering: the first ground-truth sample with a wheel on rough floor.
   TimeNs entered = -1;
   for (const Truth& tr : v.truth) {
@@ -20,7 +18,7 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
   }
   using agv_names::kRequestedWheelSet, agv_names::kWheelModeCmd;
   if (entered < 0) {
-    out.push_back(judge("rough_switch", false, kInf, *c.rough_switch_within_s, "s",
+    out.push_back(judge("rough_switch", false, kInf, limit, "s",
                         "the vehicle never drove onto rough floor"));
     return;
   }
@@ -38,9 +36,9 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
   }
   if (normal_at_entry) switched = entered;
   const double dt = switched >= 0 ? to_s(switched - entered) : kInf;
-  const bool ok = switched >= 0 && dt <= *c.rough_switch_within_s;
+  const bool ok = switched >= 0 && dt <= limit;
   out.push_back(judge(
-      "rough_switch", ok, dt, *c.rough_switch_within_s, "s",
+      "rough_switch", ok, dt, limit, "s",
       switched < 0 ? fmt::format("on rough floor at {:.2f} s; no {} {}=1 after it", to_s(entered), kWheelModeCmd,
                                  kRequestedWheelSet)
       : normal_at_entry
@@ -49,12 +47,19 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
                         kRequestedWheelSet, to_s(switched))));
 }
 
-}  // namespace
+std::optional<double> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const double*) {
+  return setting::number(ctx, value, path, 0.001, 1e6);
+}
+std::string describe(const double& s) { return setting::text(s); }
 
-extern const Criterion rough_switch;
-const Criterion rough_switch{"rough_switch_within_s", "rough_switch", {true, true, false, false},
+const Unit<double> unit{"rough_switch_within_s", "rough_switch", {true, true, false, false},
                              "seconds: from the first wheel on rough floor to WHEEL_MODE_CMD RequestedWheelSet=1 "
                              "(normal wheels) on the bus (0 when they were requested before).",
-                             evaluate};
+    {read, evaluate, describe}};
+
+}  // namespace
+
+extern const Criterion& rough_switch;
+const Criterion& rough_switch = unit;
 
 }  // namespace hil::bench::criteria

@@ -53,8 +53,7 @@ SupervisorOverlap measure_supervisors(const std::vector<TaskIssue>& tasks, std::
 
 namespace {
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  if (!v.scenario.criteria.single_supervisor) return;
+void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out) {
   const can::Message& task = v.catalogue.message(agv_names::kTask);
   std::vector<TaskIssue> tasks;
   Decoded d;
@@ -74,11 +73,18 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
   out.push_back(judge("single_supervisor", ms <= lim, ms, lim, "ms", evidence));
 }
 
+std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {
+  return setting::flag(ctx, value, path, previous);
+}
+std::string describe(const bool& s) { return setting::text(s); }
+
+const Unit<bool> unit{"single_supervisor", "single_supervisor", {true, false, false, false},
+                     "`true` (the default; `false` turns it off): at most one node issues TASK at a time, measured from the trace's TASK frames (IssuingNode); at a handover both may issue for at most 50 ms (the new node issues at once, the old one stops at its next 25 ms supervise cycle after hearing it).",
+    {read, evaluate, describe, nullptr, true}};
+
 }  // namespace
 
-extern const Criterion single_supervisor;
-const Criterion single_supervisor{"single_supervisor", "single_supervisor", {true, false, false, false},
-                     "`true` (the default; `false` turns it off): at most one node issues TASK at a time, measured from the trace's TASK frames (IssuingNode); at a handover both may issue for at most 50 ms (the new node issues at once, the old one stops at its next 25 ms supervise cycle after hearing it).",
-                     evaluate};
+extern const Criterion& single_supervisor;
+const Criterion& single_supervisor = unit;
 
 }  // namespace hil::bench::criteria

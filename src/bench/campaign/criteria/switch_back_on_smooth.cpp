@@ -9,9 +9,7 @@ namespace hil::bench::criteria {
 
 namespace {
 
-void evaluate(const RunView& v, std::vector<Judgement>& out) {
-  const Criteria& c = v.scenario.criteria;
-  if (!c.switch_back_on_smooth) return;
+void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out) {
   // Every WHEEL_MODE_CMD back to the Mecanum wheels after the normal ones: how many of
   // the vehicle's wheels were on rough floor then (the last ground-truth sample at or
   // before it). There must be one, and none may leave a wheel on rough floor.
@@ -48,13 +46,19 @@ void evaluate(const RunView& v, std::vector<Judgement>& out) {
                                   backs, to_s(first_back), worst)));
 }
 
-}  // namespace
+std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {
+  return setting::flag(ctx, value, path, previous);
+}
+std::string describe(const bool& s) { return setting::text(s); }
 
-extern const Criterion switch_back_on_smooth;
-const Criterion switch_back_on_smooth{
-    "switch_back_on_smooth", "switch_back_on_smooth", {true, true, false, false},
+const Unit<bool> unit{"switch_back_on_smooth", "switch_back_on_smooth", {true, true, false, false},
     "`true`: after the normal wheels, WHEEL_MODE_CMD RequestedWheelSet=0 comes, and every such command finds no "
     "wheel on rough floor; measured: the most wheels on rough floor at one.",
-    evaluate};
+    {read, evaluate, describe}};
+
+}  // namespace
+
+extern const Criterion& switch_back_on_smooth;
+const Criterion& switch_back_on_smooth = unit;
 
 }  // namespace hil::bench::criteria

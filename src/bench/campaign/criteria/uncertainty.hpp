@@ -15,7 +15,18 @@
 //  - Mean period (cycle_time): the mean of N periods is (t_N - t_0) / N; its error is
 //    (d_N - d_0) / N, within +-D_max / N. U = 100 D_max / (N C) percent of the cycle C
 //    (a bound: no coverage factor).
-//  - Emulated nodes run in the bench's own time: U = 0.
+//  - Gap between two frames (heartbeats_present): each stamp is late by d in [0, D_max],
+//    so a gap is off by at most D_max. U = D_max (a bound).
+//  - The control loop through an outside node (goal_reached, min_obstacle_clearance,
+//    no_collision): its motor commands reach the plant late by up to D_max and what it
+//    senses reaches the supervisor late by up to D_max, so the vehicle's motion lags the
+//    firmware's own by at most L = 2 D_max. An arrival time is off by at most L (U = L);
+//    a distance by at most the distance covered in L at the run's top speed (U = v_max L).
+//    A contact (no_collision) counts no distance: it is judged by a validity bound, the
+//    run's lag distance v_max L must stay below kContactToleranceM or a contact is
+//    inconclusive (the lagging stop may have made it).
+//  - Emulated nodes run in the bench's own time: U = 0; a scenario without a node played
+//    outside the bench has U = 0 for every criterion (the host's delay only paces the run).
 
 #include <cmath>
 
@@ -33,5 +44,14 @@ inline double cycle_pct(const HostTiming& h, long periods, double cycle_ms) {
   if (!h.slices || periods <= 0 || cycle_ms <= 0) return 0.0;
   return 100.0 * h.delay_max_ms / (static_cast<double>(periods) * cycle_ms);
 }
+
+/// U of a gap between two frames of an outside node, ms.
+inline double gap_ms(const HostTiming& h) { return h.slices ? h.delay_max_ms : 0.0; }
+
+/// The lag L the host adds to the control loop through an outside node, s.
+inline double loop_lag_s(const HostTiming& h) { return h.slices ? 2.0 * h.delay_max_ms / 1e3 : 0.0; }
+
+/// Below this lag distance a contact is the firmware's (no_collision's validity bound), m.
+inline constexpr double kContactToleranceM = 0.01;
 
 }  // namespace hil::bench::criteria::uncertainty

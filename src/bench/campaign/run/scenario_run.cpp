@@ -214,6 +214,7 @@ void Run::sample_host_timing() {
     e->stat_wait_ns = st->wait_ns;
   }
   const double late_ms = static_cast<double>(pacer_->take_window_max()) / 1e6;
+  wait_ms += opt_.added_host_delay_ms;
   fw_wait_ms_ += wait_ms;
   fw_wait_slice_max_ms_ = std::max(fw_wait_slice_max_ms_, wait_ms);
   bench_late_slice_max_ms_ = std::max(bench_late_slice_max_ms_, late_ms);

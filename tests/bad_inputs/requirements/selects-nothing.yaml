@@ -1,0 +1,3 @@
+interface: can0
+all_ids:
+  cycle_ms: 10
