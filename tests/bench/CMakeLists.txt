@@ -21,3 +21,12 @@ add_test(NAME bench.layout_breach
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.sh ${CMAKE_CURRENT_SOURCE_DIR}/layout_breach/bench)
 set_tests_properties(bench.layout_breach PROPERTIES
                      PASS_REGULAR_EXPRESSION "breach.hpp:4: error: nodes/ may not include \"bench/campaign/campaign.hpp\"")
+
+# The paper campaign as a Slurm array job of 3 shards (scripts/slurm/campaign.sbatch) on a
+# one-node cluster started by the test, merged, against one process: equal verdicts,
+# byte-identical traces. Skipped (with the reason) without slurm-wlm and munge.
+add_test(NAME bench.slurm_campaign
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm_campaign.sh $<TARGET_FILE:hilbench>
+                 ${PROJECT_SOURCE_DIR}/fixtures ${PROJECT_SOURCE_DIR}/scripts/slurm/campaign.sbatch
+                 ${CMAKE_CURRENT_BINARY_DIR}/slurm)
+set_tests_properties(bench.slurm_campaign PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77)
