@@ -14,25 +14,27 @@
 #
 #   test_slurm_campaign.sh HILBENCH FIXTURES SBATCH_SCRIPT CONF_DIR
 set -euo pipefail
-hilbench=$1
-fixtures=$2
-sbatch_script=$3
-conf_dir=$4
+[ $# -eq 4 ] || { echo "usage: $0 HILBENCH FIXTURES SBATCH_SCRIPT CONF_DIR" >&2; exit 1; }
+mkdir -p "$4"
+# Absolute, since the job's tasks run in another folder.
+hilbench=$(realpath "$1")
+fixtures=$(realpath "$2")
+sbatch_script=$(realpath "$3")
+conf_dir=$(realpath "$4")
 campaign=$fixtures/campaigns/paper.yaml
-
-skip() { echo "SKIPPED: $*"; exit 77; }
-for cmd in munged mungekey slurmctld slurmd sbatch sinfo scontrol scancel; do
-  command -v "$cmd" > /dev/null || skip "$cmd not found (Debian packages slurm-wlm and munge: scripts/setup --slurm)"
-done
-[ "$(id -u)" -eq 0 ] || skip "slurmd must run as root to start job steps"
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/hil-slurm.XXXXXX")
 chmod 700 "$tmp"
 pids=()
+cluster_up=0
 cleanup() {
   local rc=$?
+  if [ "$cluster_up" = 1 ]; then
+    # Jobs still there (sbatch timed out): cancelled, and their steps gone before slurmd.
+    scancel --quiet --partition=bench 2> /dev/null || true
+    for _ in $(seq 100); do [ -z "$(squeue --noheader 2> /dev/null)" ] && break; sleep 0.2; done
+  fi
   if [ "${#pids[@]}" -gt 0 ]; then
-    scancel --quiet --full --signal=KILL --name=hilbench 2> /dev/null || true
     kill "${pids[@]}" 2> /dev/null || true
     wait "${pids[@]}" 2> /dev/null || true
   fi
@@ -45,6 +47,34 @@ cleanup() {
   exit "$rc"
 }
 trap cleanup EXIT
+
+# The job script without a cluster: task K of an array of N runs shard K/N (N given or
+# the array's highest id), and what is no shard of an array is refused.
+job() { env -u SLURM_ARRAY_TASK_ID -u SLURM_ARRAY_TASK_MAX -u SLURM_CPUS_PER_TASK HILBENCH=echo "$@"; }
+expect_job() {
+  local want=$1 got
+  shift
+  got=$(job "$@" 2>&1) && [ "$got" = "$want" ] || { echo "job script: '$got', expected '$want'"; exit 1; }
+}
+expect_refusal() {
+  local want=$1 got
+  shift
+  if got=$(job "$@" 2>&1); then echo "job script accepted what it must refuse: $*"; exit 1; fi
+  [[ "$got" == *"$want"* ]] || { echo "job script: '$got', expected '$want'"; exit 1; }
+}
+expect_job "run C.yaml --out $tmp/o/shard-2 --shard 2/3 -j 1 -q" \
+  SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_MAX=3 "$sbatch_script" C.yaml "$tmp/o"
+expect_job "run C.yaml --out $tmp/o/shard-2 --shard 2/4 -j 2 -q" \
+  SLURM_ARRAY_TASK_ID=2 SLURM_ARRAY_TASK_MAX=2 SLURM_CPUS_PER_TASK=2 "$sbatch_script" C.yaml "$tmp/o" 4
+expect_refusal "not a task of a job array" "$sbatch_script" C.yaml "$tmp/o"
+expect_refusal "task 4 is not a shard of 1..3" SLURM_ARRAY_TASK_ID=4 SLURM_ARRAY_TASK_MAX=3 "$sbatch_script" C.yaml "$tmp/o"
+expect_refusal "task 0 is not a shard of 1..3" SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_MAX=3 "$sbatch_script" C.yaml "$tmp/o"
+
+skip() { echo "SKIPPED: $*"; exit 77; }
+for cmd in munged mungekey slurmctld slurmd sbatch sinfo squeue scancel; do
+  command -v "$cmd" > /dev/null || skip "$cmd not found (Debian packages slurm-wlm and munge: scripts/setup --slurm)"
+done
+[ "$(id -u)" -eq 0 ] || skip "slurmd must run as root to start job steps"
 
 # Free TCP ports on the loopback for slurmctld and slurmd, so that several builds on one
 # machine do not collide (the kernel picks them; the probe closes them again).
@@ -62,7 +92,7 @@ pids+=($!)
 for _ in $(seq 100); do [ -S "$tmp/munge.socket" ] && break; sleep 0.1; done
 [ -S "$tmp/munge.socket" ] || { echo "munged did not create its socket"; exit 1; }
 
-mkdir -p "$conf_dir" "$tmp/state" "$tmp/spool"
+mkdir -p "$tmp/state" "$tmp/spool"
 host=$(hostname -s)
 cpus=$(nproc)
 cat > "$conf_dir/slurm.conf" << EOF
@@ -94,6 +124,7 @@ SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
+KillWait=5
 NodeName=hilnode NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=bench Nodes=hilnode Default=YES MaxTime=10 State=UP
 EOF
@@ -103,6 +134,7 @@ export SLURM_CONF=$conf_dir/slurm.conf
 # In the foreground (-D) so that $! is the daemon; each logs to its file in $tmp.
 slurmctld -D -i > /dev/null 2>&1 &
 pids+=($!)
+cluster_up=1
 slurmd -D -N hilnode > /dev/null 2>&1 &
 pids+=($!)
 state=""
@@ -155,20 +187,55 @@ del s["shard"]
 print(json.dumps(strip(s), sort_keys=True))
 EOF
 }
-verdicts "$tmp/one/summary.json" > "$tmp/one.verdicts"
-verdicts "$tmp/merged/summary.json" > "$tmp/merged.verdicts"
-[ "$(grep -c '^ ' "$tmp/one.verdicts")" -gt 0 ] || { echo "no criteria in the one-process summary"; exit 1; }
-diff -u "$tmp/one.verdicts" "$tmp/merged.verdicts" || { echo "summaries differ"; exit 1; }
-
-# Traces and telemetry, byte for byte.
-scenarios=$(python3 -c 'import json,sys; print(*[s["name"] for s in json.load(open(sys.argv[1]))["scenarios"]])' \
-  "$tmp/one/summary.json")
-compared=0
-for f in trace.log trace.pcapng telemetry.lcmlog; do
-  for rel in "$f" $(for s in $scenarios; do echo "scenarios/$s/$f"; done); do
-    [ -s "$tmp/one/$rel" ] || { echo "one-process run: $rel missing or empty"; exit 1; }
-    cmp "$tmp/one/$rel" "$tmp/merged/$rel" || { echo "$rel differs between one process and the merged shards"; exit 1; }
-    compared=$((compared + 1))
+# same_results ONE OTHER: the verdicts and summaries agree and every trace and telemetry
+# file (joined and per scenario) is byte-identical; says what differs otherwise.
+same_results() {
+  local one=$1 other=$2 scenarios rel
+  verdicts "$one/summary.json" > "$one.verdicts" || return 1
+  verdicts "$other/summary.json" > "$other.verdicts" || return 1
+  [ "$(grep -c '^ ' "$one.verdicts")" -gt 0 ] || { echo "no criteria in $one/summary.json"; return 1; }
+  diff -u "$one.verdicts" "$other.verdicts" > "$other.diff" || {
+    head -n 20 "$other.diff"
+    echo "summaries differ"
+    return 1
+  }
+  scenarios=$(python3 -c 'import json,sys; print(*[s["name"] for s in json.load(open(sys.argv[1]))["scenarios"]])' \
+    "$one/summary.json")
+  compared=0
+  for f in trace.log trace.pcapng telemetry.lcmlog; do
+    for rel in "$f" $(for s in $scenarios; do echo "scenarios/$s/$f"; done); do
+      [ -s "$one/$rel" ] || { echo "$one: $rel missing or empty"; return 1; }
+      cmp "$one/$rel" "$other/$rel" || { echo "$rel differs"; return 1; }
+      compared=$((compared + 1))
+    done
   done
-done
-echo "slurm: 3 array tasks merged; verdicts equal ($(wc -l < "$tmp/one.verdicts") lines), $compared files byte-identical"
+}
+same_results "$tmp/one" "$tmp/merged" || { echo "one process and the merged shards differ"; exit 1; }
+verdict_lines=$(wc -l < "$tmp/one.verdicts")
+files_compared=$compared
+
+# The comparison fails where it must: one frame less in one scenario's trace, and one
+# criterion's verdict changed in the summary.
+cp -r "$tmp/merged" "$tmp/short"
+sed -i '$d' "$tmp/short/scenarios/nominal/trace.log"
+if same_results "$tmp/one" "$tmp/short" > "$tmp/short.out" 2>&1; then
+  echo "a trace with one frame less compared equal"
+  exit 1
+fi
+grep -qx "scenarios/nominal/trace.log differs" "$tmp/short.out" || { cat "$tmp/short.out"; exit 1; }
+cp -r "$tmp/merged" "$tmp/flipped"
+python3 - "$tmp/flipped/summary.json" << 'EOF'
+import json, sys
+s = json.load(open(sys.argv[1]))
+c = s["scenarios"][0]["criteria"][0]
+c["verdict"] = "fail" if c["verdict"] == "pass" else "pass"
+json.dump(s, open(sys.argv[1], "w"))
+EOF
+if same_results "$tmp/one" "$tmp/flipped" > "$tmp/flipped.out" 2>&1; then
+  echo "a summary with one verdict changed compared equal"
+  exit 1
+fi
+grep -qx "summaries differ" "$tmp/flipped.out" || { cat "$tmp/flipped.out"; exit 1; }
+
+echo "slurm: 3 array tasks merged (exit status $one_rc as one process); verdicts equal ($verdict_lines lines)," \
+  "$files_compared files byte-identical; a shortened trace and a changed verdict are caught"
