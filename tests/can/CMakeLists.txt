@@ -78,6 +78,14 @@ if(AGV_PYTHON)
            COMMAND ${AGV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/trc_crosscheck.py
                    --tool $<TARGET_FILE:trace_json> --seed 20261215
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/trc_crosscheck ${agv_trc_fixtures})
+  # ... and it reports a frame whose data differs by one bit (frame_compare.py).
+  add_test(NAME can.trc_crosscheck_tampered
+           COMMAND ${AGV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/trc_crosscheck.py
+                   --tool ${CMAKE_CURRENT_SOURCE_DIR}/tampered_trace_json.py --seed 20261215
+                   --workdir ${CMAKE_CURRENT_BINARY_DIR}/trc_crosscheck_tampered)
+  set_tests_properties(can.trc_crosscheck_tampered PROPERTIES
+                       ENVIRONMENT "TRACE_JSON=$<TARGET_FILE:trace_json>"
+                       PASS_REGULAR_EXPRESSION "pycan-v2.1.trc: frame [0-9]+: data python-can '[0-9A-F]*', ours '[0-9A-F]*'")
 endif()
 
 if(AGV_PYTHON AND AGV_TSHARK)
@@ -89,6 +97,14 @@ if(AGV_PYTHON AND AGV_TSHARK)
                    --workdir ${CMAKE_CURRENT_BINARY_DIR}/sll_crosscheck
                    ${PROJECT_SOURCE_DIR}/fixtures/traces/cooked-sll.pcap
                    ${PROJECT_SOURCE_DIR}/fixtures/traces/cooked-sll2-any.pcapng)
+  # ... and it reports a frame whose data differs by one bit (frame_compare.py).
+  add_test(NAME can.sll_crosscheck_tampered
+           COMMAND ${AGV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/sll_crosscheck.py
+                   --tool ${CMAKE_CURRENT_SOURCE_DIR}/tampered_trace_json.py --tshark ${AGV_TSHARK}
+                   --seed 20261215 --workdir ${CMAKE_CURRENT_BINARY_DIR}/sll_crosscheck_tampered)
+  set_tests_properties(can.sll_crosscheck_tampered PROPERTIES
+                       ENVIRONMENT "TRACE_JSON=$<TARGET_FILE:trace_json>"
+                       PASS_REGULAR_EXPRESSION "sll.pcap: frame [0-9]+: data tshark '[0-9A-F]*', ours '[0-9A-F]*'")
 endif()
 
 find_program(AGV_LOG2LONG log2long)

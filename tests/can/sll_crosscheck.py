@@ -13,12 +13,13 @@ time (exact, to the ns of the file), interface index (SLL2), identifier, format,
 length, data, BRS and ESI. Exits 1 on any disagreement.
 """
 import argparse
-import json
 import random
 import struct
 import subprocess
 import sys
 from pathlib import Path
+
+from frame_compare import compare_frames, finish, read_ours
 
 FD_LENGTHS = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64]
 CAN_EFF, CAN_RTR, CAN_ERR = 0x80000000, 0x40000000, 0x20000000
@@ -118,53 +119,41 @@ def truthy(s):
     return s in ("1", "True", "true")
 
 
+def check_frame(where, v, o, bad):
+    sec, _, frac = v["frame.time_epoch"].partition(".")
+    t = int(sec) * 10**9 + int((frac + "000000000")[:9])
+    if t != o["t"]:
+        bad(f"{where}: time tshark {t}, ours {o['t']}")
+    if v["sll.ifindex"] and v["sll.ifindex"] != o["if"]:
+        bad(f"{where}: interface tshark {v['sll.ifindex']}, ours {o['if']}")
+    err = truthy(v["can.flags.err"])
+    if err != (o["kind"] == "error"):
+        bad(f"{where}: error frame tshark {err}, ours {o['kind']}")
+        return
+    if err:
+        return
+    fd = v["sll.ltype"] in ("0x000d", "0x0d", "13")
+    checks = [("fd", fd, o["fd"]), ("id", int(v["can.id"], 0) if v["can.id"] else None, o["id"]),
+              ("ext", truthy(v["can.flags.xtd"]), o["ext"])]
+    rtr = truthy(v["can.flags.rtr"])
+    checks.append(("remote", rtr, o["kind"] == "remote"))
+    length = int(v["can.len"]) if v["can.len"] else 0
+    checks.append(("length", length, o["dlc"] if rtr else len(o["data"]) // 2))
+    if not rtr:
+        checks.append(("data", v["data.data"].replace(":", "").upper(), o["data"]))
+    if fd:
+        checks += [("brs", truthy(v["canfd.flags.brs"]), o["brs"]), ("esi", truthy(v["canfd.flags.esi"]), o["esi"])]
+    for name, a, b in checks:
+        if a != b:
+            bad(f"{where}: {name} tshark {a!r}, ours {b!r}")
+
+
 def compare(path, tool, tshark, errors):
-    res = subprocess.run([tool, str(path)], capture_output=True, text=True)
-    doc = json.loads(res.stdout)
-    if "error" in doc:
-        errors.append(f"{path.name}: ours rejects it: {doc['error']}")
-        print(f"{path.name}: ours REJECTS it")
+    doc = read_ours(tool, path, errors)
+    if doc is None:
         return False
-    mine = doc["frames"]
-    theirs = tshark_frames(tshark, path)
-    local = []
-
-    def bad(msg):
-        local.append(f"{path.name}: {msg}")
-
-    if len(theirs) != len(mine):
-        bad(f"frames: tshark {len(theirs)}, ours {len(mine)}")
-    for i, (v, o) in enumerate(zip(theirs, mine)):
-        where = f"frame {i}"
-        sec, _, frac = v["frame.time_epoch"].partition(".")
-        t = int(sec) * 10**9 + int((frac + "000000000")[:9])
-        if t != o["t"]:
-            bad(f"{where}: time tshark {t}, ours {o['t']}")
-        if v["sll.ifindex"] and v["sll.ifindex"] != o["if"]:
-            bad(f"{where}: interface tshark {v['sll.ifindex']}, ours {o['if']}")
-        err = truthy(v["can.flags.err"])
-        if err != (o["kind"] == "error"):
-            bad(f"{where}: error frame tshark {err}, ours {o['kind']}")
-            continue
-        if err:
-            continue
-        fd = v["sll.ltype"] in ("0x000d", "0x0d", "13")
-        checks = [("fd", fd, o["fd"]), ("id", int(v["can.id"], 0) if v["can.id"] else None, o["id"]),
-                  ("ext", truthy(v["can.flags.xtd"]), o["ext"])]
-        rtr = truthy(v["can.flags.rtr"])
-        checks.append(("remote", rtr, o["kind"] == "remote"))
-        length = int(v["can.len"]) if v["can.len"] else 0
-        checks.append(("length", length, o["dlc"] if rtr else len(o["data"]) // 2))
-        if not rtr:
-            checks.append(("data", v["data.data"].replace(":", "").upper(), o["data"]))
-        if fd:
-            checks += [("brs", truthy(v["canfd.flags.brs"]), o["brs"]), ("esi", truthy(v["canfd.flags.esi"]), o["esi"])]
-        for name, a, b in checks:
-            if a != b:
-                bad(f"{where}: {name} tshark {a!r}, ours {b!r}")
-    errors.extend(local[:10])
-    print(f"{path.name}: tshark {len(theirs)} CAN frames, ours {len(mine)}: {'equal' if not local else 'DIFFERENT'}")
-    return not local
+    return compare_frames(path, "tshark", tshark_frames(tshark, path), doc["frames"], check_frame, errors,
+                          what="CAN frames")
 
 
 def main():
@@ -196,12 +185,7 @@ def main():
         files.append(work / name)
     files += [Path(f) for f in args.files]
     errors = []
-    equal = sum(compare(f, args.tool, args.tshark, errors) for f in files)
-    print(f"{equal} of {len(files)} files read with equal frames")
-    if errors:
-        print("\n".join(errors[:40]), file=sys.stderr)
-        return 1
-    return 0
+    return finish([compare(f, args.tool, args.tshark, errors) for f in files], errors)
 
 
 if __name__ == "__main__":

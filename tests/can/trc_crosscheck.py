@@ -20,15 +20,15 @@ with the frames the writer put in.
 Exits 1 on any disagreement.
 """
 import argparse
-import json
 import random
-import subprocess
 import sys
 from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import can
 from can.io.trc import TRCFileVersion
+
+from frame_compare import compare_frames, finish, read_ours
 
 FD_LENGTHS = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64]
 # python-can 4.6 sets BRS for the types FB and FE and ESI for FE and BI; PEAK defines FB
@@ -124,23 +124,13 @@ def write_pycan(path, frames, version):
                                               data=data, channel=bus - 1, is_rx=direction == "Rx"))
 
 
-def ours(tool, path):
-    res = subprocess.run([tool, str(path)], capture_output=True, text=True)
-    doc = json.loads(res.stdout)
-    if "error" in doc:
-        raise RuntimeError(doc["error"])
-    return doc
-
-
 def compare(path, tool, errors, expected=None):
-    doc = ours(tool, path)
+    """(equal, error frames of ours)."""
+    doc = read_ours(tool, path, errors)
+    if doc is None:
+        return False, 0
     mine_all = doc["frames"]
     mine = [o for o in mine_all if o["kind"] != "error"]
-    local = []
-
-    def bad(msg):
-        local.append(f"{path.name}: {msg}")
-
     if expected is None:
         reference = "python-can"
         theirs = [m for m in can.TRCReader(str(path))]
@@ -156,10 +146,8 @@ def compare(path, tool, errors, expected=None):
                      dlc=dlc, data=data.hex().upper(), fd=kind == "fd", brs=fd in ("FB", "BI"), esi=fd in ("FE", "BI"),
                      dir=direction[0]) for ms, kind, bus, ident, ext, dlc, data, direction, fd in expected["frames"]
                 if kind != "error"]
-    if len(rows) != len(mine):
-        bad(f"frames: {reference} {len(rows)}, ours {len(mine)}")
-    for i, (m, o) in enumerate(zip(rows, mine)):
-        where = f"frame {i}"
+
+    def check(where, m, o, bad):
         if abs(m["t"] - o["t"]) > 2000:
             bad(f"{where}: time {reference} {m['t']} ns, ours {o['t']} ns")
         fields = ["bus", "id", "ext", "kind", "fd", "brs", "esi"]
@@ -174,11 +162,10 @@ def compare(path, tool, errors, expected=None):
             b = int(o["if"]) if f == "bus" else o[f]
             if a != b:
                 bad(f"{where}: {f} {reference} {a!r}, ours {b!r}")
-    errors.extend(local[:10])
+
     n_err = len(mine_all) - len(mine)
-    print(f"{path.name}: {reference} {len(rows)} frames, ours {len(mine)} (+ {n_err} error frames): "
-          f"{'equal' if not local else 'DIFFERENT'}")
-    return not local, n_err
+    ok = compare_frames(path, reference, rows, mine, check, errors, note=f" (+ {n_err} error frames)")
+    return ok, n_err
 
 
 def main():
@@ -229,12 +216,7 @@ def main():
         errors.append(f"own-v2.1.trc: {want} ER lines written, ours read {n_err} error frames")
     for f in args.files:
         results.append(compare(Path(f), args.tool, errors))
-    equal = sum(1 for ok, _ in results if ok)
-    print(f"{equal} of {len(results)} files read with equal frames")
-    if errors:
-        print("\n".join(errors[:40]), file=sys.stderr)
-        return 1
-    return 0
+    return finish([ok for ok, _ in results], errors)
 
 
 if __name__ == "__main__":
