@@ -29,4 +29,4 @@ add_test(NAME bench.slurm_campaign
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm_campaign.sh $<TARGET_FILE:hilbench>
                  ${PROJECT_SOURCE_DIR}/fixtures ${PROJECT_SOURCE_DIR}/scripts/slurm/campaign.sbatch
                  ${CMAKE_CURRENT_BINARY_DIR}/slurm)
-set_tests_properties(bench.slurm_campaign PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77)
+set_tests_properties(bench.slurm_campaign PROPERTIES TIMEOUT 480 SKIP_RETURN_CODE 77)

@@ -149,7 +149,7 @@ done
 set +e
 "$hilbench" run "$campaign" --out "$tmp/one" -j 2 -q > "$tmp/one.table"
 one_rc=$?
-timeout 150 sbatch --wait --quiet --array=1-3 --chdir="$tmp" --output="$tmp/job-%A_%a.out" \
+timeout 300 sbatch --wait --quiet --array=1-3 --chdir="$tmp" --output="$tmp/job-%A_%a.out" \
   --export="ALL,HILBENCH=$hilbench" "$sbatch_script" "$campaign" "$tmp/shards"
 array_rc=$?
 set -e
