@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "can/cansend.hpp"
+#include "can/fixed_point.hpp"
 #include "can/trace_error.hpp"
 
 namespace hil::can {
@@ -23,7 +24,6 @@ namespace hil::can {
 namespace {
 
 constexpr std::size_t kMaxInterfaceName = 15;  // IFNAMSIZ - 1, as canplayer checks
-constexpr std::uint64_t kMaxSeconds = 9223372035;  // keeps seconds * 1e9 + fraction in int64
 constexpr std::int64_t kNsPerS = 1'000'000'000;
 
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
@@ -229,61 +229,49 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   const char* const end = limit;
   const char* p = begin + 1;  // after '('
 
-  // Timestamp: seconds '.' 1 to 9 decimals ')' (candump writes 6, or 9). Integer arithmetic only.
-  std::uint64_t sec = 0;
-  std::int64_t frac = 0;
-  std::ptrdiff_t decimals = 0;
+  // Timestamp: seconds '.' 1 to 9 decimals ')' (candump writes 6, or 9), within int64 ns.
+  // Integer arithmetic only.
+  std::int64_t ns = 0;
+  std::size_t decimals = 0;  // 0 until the time is read
   // Fast path: 10 seconds digits as candump writes them ("%010lu"), '.', then 6 decimals
   // and ')' or 9 decimals and ')'. Anything else takes the general path below.
   if (end - p >= 19 && p[10] == '.') {
     const std::uint64_t s8 = load8(p);
     const std::uint64_t f6 = (load8(p + 11) << 16) | 0x3030;  // "00" + first 6 decimals
     if (all_digits(s8) && is_digit(p[8]) && is_digit(p[9]) && all_digits(f6)) {
-      sec = digits_value(s8) * 100 + static_cast<std::uint64_t>(p[8] - '0') * 10 +
-            static_cast<std::uint64_t>(p[9] - '0');
-      frac = static_cast<std::int64_t>(digits_value(f6));
+      const std::uint64_t sec = digits_value(s8) * 100 + static_cast<std::uint64_t>(p[8] - '0') * 10 +
+                                static_cast<std::uint64_t>(p[9] - '0');
+      std::uint64_t frac = digits_value(f6);
       if (p[17] == ')') {
         decimals = 6;
-        p += 17;
-      } else if (end - p >= 21 && is_digit(p[17]) && is_digit(p[18]) && is_digit(p[19]) &&
-                 p[20] == ')') {
-        frac = frac * 1000 + (p[17] - '0') * 100 + (p[18] - '0') * 10 + (p[19] - '0');
+      } else if (end - p >= 21 && is_digit(p[17]) && is_digit(p[18]) && is_digit(p[19]) && p[20] == ')') {
+        frac = frac * 1000 + static_cast<std::uint64_t>((p[17] - '0') * 100 + (p[18] - '0') * 10 + (p[19] - '0'));
         decimals = 9;
-        p += 20;
-      } else {
-        sec = 0;
-        frac = 0;
       }
-      if (decimals != 0 && sec > kMaxSeconds) fail(begin, begin + 1, "timestamp seconds out of range");
+      if (decimals != 0) {
+        if (!fixed_point_value(sec, frac, decimals, 9, ns)) fail(begin, p, "timestamp seconds out of range");
+        p += decimals == 6 ? 17 : 20;
+      }
     }
   }
   if (decimals == 0) {
-    const char* sec_begin = p;
-    while (p < end && is_digit(*p)) {
-      if (p - sec_begin >= 19) fail(begin, sec_begin, "timestamp seconds out of range");
-      sec = sec * 10 + static_cast<std::uint64_t>(*p - '0');
-      ++p;
+    const char* const sec_begin = p;
+    const DecimalDigits d = scan_decimal(std::string_view(p, static_cast<std::size_t>(end - p)));
+    std::int64_t unused = 0;
+    if (d.whole_overflow || !fixed_point_value(d.whole, 0, 0, 9, unused)) {  // the seconds alone
+      fail(begin, sec_begin, "timestamp seconds out of range");
     }
-    if (p == sec_begin) fail(begin, p, "expected the seconds of the timestamp after '('");
-    if (sec > kMaxSeconds) fail(begin, sec_begin, "timestamp seconds out of range");
-    if (p == end || *p != '.') fail(begin, p, "expected '.' in the timestamp");
-    ++p;
-    const char* frac_begin = p;
-    while (p < end && is_digit(*p)) {
-      if (p - frac_begin < 9) frac = frac * 10 + (*p - '0');
-      ++p;
+    if (d.whole_digits == 0) fail(begin, p, "expected the seconds of the timestamp after '('");
+    if (!d.point) fail(begin, sec_begin + d.whole_digits, "expected '.' in the timestamp");
+    if (d.fraction_digits < 1 || d.fraction_digits > 9) {
+      fail(begin, sec_begin + d.fraction_begin(), "expected 1 to 9 decimals in the timestamp");
     }
-    decimals = p - frac_begin;
-    if (decimals < 1 || decimals > 9) {
-      fail(begin, frac_begin, "expected 1 to 9 decimals in the timestamp");
-    }
-    for (std::ptrdiff_t k = decimals; k < 9; ++k) frac *= 10;  // to ns
-    if (decimals == 6) frac /= 1000;  // kept in us below, as the fast path has it
+    if (!fixed_point_value(d, 9, ns)) fail(begin, sec_begin, "timestamp seconds out of range");
+    decimals = d.fraction_digits;
+    p = sec_begin + d.length;
   }
   if (p == end || *p != ')') fail(begin, p, "expected ')' after the timestamp");
   ++p;
-  const std::int64_t ns =
-      static_cast<std::int64_t>(sec) * kNsPerS + (decimals == 6 ? frac * 1000 : frac);
 
   // Interface name, after one or more blanks (candump right-aligns names with "%*s").
   if (p == end || !is_blank(*p)) fail(begin, p, "expected a blank after the timestamp");

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "can/fixed_point.hpp"
 #include "can/trace_error.hpp"
 
 namespace hil::can {
@@ -129,34 +130,27 @@ bool CandumpScreenReader::parse(std::string_view line, TimedFrame& out, std::int
   if (i == line.size() || line[i] != '(') return false;
   const std::string_view full = line;
   ++i;
-  // Timestamp.
+  // Timestamp: seconds '.' 1 to 9 decimals, within int64 ns.
   const std::size_t sec_begin = i;
-  std::int64_t sec = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (i - sec_begin >= 11) fail(number, full, full.substr(sec_begin), "timestamp seconds out of range");
-    sec = sec * 10 + (line[i] - '0');
-    ++i;
-  }
-  if (i == sec_begin) fail(number, full, full.substr(i), "expected the seconds of the timestamp after '('");
-  if (sec > std::numeric_limits<std::int64_t>::max() / 1'000'000'000 - 1)
+  const DecimalDigits d = scan_decimal(line.substr(i));
+  std::int64_t unused = 0;
+  if (d.whole_overflow || !fixed_point_value(d.whole, 0, 0, 9, unused)) {  // the seconds alone
     fail(number, full, full.substr(sec_begin), "timestamp seconds out of range");
-  if (i < line.size() && line[i] == '-') {
+  }
+  if (d.whole_digits == 0) fail(number, full, full.substr(i), "expected the seconds of the timestamp after '('");
+  i += d.whole_digits;
+  if (!d.point && i < line.size() && line[i] == '-') {
     fail(number, full, full.substr(sec_begin), "a date (candump -tA, local time) is not supported: use -ta, -td or -tz");
   }
-  if (i == line.size() || line[i] != '.') fail(number, full, full.substr(i), "expected '.' in the timestamp");
-  ++i;
-  const std::size_t frac_begin = i;
-  std::int64_t frac = 0;
-  while (i < line.size() && line[i] >= '0' && line[i] <= '9') {
-    if (i - frac_begin < 9) frac = frac * 10 + (line[i] - '0');
-    ++i;
+  if (!d.point) fail(number, full, full.substr(i), "expected '.' in the timestamp");
+  const std::size_t frac_begin = sec_begin + d.fraction_begin();
+  if (d.fraction_digits < 1 || d.fraction_digits > 9) {
+    fail(number, full, full.substr(frac_begin), "expected 1 to 9 decimals in the timestamp");
   }
-  const std::size_t decimals = i - frac_begin;
-  if (decimals < 1 || decimals > 9) fail(number, full, full.substr(frac_begin), "expected 1 to 9 decimals in the timestamp");
-  for (std::size_t k = decimals; k < 9; ++k) frac *= 10;
+  if (!fixed_point_value(d, 9, time_ns)) fail(number, full, full.substr(sec_begin), "timestamp seconds out of range");
+  i = sec_begin + d.length;
   if (i == line.size() || line[i] != ')') fail(number, full, full.substr(i), "expected ')' after the timestamp");
   ++i;
-  time_ns = sec * 1'000'000'000 + frac;
 
   std::string_view rest = line.substr(i);
   const std::string_view name = take(rest);

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "can/fixed_point.hpp"
 #include "can/trace_error.hpp"
 
 namespace hil::can {
@@ -53,51 +54,39 @@ bool parse_decimal(std::string_view s, std::uint32_t max, std::uint32_t& out) {
   return true;
 }
 
-// A time offset in ms with up to 6 decimals, as ns; false if not of that form or too large.
-bool parse_offset_ms(std::string_view s, std::int64_t& ns) {
-  const std::size_t dot = s.find('.');
-  const std::string_view whole = s.substr(0, dot);
-  const std::string_view frac = dot == std::string_view::npos ? std::string_view{} : s.substr(dot + 1);
-  if (whole.empty() || whole.size() > 12 || frac.size() > 6) return false;
-  std::int64_t ms = 0;
-  for (char c : whole) {
-    if (c < '0' || c > '9') return false;
-    ms = ms * 10 + (c - '0');
-  }
-  std::int64_t sub = 0;
-  for (std::size_t i = 0; i < 6; ++i) {
-    const char c = i < frac.size() ? frac[i] : '0';
-    if (c < '0' || c > '9') return false;
-    sub = sub * 10 + (c - '0');
-  }
-  ns = ms * 1'000'000 + sub;
-  return true;
+enum class Decimal { ok, malformed, out_of_range };
+
+// A time offset in ms with up to 6 decimals, as ns.
+Decimal parse_offset_ms(std::string_view s, std::int64_t& ns) {
+  const DecimalDigits d = scan_decimal(s);
+  if (d.length != s.size() || d.whole_digits == 0 || d.fraction_digits > 6) return Decimal::malformed;
+  return fixed_point_value(d, 6, ns) ? Decimal::ok : Decimal::out_of_range;
+}
+
+// What is wrong with the offset `text`, or "" when it was read.
+std::string offset_error(Decimal parsed, std::string_view text) {
+  if (parsed == Decimal::malformed) return fmt::format("expected the time offset in ms (up to 6 decimals), found '{}'", text);
+  if (parsed == Decimal::out_of_range) return fmt::format("time offset '{}' ms: beyond what int64 nanoseconds hold", text);
+  return {};
 }
 
 // ;$STARTTIME: days since 1899-12-30 (an OLE automation date) as ns since 1970, rounded
-// to the nearest ns; false if not a decimal number of a sane size.
-bool parse_start_days(std::string_view s, std::int64_t& ns) {
-  const std::size_t dot = s.find('.');
-  const std::string_view whole = s.substr(0, dot);
-  const std::string_view frac = dot == std::string_view::npos ? std::string_view{} : s.substr(dot + 1);
-  if (whole.empty() || whole.size() > 6 || frac.size() > 18) return false;
-  std::int64_t days = 0;
-  for (char c : whole) {
-    if (c < '0' || c > '9') return false;
-    days = days * 10 + (c - '0');
-  }
+// to the nearest ns: up to 18 decimals, within int64 ns (1677-09-21 to 2262-04-11).
+Decimal parse_start_days(std::string_view s, std::int64_t& ns) {
+  const DecimalDigits d = scan_decimal(s);
+  if (d.length != s.size() || d.whole_digits == 0 || d.fraction_digits > 18) return Decimal::malformed;
+  if (d.whole_overflow) return Decimal::out_of_range;
   __extension__ typedef __int128 i128;  // exact products of 18-digit fractions
-  i128 num = 0, den = 1;
-  for (char c : frac) {
-    if (c < '0' || c > '9') return false;
-    num = num * 10 + (c - '0');
-    den *= 10;
-  }
   constexpr std::int64_t kNsPerDay = 86'400'000'000'000;
   constexpr std::int64_t kDaysTo1970 = 25'569;  // 1899-12-30 to 1970-01-01
-  const i128 frac_ns = (num * kNsPerDay + den / 2) / den;
-  ns = static_cast<std::int64_t>((days - kDaysTo1970) * static_cast<i128>(kNsPerDay) + frac_ns);
-  return true;
+  const i128 den = kPow10[d.fraction_digits];
+  const i128 frac_ns = (static_cast<i128>(d.fraction) * kNsPerDay + den / 2) / den;
+  const i128 v = (static_cast<i128>(d.whole) - kDaysTo1970) * kNsPerDay + frac_ns;
+  if (v > std::numeric_limits<std::int64_t>::max() || v < std::numeric_limits<std::int64_t>::min()) {
+    return Decimal::out_of_range;
+  }
+  ns = static_cast<std::int64_t>(v);
+  return Decimal::ok;
 }
 
 bool is_fd_type(std::string_view t) { return t == "FD" || t == "FB" || t == "FE" || t == "BI"; }
@@ -143,8 +132,12 @@ void TrcReader::directive(std::string_view line) {
     }
     fail(line, value, fmt::format("TRC file version '{}': expected 1.0, 1.1, 1.2, 1.3, 2.0 or 2.1", value));
   } else if (key == ";$STARTTIME") {
-    if (!parse_start_days(value, start_ns_)) {
+    const Decimal parsed = parse_start_days(value, start_ns_);
+    if (parsed == Decimal::malformed) {
       fail(line, value, fmt::format("start time '{}': expected days since 1899-12-30 as a decimal number", value));
+    }
+    if (parsed == Decimal::out_of_range) {
+      fail(line, value, fmt::format("start time '{}': beyond what int64 nanoseconds since 1970 hold", value));
     }
   } else if (key == ";$COLUMNS") {
     column_.fill(-1);
@@ -189,9 +182,7 @@ bool TrcReader::parse_v1(std::string_view line, TimedFrame& out) {
     fail(line, t[0], fmt::format("expected a message number ending in ')', found '{}'", t[0]));
   }
   std::int64_t offset = 0;
-  if (!parse_offset_ms(t[1], offset)) {
-    fail(line, t[1], fmt::format("expected the time offset in ms (up to 6 decimals), found '{}'", t[1]));
-  }
+  if (const std::string e = offset_error(parse_offset_ms(t[1], offset), t[1]); !e.empty()) fail(line, t[1], e);
   std::size_t at = 2;
   std::string_view bus = "1";
   std::string_view type = "Rx";
@@ -264,9 +255,7 @@ bool TrcReader::parse_v2(std::string_view line, TimedFrame& out) {
     return false;
   }
   std::int64_t offset = 0;
-  if (!parse_offset_ms(col(kO), offset)) {
-    fail(line, col(kO), fmt::format("expected the time offset in ms (up to 6 decimals), found '{}'", col(kO)));
-  }
+  if (const std::string e = offset_error(parse_offset_ms(col(kO), offset), col(kO)); !e.empty()) fail(line, col(kO), e);
   const std::string_view bus = column_[kB] < 0 ? std::string_view("1") : col(kB);
   if (bus.empty()) fail(line, line.substr(line.size()), "expected the bus number");
   char direction = 0;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -80,15 +81,15 @@ TEST(CandumpReader, TimestampsAreExactNanoseconds) {
                                       "(1436509052.249713) can0 123#DEADBEEF\n"
                                       "(1436509052.249713123) can0 123#DEADBEEF\n"
                                       "(0000000000.000001) can0 123#\n"
-                                      "(9223372035.999999999) can0 123#\n");
+                                      "(9223372036.854775807) can0 123#\n");
   const auto r = read_all(path);
   ASSERT_EQ(r.size(), 4U);
   // 1436509052 s * 1e9 + 249713 us * 1000
   EXPECT_EQ(r[0].frame.time_ns, 1436509052249713000LL);
   EXPECT_EQ(r[1].frame.time_ns, 1436509052249713123LL);
   EXPECT_EQ(r[2].frame.time_ns, 1000);
-  // The largest accepted time: 9223372035 s + 999999999 ns < INT64_MAX (9223372036854775807).
-  EXPECT_EQ(r[3].frame.time_ns, 9223372035999999999LL);
+  // The largest accepted time is INT64_MAX ns.
+  EXPECT_EQ(r[3].frame.time_ns, 9223372036854775807LL);
   EXPECT_EQ(r[0].frame.frame, parse_cansend("123#DEADBEEF"));
   EXPECT_EQ(r[0].interface_name, "can0");
 }
@@ -180,6 +181,46 @@ TEST(CandumpReader, MixedFixtureSkipsLikeCanplayer) {
   EXPECT_EQ(r[7].frame.time_ns, 1765623600007355999LL);
   EXPECT_EQ(r[8].frame.frame, parse_cansend("7FF#0102"));  // last line without '\n'
   EXPECT_EQ(reader.interface_names(), (std::vector<std::string>{"can0", "vcan0"}));
+}
+
+TEST(CandumpReader, TimesBeyondInt64NanosecondsAreErrors) {
+  // One past INT64_MAX in the last decimal (general path), in the seconds with 6 decimals
+  // (the fast path of candump's own layout), and in seconds of 20 digits.
+  for (const char* line : {"(9223372036.854775808) can0 123#\n", "(9223372037.000000) can0 123#\n",
+                           "(99999999999999999999.000000) can0 123#\n"}) {
+    const std::string path = write_text("far.log", line);
+    try {
+      read_all(path);
+      FAIL() << "accepted " << line;
+    } catch (const TraceParseError& e) {
+      EXPECT_EQ(e.line(), 1U) << line;
+      EXPECT_EQ(e.column(), 2U) << line;
+      EXPECT_EQ(e.message(), "timestamp seconds out of range") << line;
+    }
+  }
+}
+
+TEST(CandumpReader, TheLatestTimeTheWriterWritesReadsBack) {
+  // Times from 9223372036 s on were refused by an older guard (seconds <= 9223372035)
+  // although the writer writes them: the reader takes every int64 time the writer does.
+  std::vector<Record> records(2);
+  records[0].frame.time_ns = std::numeric_limits<std::int64_t>::max();
+  records[1].frame.time_ns = 9'223'372'036'000'000'000;
+  for (auto& r : records) {
+    r.frame.frame = parse_cansend("123#11");
+    r.interface_name = "can0";
+  }
+  CandumpWriteOptions nine;
+  nine.decimals = 9;
+  const std::string path = temp_path("late.log");
+  write_all(records, path, nine);
+  const auto back = read_all(path);
+  ASSERT_EQ(back.size(), 2U);
+  EXPECT_EQ(back[0].frame.time_ns, std::numeric_limits<std::int64_t>::max());
+  EXPECT_EQ(back[1].frame.time_ns, 9'223'372'036'000'000'000);
+  const auto micro = read_all(write_text("late6.log", "(9223372036.854775) can0 123#11\n"));
+  ASSERT_EQ(micro.size(), 1U);
+  EXPECT_EQ(micro[0].frame.time_ns, 9'223'372'036'854'775'000);
 }
 
 struct BadCase {

@@ -75,6 +75,25 @@ TEST(CandumpScreenReader, MalformedLineSaysWhere) {
   }
 }
 
+TEST(CandumpScreenReader, AbsoluteTimesUpToInt64NanosecondsAndNoFurther) {
+  test::TempDir tmp;
+  test::write_text(tmp.file("late.txt"), " (9223372036.854775807)  can0  123   [1]  11\n");
+  const auto r = read_all(tmp.file("late.txt"));
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(r[0].time_ns, 9'223'372'036'854'775'807);
+  for (const char* line : {" (9223372036.854775808)  can0  123   [1]  11\n", " (9223372037.000000)  can0  123   [1]  11\n",
+                           " (123456789012345678901.000000)  can0  123   [1]  11\n"}) {
+    test::write_text(tmp.file("far.txt"), line);
+    try {
+      read_all(tmp.file("far.txt"));
+      FAIL() << "accepted " << line;
+    } catch (const TraceParseError& e) {
+      EXPECT_EQ(e.column(), 3U) << line;
+      EXPECT_EQ(e.message(), "timestamp seconds out of range") << line;
+    }
+  }
+}
+
 TEST(CandumpScreenReader, ALogLineIsNotScreenOutput) {
   EXPECT_FALSE(is_candump_screen_line("(1436509052.249713) can0 123#1122"));
   EXPECT_TRUE(is_candump_screen_line("  (1436509052.249713)  can0       123   [2]  11 22"));

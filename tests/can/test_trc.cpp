@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+
 #include "can/trace_error.hpp"
 #include "can/trace_reader.hpp"
 #include "trace_test_util.hpp"
@@ -91,6 +94,51 @@ TEST(TrcReader, AStandardIdentifierOfFourDigitsBeyond11BitsIsAnError) {
     EXPECT_EQ(e.line(), 3U);
     EXPECT_EQ(e.column(), 19U);
   }
+}
+
+// The error a TRC text gives: "LINE:COLUMN: message".
+std::string trc_error(const std::string& text) {
+  test::TempDir tmp;
+  test::write_text(tmp.file("t.trc"), text);
+  try {
+    read_all(tmp.file("t.trc"));
+  } catch (const TraceParseError& e) {
+    return std::to_string(e.line()) + ":" + std::to_string(e.column()) + ": " + e.message();
+  }
+  return "accepted";
+}
+
+TEST(TrcReader, StartTimesWithinInt64NanosecondsSince1970) {
+  // 132320 days after 1899-12-30 is 2262-04-10, the last whole day int64 ns since 1970
+  // hold; the day after is beyond them (it once wrapped around to a time before 1970).
+  test::TempDir tmp;
+  test::write_text(tmp.file("late.trc"), ";$FILEVERSION=1.1\n;$STARTTIME=132320\n     1)  1.5  Rx  0100  0\n");
+  const auto r = read_all(tmp.file("late.trc"));
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(r[0].time_ns, (132'320LL - 25'569) * 86'400'000'000'000 + 1'500'000);
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=132321\n"),
+            "2:13: start time '132321': beyond what int64 nanoseconds since 1970 hold");
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=99999999999999999999.5\n"),
+            "2:13: start time '99999999999999999999.5': beyond what int64 nanoseconds since 1970 hold");
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=46006.5.5\n"),
+            "2:13: start time '46006.5.5': expected days since 1899-12-30 as a decimal number");
+}
+
+TEST(TrcReader, OffsetsWithinInt64Nanoseconds) {
+  // 9223372036854.775807 ms is INT64_MAX ns: read from a start at 1970 (25569 days),
+  // refused one ns later, and refused when the start moves it beyond.
+  test::TempDir tmp;
+  test::write_text(tmp.file("far.trc"),
+                   ";$FILEVERSION=1.1\n;$STARTTIME=25569\n     1)  9223372036854.775807  Rx  0100  0\n");
+  const auto r = read_all(tmp.file("far.trc"));
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(r[0].time_ns, std::numeric_limits<std::int64_t>::max());
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=25569\n     1)  9223372036854.775808  Rx  0100  0\n"),
+            "3:10: time offset '9223372036854.775808' ms: beyond what int64 nanoseconds hold");
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=25570\n     1)  9223372036854.775807  Rx  0100  0\n"),
+            "3:10: time beyond what int64 nanoseconds hold");
+  EXPECT_EQ(trc_error(";$FILEVERSION=1.1\n;$STARTTIME=25569\n     1)  1.0000001  Rx  0100  0\n"),
+            "3:10: expected the time offset in ms (up to 6 decimals), found '1.0000001'");
 }
 
 TEST(TrcReader, FixturesAreRecognised) {
