@@ -138,7 +138,7 @@ cluster_up=1
 slurmd -D -N hilnode > /dev/null 2>&1 &
 pids+=($!)
 state=""
-for _ in $(seq 300); do
+for _ in $(seq 600); do
   state=$(sinfo --noheader --nodes=hilnode --format=%T 2> /dev/null || true)
   [ "$state" = idle ] && break
   sleep 0.1
