@@ -65,8 +65,12 @@ Decimal parse_offset_ms(std::string_view s, std::int64_t& ns) {
 
 // What is wrong with the offset `text`, or "" when it was read.
 std::string offset_error(Decimal parsed, std::string_view text) {
-  if (parsed == Decimal::malformed) return fmt::format("expected the time offset in ms (up to 6 decimals), found '{}'", text);
-  if (parsed == Decimal::out_of_range) return fmt::format("time offset '{}' ms: beyond what int64 nanoseconds hold", text);
+  if (parsed == Decimal::malformed) {
+    return fmt::format("expected the time offset in ms (up to 6 decimals), found '{}'", text);
+  }
+  if (parsed == Decimal::out_of_range) {
+    return fmt::format("time offset '{}' ms: beyond what int64 nanoseconds hold", text);
+  }
   return {};
 }
 

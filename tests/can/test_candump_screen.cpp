@@ -81,7 +81,8 @@ TEST(CandumpScreenReader, AbsoluteTimesUpToInt64NanosecondsAndNoFurther) {
   const auto r = read_all(tmp.file("late.txt"));
   ASSERT_EQ(r.size(), 1U);
   EXPECT_EQ(r[0].time_ns, 9'223'372'036'854'775'807);
-  for (const char* line : {" (9223372036.854775808)  can0  123   [1]  11\n", " (9223372037.000000)  can0  123   [1]  11\n",
+  for (const char* line : {" (9223372036.854775808)  can0  123   [1]  11\n",  //
+                           " (9223372037.000000)  can0  123   [1]  11\n",
                            " (123456789012345678901.000000)  can0  123   [1]  11\n"}) {
     test::write_text(tmp.file("far.txt"), line);
     try {
