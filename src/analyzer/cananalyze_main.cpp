@@ -255,8 +255,8 @@ int run_analysis(const Options& o) {
   }
   if (buses.empty()) {  // no frame at all: one empty bus, reported as such
     buses.emplace_back();
-    MetricsEngine empty(config);
-    metrics.push_back(empty.finish());
+    MetricsEngine blank(config);
+    metrics.push_back(blank.finish());
   }
 
   std::vector<std::optional<RtaReport>> rtas(buses.size());

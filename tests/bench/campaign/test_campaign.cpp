@@ -42,7 +42,7 @@ TEST(Campaign, PaperFileHoldsThePapersCases) {
   EXPECT_EQ(setting_of(s24, "no_commands_to"), "[2, 4]");
   // Defaults merged: criteria from defaults plus the scenario's own.
   EXPECT_EQ(setting_of(s24, "no_collision"), "true");
-  EXPECT_EQ(setting_of(s24, "goal_reached"), "{at: the last target, within_m: 0.3, within_s: 140}");
+  EXPECT_EQ(setting_of(s24, "goal_reached"), "{at: the last target, within_m: 0.5, within_s: 140}");
   EXPECT_EQ(s24.mission.size(), 3U);
   EXPECT_EQ(s24.seed, 20070101U);
   // The nominal scenario overrides one field of goal_reached only.

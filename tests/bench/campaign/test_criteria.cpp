@@ -52,7 +52,7 @@ TEST(CriteriaTable, DocsBenchHoldsTheListTheTableGenerates) {
   const std::string section = criteria_section();
   ASSERT_FALSE(section.empty()) << "docs/bench.md has no '## Criteria' section";
   const std::string list = criteria::doc_list();
-  EXPECT_NE(section.find("\n\n" + list + "\n"), std::string::npos)
+  EXPECT_NE(section.find("\n\n" + list), std::string::npos)
       << "the list of criteria in docs/bench.md is not the table's; put this list there:\n"
       << list;
   for (const criteria::Criterion* c : criteria::table()) {

@@ -355,13 +355,13 @@ TEST(SupervisorRule, ABootingNodeIsNoCandidateUntilItHasListened) {
   h.heard(1, 1'000'000'000, true, true);
   h.heard(1, 1'200'000'000, true, true);
   for (int n = 2; n <= 8; ++n) h.heard(n, 1'000'000'000, true);
-  const hil::TimeNs during = 1'000'000'000 + kBootCandidateNs - 1;
+  const std::int64_t during = 1'000'000'000 + kBootCandidateNs - 1;
   EXPECT_TRUE(h.booting_all(during)[0]);
   EXPECT_EQ(node_in_charge(h.healthy_all(during), h.booting_all(during)), 2);
   // Ignoring the Boot state would put node 1 back in charge at once: the rule must not.
   EXPECT_EQ(node_in_charge(h.healthy_all(during)), 1);
   // From its first Boot heartbeat plus kBootCandidateNs it is a candidate again.
-  const hil::TimeNs after = 1'000'000'000 + kBootCandidateNs;
+  const std::int64_t after = 1'000'000'000 + kBootCandidateNs;
   h.heard(1, after, true, true);
   for (int n = 2; n <= 8; ++n) h.heard(n, after, true);
   EXPECT_FALSE(h.booting_all(after)[0]);

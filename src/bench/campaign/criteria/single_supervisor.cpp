@@ -79,7 +79,7 @@ std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::s
 std::string describe(const bool& s) { return setting::text(s); }
 
 const Unit<bool> unit{"single_supervisor", "single_supervisor", {true, false, false, false},
-                     "`true` (the default; `false` turns it off): at most one node issues TASK at a time, measured from the trace's TASK frames (IssuingNode); at a handover both may issue for at most 50 ms (the new node issues at once, the old one stops at its next 25 ms supervise cycle after hearing it).",
+                     "`true` (the default; `false` turns it off): at most one node issues TASK at a time, measured from the trace's TASK frames (IssuingNode); at a handover both may issue for at most 50 ms (the new node issues at once, the old one stops at its next 25 ms supervise cycle after hearing it). A node issues from its first to its last TASK of a run with gaps of at most three TASK periods; a run inside another node's run (no handover) counts its length plus one period, so one stray TASK fails.",
     {read, evaluate, describe, nullptr, true}};
 
 }  // namespace
