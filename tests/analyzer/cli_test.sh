@@ -217,5 +217,41 @@ expect_exit 0 "requirements naming can0 pass" "$tool" "$two" --requirements "$wo
 expect_exit 1 "requirements naming no bus" "$tool" "$trace" --requirements "$work/can10-fail.yaml" --out "$work/req1"
 grep -q "interface can10: the traces have no such bus" "$work/err" || fail "requirements of a missing bus: message"
 
+# --allow-empty: an input without a CAN frame is an error (exit 1, the reason, no report)
+# unless --allow-empty, which analyses it (exit 0 with the reports; limits that cannot be
+# measured on it fail, exit 2).
+python3 -c "import struct; open('$work/empty.pcap','wb').write(struct.pack('<IHHiIII',0xa1b2c3d4,2,4,0,0,65535,227))"
+expect_exit 1 "an input without frames" "$tool" "$work/empty.pcap" --out "$work/empty1"
+grep -q "empty.pcap: error: no frames read" "$work/err" || fail "no frames: message"
+[ ! -e "$work/empty1/report.json" ] || fail "no frames: a report was written"
+expect_exit 0 "--allow-empty analyses an input without frames" "$tool" "$work/empty.pcap" --allow-empty --out "$work/empty2"
+[ -s "$work/empty2/report.json" ] || fail "--allow-empty: no report.json"
+printf 'bus:\n  load_mean_max: 0.5\n' > "$work/load.yaml"
+expect_exit 2 "--allow-empty: a limit that cannot be measured fails" "$tool" "$work/empty.pcap" --allow-empty \
+  --requirements "$work/load.yaml" --out "$work/empty3"
+
+# Requirements that ask for nothing are errors, not a pass with 0 checks.
+printf '# nothing\n' > "$work/nothing.yaml"
+expect_exit 1 "an empty requirements file" "$tool" "$trace" --requirements "$work/nothing.yaml" --out "$work/nothing"
+grep -q "nothing.yaml:1:1: error: the file holds no requirement" "$work/err" || fail "empty requirements: message"
+printf 'all_ids:\n  jitter_std_max_us: 100\n' > "$work/generic.yaml"
+expect_exit 1 "all_ids limits that select nothing" "$tool" "$work/empty.pcap" --allow-empty \
+  --requirements "$work/generic.yaml" --out "$work/generic"
+grep -q "generic.yaml: error: its limits select no check" "$work/err" || fail "selects nothing: message"
+expect_exit 2 "all_ids limits that select checks" "$tool" "$trace" --requirements "$work/generic.yaml" --out "$work/generic2"
+
+# Message names resolve against the DBC when the file is read.
+for i in 0 1 2 3 4; do printf '(%d.%03d000) can0 041#0000000000000000\n' 0 $((i * 25)); done > "$work/wheel1.log"
+printf 'ids:\n  - id: WHEEL1_CMD\n    gap_max_ms: 100\n' > "$work/named.yaml"
+expect_exit 0 "a message named in the requirements" "$tool" "$work/wheel1.log" --dbc "$dbc" \
+  --requirements "$work/named.yaml" --out "$work/named"
+grep -q "id.0x041.gap_max" "$work/named/report.json" || fail "named message: its check is not 0x041's"
+printf 'ids:\n  - id: WHEEL1_CDM\n    gap_max_ms: 100\n' > "$work/misnamed.yaml"
+expect_exit 1 "a misspelt message name" "$tool" "$work/wheel1.log" --dbc "$dbc" \
+  --requirements "$work/misnamed.yaml" --out "$work/misnamed"
+grep -q "misnamed.yaml:2:9: error: unknown message 'WHEEL1_CDM' (did you mean WHEEL1_CMD?)" "$work/err" ||
+  fail "misspelt message: message"
+expect_exit 1 "a message name without a DBC" "$tool" "$work/wheel1.log" --requirements "$work/named.yaml" --out "$work/nodbc"
+
 if [ "$failures" -ne 0 ]; then echo "$failures failed" >&2; exit 1; fi
 echo "cananalyze CLI: all checks passed"
