@@ -185,7 +185,7 @@ TEST(Requirements, RtaSectionParsesOrFailsWithLocation) {
   nodes:
     - {node: WHEEL1, tx_buffers: 3, policy: buffer-order, abort: false, txp_by_id: false}
   estimate_over_bound: fail
-)", "req.yaml");
+)", "req.yaml", nullptr, RequirementsUse::rta_inputs);
   EXPECT_EQ(r.rta.errors.burst, 2);
   EXPECT_DOUBLE_EQ(r.rta.errors.interval_ns, 10e6);
   EXPECT_EQ(r.rta.errors.error_frame_bits, 29);
@@ -292,6 +292,53 @@ TEST(Requirements, OverTheBoundExactFailsEstimateWarns) {
   EXPECT_TRUE(p->passed);
   EXPECT_FALSE(p->warning);
   EXPECT_TRUE(p->estimated);
+}
+
+
+const hil::can::Database& agv_dbc() {
+  static const hil::can::Database db = hil::can::load_dbc(AGV_FIXTURES_DIR "/agv.dbc");
+  return db;
+}
+
+std::string error_with_dbc(const std::string& text) {
+  try {
+    parse_requirements(text, "req.yaml", &agv_dbc());
+  } catch (const RequirementsError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Requirements, AMessageAndANodeOfTheDbcAreResolvedByName) {
+  const Requirements r = parse_requirements(
+      "ids:\n  - {id: WHEEL1_CMD, gap_max_ms: 100}\nrta:\n  nodes:\n    - {node: WHEEL1, tx_buffers: 3}\n",
+      "req.yaml", &agv_dbc());
+  ASSERT_EQ(r.ids.size(), 1U);
+  EXPECT_EQ(r.ids[0].id, 0x041U);
+  EXPECT_FALSE(r.ids[0].extended);
+}
+
+TEST(Requirements, AnUnknownNameIsAnErrorWithTheNearestName) {
+  EXPECT_EQ(error_with_dbc("ids:\n  - {id: WHEEL1_CDM, gap_max_ms: 100}\n"),
+            "req.yaml:2:10: error: unknown message 'WHEEL1_CDM' (did you mean WHEEL1_CMD?)");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nrta:\n  nodes:\n    - {node: WHEL2}\n"),
+            "req.yaml:4:14: error: unknown node 'WHEL2' (did you mean WHEEL2?)");
+  // Nothing near: no suggestion.
+  EXPECT_EQ(error_with_dbc("ids:\n  - {id: NOSUCHMSG, jitter_std_max_us: 2}\n"),
+            "req.yaml:2:10: error: unknown message 'NOSUCHMSG'");
+  // Without a DBC a name cannot be resolved.
+  EXPECT_NE(error_of("ids:\n  - {id: WHEEL1_CMD, gap_max_ms: 100}\n").find("give the DBC (--dbc)"), std::string::npos);
+}
+
+TEST(Requirements, AFileThatAsksForNothingIsAnError) {
+  EXPECT_EQ(error_of(""), "req.yaml:1:1: error: the file holds no requirement, so it would check nothing");
+  EXPECT_EQ(error_of("# only a comment\n"), "req.yaml:1:1: error: the file holds no requirement, so it would check nothing");
+  EXPECT_NE(error_of("interface: can0\nall_ids: {cycle_ms: 10}\n").find("no limit"), std::string::npos);
+  EXPECT_NE(error_of("rta:\n  errors: {burst: 1}\n").find("no limit"), std::string::npos);
+  // The same rta-only file is what `cananalyze rta` reads.
+  EXPECT_NO_THROW(parse_requirements("rta:\n  errors: {burst: 1}\n", "req.yaml", nullptr, RequirementsUse::rta_inputs));
+  // One limit is enough.
+  EXPECT_EQ(error_of("errors: {bus_off_max: 0}\n"), "no error");
 }
 
 }  // namespace
