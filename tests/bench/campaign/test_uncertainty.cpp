@@ -113,3 +113,22 @@ TEST(Uncertainty, ContactToleranceSeparatesAnIdleFromABusyHost) {
 
 }  // namespace
 }  // namespace hil::bench
+
+namespace hil::bench {
+namespace {
+
+// The loop lag model's validity bound: an idle host's lag is within it, a busy one's
+// (30 ms of delay: 60 ms of lag) is not, so a failed outcome there is INCONCLUSIVE.
+TEST(Uncertainty, LoopLagIsValidOnAnIdleHostAndNotOnABusyOne) {
+  HostTiming idle;
+  idle.slices = 150;
+  idle.delay_max_ms = 0.4;
+  EXPECT_TRUE(criteria::uncertainty::loop_lag_valid(idle));
+  HostTiming busy = idle;
+  busy.delay_max_ms = 30.0;
+  EXPECT_FALSE(criteria::uncertainty::loop_lag_valid(busy));
+  EXPECT_TRUE(criteria::uncertainty::loop_lag_valid(HostTiming{}));  // not measured: virtual time
+}
+
+}  // namespace
+}  // namespace hil::bench

@@ -59,7 +59,15 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
     evidence += fmt::format(" (U = top speed {} m/s x loop lag 2 x host delay max {} ms)", format_number(vmax),
                             format_number(v.result.host.delay_max_ms));
   }
-  out.push_back(judge_at_least("min_obstacle_clearance", best, u, limit, "m", std::move(evidence)));
+  Judgement j = judge_at_least("min_obstacle_clearance", best, u, limit, "m", std::move(evidence));
+  // Validity bound: a loop lagged beyond the model's tolerance cannot fail the firmware.
+  if (j.verdict == Verdict::fail && v.any_outside() && !uncertainty::loop_lag_valid(v.result.host)) {
+    j.verdict = Verdict::inconclusive;
+    j.evidence += fmt::format("; the host lagged the control loop by {} ms, beyond the {} ms the outcome is judged within",
+                              format_number(1e3 * uncertainty::loop_lag_s(v.result.host)),
+                              format_number(1e3 * uncertainty::kLoopLagToleranceS));
+  }
+  out.push_back(std::move(j));
 }
 
 std::optional<double> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const double*) {

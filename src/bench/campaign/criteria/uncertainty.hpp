@@ -22,6 +22,8 @@
 //    senses reaches the supervisor late by up to D_max, so the vehicle's motion lags the
 //    firmware's own by at most L = 2 D_max. An arrival time is off by at most L (U = L);
 //    a distance by at most the distance covered in L at the run's top speed (U = v_max L).
+//    The model holds while L <= kLoopLagToleranceS (one supervise cycle each way); beyond
+//    it a FAIL of these criteria is INCONCLUSIVE (a validity bound).
 //    A contact (no_collision) counts no distance: it is judged by a validity bound, the
 //    run's lag distance v_max L must stay below kContactToleranceM or a contact is
 //    inconclusive (the lagging stop may have made it).
@@ -50,6 +52,12 @@ inline double gap_ms(const HostTiming& h) { return h.slices ? h.delay_max_ms : 0
 
 /// The lag L the host adds to the control loop through an outside node, s.
 inline double loop_lag_s(const HostTiming& h) { return h.slices ? 2.0 * h.delay_max_ms / 1e3 : 0.0; }
+
+/// The lag model holds while the host delays the loop by at most one 25 ms supervise cycle
+/// each way: beyond it the closed loop's motion is no longer the firmware's alone (delays
+/// compound), so a failed outcome (goal_reached, min_obstacle_clearance) is INCONCLUSIVE.
+inline constexpr double kLoopLagToleranceS = 0.050;
+inline bool loop_lag_valid(const HostTiming& h) { return loop_lag_s(h) <= kLoopLagToleranceS; }
 
 /// Below this lag distance a contact is the firmware's (no_collision's validity bound), m.
 inline constexpr double kContactToleranceM = 0.01;
