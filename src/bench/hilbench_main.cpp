@@ -31,6 +31,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
+#include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
 namespace fs = std::filesystem;
@@ -125,6 +126,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
     shards.push_back(campaign_from_json(j, p.string()));
   }
   const CampaignResult merged = merge_results(shards, allow_partial);
+  const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
   fs::create_directories(fs::path(out) / "scenarios");
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     for (const auto& s : shards[i].scenarios) {
@@ -255,13 +257,13 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     fmt::print(stderr, "hilbench certify: still inconclusive after {} attempts ({})\n", attempt,
                inconclusive_names(result));
   }
-  write_campaign_outputs(result, out);
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},
                                          result);
   cert["attempts"] = attempt_log;
   cert["attempt_count"] = attempt;
-  write_certificate(cert, (fs::path(out) / "certificate.json").string());
+  // The certificate is one member of the report set: never beside another run's junit.xml.
+  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}});
   for (const auto& s : result.scenarios) {
     for (const auto& c : s.criteria) {
       fmt::print("{} {:<28} {:<12}  measured {}  {}\n", s.name, c.name, hil::verdict_label(c.verdict),
@@ -357,6 +359,17 @@ int main(int argc, char** argv) {
     }
   } catch (const CampaignError& e) {
     std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const hil::can::AtomicFileSetError& e) {
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text() << "\n";
+    return 1;
+  } catch (const OutputError& e) {
+    // A scenario's files could not be written: the campaign's set was not touched.
+    const std::string dir = *run ? out : *merge ? merge_out : cert_out;
+    std::error_code ec;
+    const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; the folder holds "
+              << (previous ? "the previous report set" : "no report set") << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "hilbench: " << e.what() << "\n";

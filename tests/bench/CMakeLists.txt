@@ -21,3 +21,24 @@ add_test(NAME bench.layout_breach
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.sh ${CMAKE_CURRENT_SOURCE_DIR}/layout_breach/bench)
 set_tests_properties(bench.layout_breach PROPERTIES
                      PASS_REGULAR_EXPRESSION "breach.hpp:4: error: nodes/ may not include \"bench/campaign/campaign.hpp\"")
+
+# hilbench under hostile conditions: a report set in the way, two runs racing into one
+# --out, a full disk (a small tmpfs), the umask's mode, path-like names in a summary.json.
+add_test(NAME bench.hostile
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench.hostile PROPERTIES TIMEOUT 600)
+
+# Soak: many short scenarios with -j 2, resident set and descriptors sampled (40 in CI,
+# AGV_SOAK_BENCH=1 for 1000).
+add_test(NAME bench.soak
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench.soak PROPERTIES TIMEOUT 3600)
+
+# The bench and the analyzer agree: every paper scenario's trace.bench, analysed by
+# cananalyze with the requirements.yaml the bench wrote, gives the bench's pass/fail.
+if(TARGET cananalyze)
+  add_test(NAME bench.agreement
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/agreement_test.py $<TARGET_FILE:hilbench>
+                   $<TARGET_FILE:cananalyze> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(bench.agreement PROPERTIES TIMEOUT 1200)
+endif()

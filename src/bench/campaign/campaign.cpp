@@ -621,6 +621,12 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
   sc.line = r.line(s);
   r.map(s, path, kScenarioKeys);
   sc.name = r.string(s, "name", path, true).value_or("");
+  if (s.IsMap() && s["name"] && s["name"].IsScalar()) {
+    if (const std::string why = scenario_name_problem(sc.name); !why.empty()) {
+      r.error(s["name"], path + ".name", why);
+      sc.name.clear();  // no path or message is built from it
+    }
+  }
   sc.description = r.string(s, "description", path).value_or("");
   const std::string p = sc.name.empty() ? path : fmt::format("scenarios[{}]", sc.name);
 
@@ -697,6 +703,24 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
 }
 
 }  // namespace
+
+std::string scenario_name_problem(std::string_view name) {
+  if (name.empty()) return "a scenario name may not be empty";
+  if (name.size() > kMaxScenarioNameChars) {
+    return fmt::format("a scenario name has at most {} characters, this one {}", kMaxScenarioNameChars, name.size());
+  }
+  const auto alnum = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); };
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    if (alnum(c) || (i > 0 && (c == '.' || c == '_' || c == '-'))) continue;
+    const auto byte = static_cast<unsigned char>(c);
+    const std::string shown = byte < 0x20 || byte >= 0x7f ? fmt::format("byte 0x{:02x}", byte) : fmt::format("'{}'", c);
+    return fmt::format("{} at character {} is not allowed in a scenario name (it names a folder: letters, digits, "
+                       "'.', '_' and '-', the first a letter or digit)",
+                       shown, i + 1);
+  }
+  return {};
+}
 
 CampaignError::CampaignError(std::vector<std::string> errors)
     : std::runtime_error(join_errors(errors)), errors_(std::move(errors)) {}

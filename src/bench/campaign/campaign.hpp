@@ -13,6 +13,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "analyzer/rta.hpp"
@@ -132,6 +133,15 @@ struct Scenario {
 /// errors no such model bounds (frame_corruption: random, unbounded in count); a scenario
 /// without injected errors gives a model with no errors.
 std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenario);
+
+/// The longest scenario name: it names a folder (scenarios/NAME) and files beside it.
+inline constexpr std::size_t kMaxScenarioNameChars = 64;
+
+/// Why `name` cannot be a scenario's name, or empty if it can: 1 to kMaxScenarioNameChars
+/// characters of A-Z a-z 0-9 . _ -, starting with a letter or digit (so never "", ".",
+/// "..", a hidden file or an option). A scenario's folder is built from its name only
+/// after this check (the campaign reader, and merge for names read from summary.json).
+std::string scenario_name_problem(std::string_view name);
 
 struct Campaign {
   std::string name;

@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/campaign/campaign.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench {
@@ -284,6 +285,18 @@ CampaignResult campaign_from_json(const json& j, const std::string& source) {
     r.seeds = j.value("seeds", std::vector<std::uint64_t>{});
     r.wall_s = j.value("wall_s", 0.0);
     for (const auto& s : j.at("scenarios")) r.scenarios.push_back(scenario_from(s));
+    // Scenario names become folder names (scenarios/NAME): checked as the campaign reader
+    // checks them, so no path is built from unchecked text.
+    for (std::size_t i = 0; i < r.scenarios.size(); ++i) {
+      if (const std::string why = scenario_name_problem(r.scenarios[i].name); !why.empty()) {
+        throw std::runtime_error(fmt::format("scenarios[{}].name: {}", i, why));
+      }
+    }
+    for (std::size_t i = 0; i < r.scenario_names.size(); ++i) {
+      if (const std::string why = scenario_name_problem(r.scenario_names[i]); !why.empty()) {
+        throw std::runtime_error(fmt::format("scenario_names[{}]: {}", i, why));
+      }
+    }
     return r;
   } catch (const json::exception& e) {
     throw std::runtime_error(fmt::format("{}: {}", source, e.what()));
@@ -292,11 +305,19 @@ CampaignResult campaign_from_json(const json& j, const std::string& source) {
   }
 }
 
+std::string summary_json_text(const CampaignResult& r) { return to_json(r).dump(1) + "\n"; }
+
 void write_summary_json(const CampaignResult& r, const std::string& path) {
-  can::write_file_atomically(path, to_json(r).dump(1) + "\n");
+  can::write_file_atomically(path, summary_json_text(r));
 }
 
-void write_junit_xml(const CampaignResult& r, const std::string& path) {
+void write_junit_xml(const CampaignResult& r, const std::string& path) { can::write_file_atomically(path, junit_xml_text(r)); }
+
+void write_report_html(const CampaignResult& r, const std::string& path) {
+  can::write_file_atomically(path, report_html_text(r));
+}
+
+std::string junit_xml_text(const CampaignResult& r) {
   // An inconclusive scenario is a JUnit error (the test could not decide), with the
   // criteria that could not be decided and why.
   int failures = 0, errors = 0, skipped = 0;
@@ -343,7 +364,7 @@ void write_junit_xml(const CampaignResult& r, const std::string& path) {
     x += "    </testcase>\n";
   }
   x += "  </testsuite>\n</testsuites>\n";
-  can::write_file_atomically(path, x);
+  return x;
 }
 
 namespace {
@@ -444,7 +465,7 @@ std::string load_svg(const ScenarioResult& s) {
 
 }  // namespace
 
-void write_report_html(const CampaignResult& r, const std::string& path) {
+std::string report_html_text(const CampaignResult& r) {
   std::string h =
       "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>" + xml_escape(r.campaign) +
       " - hilbench report</title>\n<style>body{font-family:sans-serif;margin:2em;max-width:1100px}"
@@ -499,7 +520,7 @@ void write_report_html(const CampaignResult& r, const std::string& path) {
     h += "</section>\n";
   }
   h += "</body></html>\n";
-  can::write_file_atomically(path, h);
+  return h;
 }
 
 std::string summary_table(const CampaignResult& r) {

@@ -123,6 +123,11 @@ nlohmann::json to_json(const CampaignResult& r);
 /// Reads what to_json wrote; throws std::runtime_error naming `source` on bad content.
 CampaignResult campaign_from_json(const nlohmann::json& j, const std::string& source);
 
+/// The report texts of a campaign (runner.cpp writes them as one set with the traces).
+std::string summary_json_text(const CampaignResult& r);
+std::string junit_xml_text(const CampaignResult& r);
+std::string report_html_text(const CampaignResult& r);
+/// Each written alone, whole or absent (tests).
 void write_summary_json(const CampaignResult& r, const std::string& path);
 void write_junit_xml(const CampaignResult& r, const std::string& path);
 void write_report_html(const CampaignResult& r, const std::string& path);

@@ -5,9 +5,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cerrno>
+#include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
+#include <string_view>
+#include <system_error>
 #include <thread>
 
 #include <fmt/format.h>
@@ -73,6 +78,8 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   std::atomic<std::size_t> next{0};
   std::mutex mu;
   int done = 0;
+  std::atomic<bool> output_failed{false};
+  std::exception_ptr output_error;  // the first OutputError: rethrown after the workers end
   auto worker = [&] {
     for (;;) {
       const std::size_t k = next.fetch_add(1);
@@ -87,8 +94,22 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
         results[k] = std::move(r);
         continue;
       }
+      if (output_failed.load()) {  // the run's files cannot be written: start nothing more
+        r.index = mine[k];
+        r.name = campaign.scenarios[static_cast<std::size_t>(mine[k])].name;
+        r.error = "not run: the campaign's files could not be written";
+        r.not_run = true;
+        std::lock_guard lock(mu);
+        results[k] = std::move(r);
+        continue;
+      }
       try {
         r = run_scenario(campaign, mine[k], catalogue, options).result;
+      } catch (const OutputError&) {
+        std::lock_guard lock(mu);
+        if (!output_error) output_error = std::current_exception();
+        output_failed.store(true);
+        continue;
       } catch (const std::exception& e) {
         r.index = mine[k];
         r.name = campaign.scenarios[static_cast<std::size_t>(mine[k])].name;
@@ -106,54 +127,84 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
   for (auto& t : threads) t.join();
+  if (output_error) std::rethrow_exception(output_error);
   result.scenarios = std::move(results);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;
 }
 
-void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir) {
-  fs::create_directories(out_dir);
+std::string joined_interface(int index) { return fmt::format("{}{}", kInterface, index + 1); }
+
+void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
+                            const std::vector<std::pair<std::string, std::string>>& extra) {
   const fs::path out(out_dir);
-  std::string joined_path;
-  // Joined trace (candump and pcapng) and telemetry, scenario k offset by k x 1000 s.
   {
-    can::CandumpWriter cw((out / "trace.log").string());
-    can::PcapngWriter pw((out / "trace.pcapng").string(), kPcapngOptions);
-    pw.declare_interface(kInterface);
-    can::TemporaryFile joined_temp = can::create_temporary_beside((out / "telemetry.lcmlog").string());
-    ::close(joined_temp.fd);  // a unique name; LCM's writer opens it by name
-    joined_path = joined_temp.path;
-    lcm::LogFile joined(joined_path, "w");
-    if (!joined.good()) throw std::runtime_error(fmt::format("{}: cannot create LCM log", joined_path));
-    for (const auto& s : result.scenarios) {
-      const fs::path sdir = out / "scenarios" / s.name;
-      const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
-      if (fs::exists(sdir / "trace.log")) {
-        can::CandumpReader rd((sdir / "trace.log").string());
-        can::TimedFrame tf;
-        while (rd.next(tf)) {
-          tf.time_ns += offset;
-          cw.write(tf, kInterface);
-          pw.write(tf, kInterface);
-        }
-      }
-      if (fs::exists(sdir / "telemetry.lcmlog")) {
-        lcm::LogFile in((sdir / "telemetry.lcmlog").string(), "r");
-        while (const lcm::LogEvent* ev = in.readNextEvent()) {
-          lcm::LogEvent copy = *ev;
-          copy.timestamp += offset / 1000;
-          copy.channel = ev->channel + "/" + s.name;
-          if (joined.writeEvent(&copy) != 0) throw std::runtime_error("telemetry.lcmlog: write failed");
-        }
-      }
-    }
-    cw.commit();
-    pw.commit();
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    if (ec) throw std::system_error(ec, "cannot create the output folder " + out.string());
   }
-  fs::rename(joined_path, out / "telemetry.lcmlog");
-  write_summary_json(result, (out / "summary.json").string());
-  write_junit_xml(result, (out / "junit.xml").string());
-  write_report_html(result, (out / "report.html").string());
+  // Everything the folder shows of the campaign, replaced as one set (can::AtomicFileSet):
+  // written and synced under temporary names first; a failure (a full disk, a member that
+  // cannot be put in place) leaves the previous set whole and no temporary.
+  can::AtomicFileSet set;
+  try {
+    can::AtomicFile& summary = set.add((out / "summary.json").string());
+    can::AtomicFile& junit = set.add((out / "junit.xml").string());
+    can::AtomicFile& html = set.add((out / "report.html").string());
+    can::AtomicFile& log = set.add((out / "trace.log").string());
+    can::AtomicFile& pcap = set.add((out / "trace.pcapng").string());
+    can::AtomicFile& lcm_member = set.add((out / "telemetry.lcmlog").string());
+    summary.write(summary_json_text(result));
+    junit.write(junit_xml_text(result));
+    html.write(report_html_text(result));
+    for (const auto& [name, content] : extra) set.add((out / name).string()).write(content);
+    // The joined traces: scenario k on its own interface agvK (its own bus in Wireshark and
+    // cananalyze), k x 1000 s after the start. The pcapng writer writes beside the member's
+    // temporary and renames onto it whole and synced; the LCM log writer opens the member's
+    // temporary by name. Either way the set puts the file in place with the others.
+    {
+      can::PcapngWriter pw(pcap.temp_path(), kPcapngOptions);
+      lcm::LogFile joined(lcm_member.temp_path(), "w");
+      if (!joined.good()) {
+        throw std::system_error(errno, std::generic_category(), lcm_member.temp_path() + ": cannot create LCM log");
+      }
+      char line[can::kMaxCandumpLineChars];
+      for (const auto& s : result.scenarios) pw.declare_interface(joined_interface(s.index));
+      for (const auto& s : result.scenarios) {
+        if (!scenario_name_problem(s.name).empty()) throw std::invalid_argument("an unchecked scenario name");
+        const std::string iface = joined_interface(s.index);
+        const fs::path sdir = out / "scenarios" / s.name;
+        const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
+        if (fs::exists(sdir / "trace.log")) {
+          can::CandumpReader rd((sdir / "trace.log").string());
+          can::TimedFrame tf;
+          while (rd.next(tf)) {
+            tf.time_ns += offset;
+            log.write(std::string_view(line, can::format_candump_line(line, tf, iface)));
+            pw.write(tf, iface);
+          }
+        }
+        if (fs::exists(sdir / "telemetry.lcmlog")) {
+          lcm::LogFile in((sdir / "telemetry.lcmlog").string(), "r");
+          while (const lcm::LogEvent* ev = in.readNextEvent()) {
+            lcm::LogEvent copy = *ev;
+            copy.timestamp += offset / 1000;
+            copy.channel = ev->channel + "/" + s.name;
+            if (joined.writeEvent(&copy) != 0) {
+              throw std::system_error(errno, std::generic_category(), lcm_member.temp_path() + ": LCM log write failed");
+            }
+          }
+        }
+      }
+      if (std::FILE* f = joined.getFilePtr(); f != nullptr && std::fflush(f) != 0) {
+        throw std::system_error(errno, std::generic_category(), "cannot write " + lcm_member.temp_path());
+      }
+      pw.commit();
+    }
+  } catch (const std::system_error& e) {
+    set.abandon(e);  // throws AtomicFileSetError: the previous set stays, no temporary is left
+  }
+  set.commit();
 }
 
 }  // namespace hil::bench

@@ -3,14 +3,21 @@
 // time (its own scheduler, virtual bus with one MCP2515 per present node, Bullet plant,
 // emulated firmware and sensors, seeded generator), judged by its criteria.
 //
-// Per scenario, in OUT/scenarios/NAME/: trace.log (candump -L, interface "agv"),
-// trace.pcapng (LINKTYPE_CAN_SOCKETCAN), telemetry.lcmlog. Scenarios run in parallel
+// Per scenario, in OUT/scenarios/NAME/: trace.bench (the bench trace with queue times,
+// can/bench_trace.hpp), trace.log (candump -L, interface "agv"), trace.pcapng
+// (LINKTYPE_CAN_SOCKETCAN), telemetry.lcmlog, requirements.yaml (its bus criteria for
+// cananalyze, run/requirements_file.hpp). In OUT/: summary.json, junit.xml, report.html and
+// the joined trace.log, trace.pcapng and telemetry.lcmlog (scenario k on interface agvK,
+// 1000 s after scenario k-1), replaced as one set or not at all. Scenarios run in parallel
 // over `jobs` threads; results are the same whatever the number of threads.
 
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "bench/campaign/campaign.hpp"
 #include "bench/nodes/messages.hpp"
@@ -36,6 +43,14 @@ struct RunOptions {
   std::string version;        // of the bench, in summary.json (merge refuses mixed ones)
 };
 
+/// Writing the run's own files failed (a full disk, an I/O error, a folder in the way):
+/// never a verdict. The campaign stops (scenarios not started are not run), no campaign
+/// report is written, and hilbench exits 1 with the errno text and the path.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// What one scenario run produced besides its verdict (kept for tests).
 struct ScenarioRun {
   ScenarioResult result;
@@ -55,11 +70,17 @@ using ProgressFn = std::function<void(const ScenarioResult&, int done, int total
 CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue,
                             const RunOptions& options, const ProgressFn& progress = {});
 
-/// Writes OUT/summary.json, junit.xml, report.html and the joined trace.log,
-/// trace.pcapng and telemetry.lcmlog of the scenarios in `result` (from their
-/// scenarios/NAME/ files). Scenario k's times are offset by k x 1000 s in the joined
-/// files so their clocks do not overlap.
-void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir);
+/// The joined traces are made from the scenarios/NAME/ files; scenario k's times are
+/// offset by k x 1000 s so their clocks do not overlap, and each has its own interface.
+/// The interface name of scenario `index` (0-based) in the joined traces: agv1, agv2, ...
+std::string joined_interface(int index);
+
+/// Writes OUT's set (summary.json, junit.xml, report.html, the joined trace.log,
+/// trace.pcapng and telemetry.lcmlog, and `extra` files: name and content, e.g.
+/// certificate.json) all together or not at all; throws can::AtomicFileSetError saying
+/// what the folder holds after a failure.
+void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
+                            const std::vector<std::pair<std::string, std::string>>& extra = {});
 
 /// Parses "K/N" (1 <= K <= N); throws std::invalid_argument.
 std::pair<int, int> parse_shard(const std::string& text);

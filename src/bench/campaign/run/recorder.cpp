@@ -16,7 +16,11 @@ Recorder::Recorder(const Catalogue& cat, analyzer::MetricsEngine& metrics)
   wheel_mode_id_ = cat.message(agv_names::kWheelModeCmd).id;
 }
 
+void Recorder::start_bench_trace(TimeNs bit_ns) { bench_trace_ = can::bench_trace_header(bit_ns); }
+
 void Recorder::on_event(const can::BenchEvent& ev) {
+  can::format_bench_event(ev, bench_trace_);
+  bench_trace_ += '\n';
   if (const auto* f = std::get_if<can::BenchFrameEvent>(&ev)) {
     const can::TimedFrame tf{f->eof_ns, f->frame};
     add_line(tf);

@@ -1,6 +1,6 @@
 #pragma once
-// What a scenario run records: every event on the virtual bus (the candump text, the
-// frames, the analyzer's metrics, wheel-command and slip times, controller state changes,
+// What a scenario run records: every event on the virtual bus (the bench trace with queue
+// times, the candump text, the frames, the analyzer's metrics, wheel-command and slip times, controller state changes,
 // the supervisor's TASK timeline) and the vehicle's ground truth.
 
 #include <array>
@@ -31,6 +31,9 @@ class Recorder final : public BusTraceSink {
   void on_event(const can::BenchEvent& ev) override;
   void add_line(const can::TimedFrame& tf);
 
+  /// Starts the bench trace (can/bench_trace.hpp) with its header; before the first event.
+  void start_bench_trace(TimeNs bit_ns);
+  std::string bench_trace_;  // every event of the bus, as cananalyze reads it (trace.bench)
   std::string candump_;
   std::vector<can::TimedFrame> frames_all_;
   std::uint64_t frames_ = 0, error_frames_ = 0;

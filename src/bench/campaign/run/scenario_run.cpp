@@ -5,12 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <system_error>
 
 #include <fmt/format.h>
 
 #include "agvlcm/agv_verdict_t.hpp"
 #include "bench/io/schedstat.hpp"
 #include "bench/campaign/criteria/criterion.hpp"
+#include "bench/campaign/run/requirements_file.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench::run {
@@ -47,9 +49,15 @@ ScenarioRun Run::run() {
     if (t.kind == Task::Kind::go_to) r.targets.push_back(t.target);
 
   if (!opt_.out_dir.empty()) {
+    // The name was checked when the campaign was read (scenario_name_problem): no "..",
+    // no '/', no empty name, at most 64 characters.
     dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
-    fs::create_directories(dir_);
-    telemetry_ = std::make_unique<TelemetryLog>((fs::path(dir_) / "telemetry.lcmlog").string());
+    try {
+      fs::create_directories(dir_);
+      telemetry_ = std::make_unique<TelemetryLog>((fs::path(dir_) / "telemetry.lcmlog").string());
+    } catch (const std::exception& e) {
+      throw OutputError(e.what());
+    }
     if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url);
   }
   build();
@@ -75,7 +83,13 @@ ScenarioRun Run::run() {
       const Truth& tr = truth_.back();
       path_.push_back({to_s(at), tr.x, tr.y, tr.yaw});
     }
-    if (at % (50 * kMs) == 0) telemetry_tick();
+    if (at % (50 * kMs) == 0) {
+      try {
+        telemetry_tick();
+      } catch (const std::runtime_error& e) {  // the LCM log's write: an I/O error, no verdict
+        throw OutputError(e.what());
+      }
+    }
     sched_.schedule_at(at + 10 * kMs, [&, next = at + 10 * kMs] { truth(next); });
   };
   sched_.schedule_at(0, [&] { truth(0); });
@@ -170,32 +184,52 @@ ScenarioRun Run::run() {
   r.error_frames = recorder_.error_frames_;
 
   if (!dir_.empty()) {
-    {
-      can::AtomicFile f((fs::path(dir_) / "trace.log").string());
-      f.write(recorder_.candump_);
-      f.commit();
+    try {
+      write_files(r);
+    } catch (const std::exception& e) {
+      throw OutputError(e.what());  // a full disk is an I/O error, never a verdict
     }
-    can::PcapngWriter pw((fs::path(dir_) / "trace.pcapng").string(), kPcapngOptions);
-    pw.declare_interface(kInterface);
-    for (const auto& tf : recorder_.frames_all_) pw.write(tf, kInterface);
-    pw.commit();
-    for (const auto& c : r.criteria) {
-      agvlcm::agv_verdict_t v{};
-      v.utime = end_ns_ / 1000;
-      v.scenario = r.name;
-      v.criterion = c.name;
-      v.passed = c.passed();
-      v.measured = c.measured;
-      v.limit = c.limit;
-      v.unit = c.unit;
-      v.evidence = c.evidence;
-      telemetry_->write("AGV_VERDICT", end_ns_, v);
-    }
-    telemetry_->commit();
   }
   out.candump = std::move(recorder_.candump_);
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
+}
+
+void Run::write_files(const ScenarioResult& r) {
+  {
+    can::AtomicFile f((fs::path(dir_) / "trace.bench").string());
+    f.write(recorder_.bench_trace_);
+    f.commit();
+  }
+  {
+    can::AtomicFile f((fs::path(dir_) / "trace.log").string());
+    f.write(recorder_.candump_);
+    f.commit();
+  }
+  can::PcapngWriter pw((fs::path(dir_) / "trace.pcapng").string(), kPcapngOptions);
+  pw.declare_interface(kInterface);
+  for (const auto& tf : recorder_.frames_all_) pw.write(tf, kInterface);
+  pw.commit();
+  // A requirements.yaml of an earlier run with other criteria may not stay beside this trace.
+  const fs::path req = fs::path(dir_) / "requirements.yaml";
+  if (!requirements_.empty()) {
+    can::write_file_atomically(req.string(), requirements_);
+  } else if (std::error_code ec; !fs::remove(req, ec) && ec) {
+    throw std::system_error(ec, "cannot remove " + req.string());
+  }
+  for (const auto& c : r.criteria) {
+    agvlcm::agv_verdict_t v{};
+    v.utime = end_ns_ / 1000;
+    v.scenario = r.name;
+    v.criterion = c.name;
+    v.passed = c.passed();
+    v.measured = c.measured;
+    v.limit = c.limit;
+    v.unit = c.unit;
+    v.evidence = c.evidence;
+    telemetry_->write("AGV_VERDICT", end_ns_, v);
+  }
+  telemetry_->commit();
 }
 
 void Run::sample_host_timing() {
@@ -270,5 +304,6 @@ void Run::evaluate(ScenarioResult& r) {
   std::vector<criteria::Judgement> judgements;
   for (const criteria::Criterion* c : criteria::table()) c->evaluate(v, judgements);
   for (const criteria::Judgement& j : judgements) r.criteria.push_back(criteria::to_result(j));
+  requirements_ = requirements_file(v);
 }
 }  // namespace hil::bench::run

@@ -8,6 +8,7 @@
 //   recorder.cpp        what the bus carried (Recorder)
 //   telemetry_tick.cpp  the LCM telemetry of the run
 //   scenario_run.cpp    the run loop, the verdicts (bench/campaign/criteria/) and files
+//   requirements_file.cpp  its bus criteria as cananalyze requirements
 
 #include <array>
 #include <deque>
@@ -80,6 +81,8 @@ class Run {
   std::array<std::unique_ptr<NodeFirmware>, kNodeCount> fw_{};
   std::unique_ptr<TelemetryLog> telemetry_;
   std::string dir_;
+  std::string requirements_;  // requirements.yaml (run/requirements_file.hpp)
+  void write_files(const ScenarioResult& r);
   std::vector<Truth> truth_;
   std::vector<PathSample> path_;
   int collisions_ = 0;

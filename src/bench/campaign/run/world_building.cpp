@@ -146,6 +146,7 @@ void Run::build() {
     }
     recorder_.node_of_ctrl_[static_cast<std::size_t>(m.index())] = n;
   }
+  recorder_.start_bench_trace(bus_.bit_ns());
   bus_.add_sink(&recorder_);
   for (int n = 1; n <= kNodeCount; ++n) {
     const auto i = static_cast<std::size_t>(n - 1);

@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# hilbench under hostile conditions (issue of hostile conditions, bench side): a report set
+# that cannot be put in place leaves the previous set whole; two runs into one --out race
+# and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
+# error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
+# mode; scenario names read back from a summary.json are checked before they become paths.
+#   hostile_test.sh HILBENCH SOURCE_DIR
+set -uo pipefail
+hilbench=$1
+src=$2
+work=$(mktemp -d)
+mounted=""
+cleanup() {
+  [ -n "$mounted" ] && umount "$mounted"
+  rm -rf "$work"
+}
+trap cleanup EXIT
+failures=0
+fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+expect_exit() {  # WANT WHAT COMMAND...
+  local want=$1 what=$2; shift 2
+  timeout 300 "$@" >"$work/out" 2>"$work/err"
+  local got=$?
+  [ "$got" -eq "$want" ] || { fail "$what: exit $got, expected $want"; cat "$work/out" "$work/err" >&2; }
+}
+expect_err() {  # WHAT TEXT: stderr of the last command holds TEXT
+  grep -qF -- "$2" "$work/err" || { fail "$1: stderr lacks '$2'"; cat "$work/err" >&2; }
+}
+leftovers() { find "$1" -name '*.tmp.*' -o -name '*.old.*' | head -5; }
+set_files="summary.json junit.xml report.html trace.log trace.pcapng telemetry.lcmlog"
+
+# A one-scenario campaign of 3 simulated seconds, and a second one that differs from it.
+sed -e 's/duration_s: 20/duration_s: 3/' -e '/^  - name: supervisor-crash/,$d' \
+  "$src/fixtures/campaigns/smoke.yaml" >"$work/one.yaml"
+sed -e 's/^campaign: smoke/campaign: other/' -e 's/seed: 7/seed: 8/' "$work/one.yaml" >"$work/other.yaml"
+
+# 1. A report set is replaced whole or not at all: with report.html a directory, the new
+#    set cannot be put in place; the previous summary.json, junit.xml and traces stay.
+expect_exit 0 "first set" "$hilbench" run "$work/one.yaml" --out "$work/set" -q
+mkdir "$work/previous"
+for f in $set_files; do cp "$work/set/$f" "$work/previous/$f"; done
+rm "$work/set/report.html"
+mkdir "$work/set/report.html"
+expect_exit 1 "set in the way" "$hilbench" run "$work/other.yaml" --out "$work/set" -q
+expect_err "set in the way" "report.html: Is a directory"
+expect_err "set in the way" "no report written; the folder holds the previous report set"
+for f in summary.json junit.xml trace.log trace.pcapng telemetry.lcmlog; do
+  cmp -s "$work/set/$f" "$work/previous/$f" || fail "set in the way: $f was replaced"
+done
+[ -z "$(leftovers "$work/set")" ] || fail "set in the way: left $(leftovers "$work/set")"
+# ... and the same run passes once the way is clear (the check above can fail).
+rmdir "$work/set/report.html"
+expect_exit 0 "set cleared" "$hilbench" run "$work/other.yaml" --out "$work/set" -q
+grep -q '"campaign": "other"' "$work/set/summary.json" || fail "set cleared: summary.json is not the new one"
+cmp -s "$work/set/trace.log" "$work/previous/trace.log" && fail "set cleared: trace.log is the old one"
+
+# 2. Two runs started together into one --out: one writes its whole set, the other fails
+#    at once naming the holder; every file of the set is of the winner; no temporary.
+for trial in 1 2 3; do
+  rm -rf "$work/race"
+  mkdir "$work/race"
+  "$hilbench" run "$work/one.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-a" &
+  a=$!
+  "$hilbench" run "$work/other.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-b" &
+  b=$!
+  wait "$a"; rc_a=$?
+  wait "$b"; rc_b=$?
+  if [ "$rc_a" -eq 0 ] && [ "$rc_b" -eq 1 ]; then
+    winner=smoke loser=$work/race-b holder=$a
+  elif [ "$rc_a" -eq 1 ] && [ "$rc_b" -eq 0 ]; then
+    winner=other loser=$work/race-a holder=$b
+  else
+    fail "race $trial: exits $rc_a and $rc_b, expected one 0 and one 1"
+    cat "$work/race-a" "$work/race-b" >&2
+    continue
+  fi
+  grep -qF "$work/race is in use by another run (pid $holder)" "$loser" ||
+    { fail "race $trial: the loser does not name the holder"; cat "$loser" >&2; }
+  grep -q "\"campaign\": \"$winner\"" "$work/race/summary.json" || fail "race $trial: summary.json not of $winner"
+  # The scenario's files are the winner's too: the joined trace is its trace on agv1.
+  sed 's/ agv / agv1 /' "$work/race/scenarios/drive/trace.log" | cmp -s - "$work/race/trace.log" ||
+    fail "race $trial: the joined trace.log is not the scenario's"
+  [ -z "$(leftovers "$work/race")" ] || fail "race $trial: left $(leftovers "$work/race")"
+done
+
+# 3. A full disk: exit 1, the errno text and the path, no temporary, no verdict, no set.
+mkdir "$work/full"
+if mount -t tmpfs -o size=256k tmpfs "$work/full" 2>"$work/mount-err"; then
+  mounted=$work/full
+  expect_exit 1 "full disk" "$hilbench" run "$work/one.yaml" --out "$work/full/out" -q
+  expect_err "full disk" "No space left on device"
+  expect_err "full disk" "$work/full/out/"
+  expect_err "full disk" "no report written; the folder holds no report set"
+  grep -q "FAIL" "$work/out" && fail "full disk: a verdict was printed"
+  [ -z "$(leftovers "$work/full")" ] || fail "full disk: left $(leftovers "$work/full")"
+  for f in $set_files; do [ -e "$work/full/out/$f" ] && fail "full disk: $f was written"; done
+  # Room for the scenario but not for the campaign's set: the set is all or nothing.
+  umount "$work/full" && mounted=""
+  expect_exit 0 "sizing run" "$hilbench" run "$work/one.yaml" --out "$work/size" -q
+  scen_kb=$(du -sk "$work/size/scenarios" | cut -f1)
+  if mount -t tmpfs -o size=$((scen_kb + 40))k tmpfs "$work/full" 2>"$work/mount-err"; then
+    mounted=$work/full
+    expect_exit 1 "full disk at the set" "$hilbench" run "$work/one.yaml" --out "$work/full/out" -q
+    expect_err "full disk at the set" "No space left on device"
+    expect_err "full disk at the set" "no report written; the folder holds no report set"
+    for f in $set_files; do [ -e "$work/full/out/$f" ] && fail "full disk at the set: $f was written"; done
+    [ -z "$(leftovers "$work/full")" ] || fail "full disk at the set: left $(leftovers "$work/full")"
+    umount "$work/full" && mounted=""
+  fi
+else
+  echo "SKIP full disk: cannot mount a tmpfs ($(cat "$work/mount-err"))"
+fi
+
+# 4. Files get the mode the umask gives, with two jobs (no umask() from a thread).
+(umask 077 && "$hilbench" run "$src/fixtures/campaigns/smoke.yaml" --out "$work/private" -q -j 2 >/dev/null) ||
+  fail "umask 077: exit $?"
+while read -r f; do
+  [ "$(stat -c %a "$f")" = 600 ] || fail "umask 077: $f is $(stat -c %a "$f")"
+done < <(find "$work/private" -type f)
+
+# 5. merge reads scenario names from summary.json: a name that would be a path is refused
+#    before any path is built from it.
+mkdir -p "$work/evil"
+python3 - "$work/set/summary.json" "$work/evil/summary.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+j["scenarios"][0]["name"] = "../../escaped"
+json.dump(j, open(sys.argv[2], "w"))
+PY
+expect_exit 1 "merge of a path-like name" "$hilbench" merge "$work/evil" --out "$work/evil-out"
+expect_err "merge of a path-like name" "scenarios[0].name: '.' at character 1 is not allowed in a scenario name"
+[ -e "$work/escaped" ] && fail "merge of a path-like name: wrote outside --out"
+
+[ "$failures" -eq 0 ] && echo "bench hostile_test: all passed"
+exit "$failures"

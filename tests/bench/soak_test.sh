@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Soak: hilbench runs a campaign of many short scenarios with -j 2 while its resident set
+# and open file descriptors are sampled from /proc (with the number of scenarios finished
+# at each sample, from the progress lines). Bounds:
+#   - open descriptors never above 64 (each scenario's files are closed when it ends);
+#   - after warm-up (the first quarter of the scenarios) the resident set grows by at most
+#     64 KiB per scenario (what the campaign keeps of each for its reports: verdicts,
+#     path, load series) plus 8 MiB, and never exceeds 256 MiB;
+#   - every scenario ran and has its files; the set of the campaign is whole.
+#   soak_test.sh HILBENCH SOURCE_DIR
+# CI runs 40 scenarios; AGV_SOAK_BENCH=1 runs 1000.
+set -uo pipefail
+hilbench=$1
+src=$2
+n=40
+[ "${AGV_SOAK_BENCH:-0}" = 1 ] && n=1000
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+{
+  sed -e 's/duration_s: 20/duration_s: 1.5/' -e 's/within_s: 15/within_s: 1/' -e '/^scenarios:/,$d' \
+    "$src/fixtures/campaigns/smoke.yaml"
+  echo "scenarios:"
+  for i in $(seq 1 "$n"); do
+    echo "  - {name: s$i, seed: $i}"
+  done
+} >"$work/soak.yaml"
+
+"$hilbench" run "$work/soak.yaml" --out "$work/out" -j 2 >/dev/null 2>"$work/progress" &
+pid=$!
+: >"$work/samples"
+while kill -0 "$pid" 2>/dev/null; do
+  rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$pid/status" 2>/dev/null)
+  fds=$(ls "/proc/$pid/fd" 2>/dev/null | wc -l)
+  done_n=$(grep -c '^\[' "$work/progress" 2>/dev/null)
+  [ -n "$rss" ] && echo "$done_n $rss $fds" >>"$work/samples"
+  sleep 0.2
+done
+wait "$pid"
+status=$?
+# Exit 2 is expected: goal_reached cannot be met in 1.5 s; the soak judges resources.
+[ "$status" -eq 2 ] || [ "$status" -eq 0 ] || { echo "FAIL: hilbench exit $status"; tail "$work/progress"; exit 1; }
+python3 - "$work/samples" "$work/out" "$n" <<'PY'
+import json, os, sys
+samples = [tuple(map(int, l.split())) for l in open(sys.argv[1]) if len(l.split()) == 3]
+out, n = sys.argv[2], int(sys.argv[3])
+assert samples, "no samples"
+summary = json.load(open(f"{out}/summary.json"))
+assert len(summary["scenarios"]) == n, len(summary["scenarios"])
+for s in summary["scenarios"]:
+    assert s["error"] == "", (s["name"], s["error"])
+    for f in ("trace.bench", "trace.log", "trace.pcapng", "telemetry.lcmlog"):
+        assert os.path.getsize(f"{out}/scenarios/{s['name']}/{f}") > 0, (s["name"], f)
+stray = [f for _, _, fs in os.walk(out) for f in fs if ".tmp." in f or ".old." in f]
+assert not stray, stray[:5]
+warm = [kb for d, kb, _ in samples if d < n // 4] or [samples[0][1]]
+later = [(d, kb) for d, kb, _ in samples if d >= n // 4]
+base = max(warm)
+top = max([kb for _, kb in later] or [base])
+fds = max(f for _, _, f in samples)
+allowed = 8192 + 64 * (n - n // 4)
+print(f"bench soak: {n} scenarios, -j 2, {len(samples)} samples; RSS warm-up max {base} kB, later max {top} kB "
+      f"(growth {top - base} kB, allowed {allowed} kB); open descriptors max {fds}")
+assert fds <= 64, f"{fds} descriptors open"
+if os.environ.get("AGV_SANITIZED"):
+    print("note: under the sanitizers the resident-set bounds are not judged")
+else:
+    assert top - base <= allowed, f"resident set grew by {top - base} kB after warm-up"
+    assert top <= 262144, f"resident set {top} kB above 256 MiB"
+PY
