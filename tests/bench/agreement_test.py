@@ -12,9 +12,9 @@ that cananalyze gives the bench's pass/fail for every criterion both can judge:
 
 with the same measured value (the worst over the messages, as the bench reports it). The
 other criteria read the vehicle's ground truth, the fault schedule or the host's timing,
-which a bus trace does not hold (docs/bench.md). A second campaign, the same scenarios with
-limits the runs cannot keep, must FAIL in both tools the same way, so agreement on PASS
-alone cannot hide a check that never fails.
+which a bus trace does not hold (docs/bench.md). A second campaign, three of the scenarios with
+limits between the runs' figures, must FAIL some criteria and PASS others in both tools the
+same way, so agreement cannot come from a check that never fails (or always does).
 
 It also checks that the campaign-level trace.log is read as one bus per scenario (agv1,
 agv2, ...), each with the scenario's frame count, and that the shipped requirements
@@ -22,9 +22,11 @@ fixtures/requirements/agv.yaml pass on the nominal scenario's trace.bench and tr
 
   agreement_test.py HILBENCH CANANALYZE SOURCE_DIR
 """
+import atexit
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -67,7 +69,7 @@ def compare(out_dir, summary, expect_fail_somewhere):
     for s in summary["scenarios"]:
         name = s["name"]
         sdir = f"{out_dir}/scenarios/{name}"
-        bench = {c["name"]: c for c in s["criteria"] if c["name"] in MAPPED}
+        bench = {c["criterion"]: c for c in s["criteria"] if c["criterion"] in MAPPED}
         req = f"{sdir}/requirements.yaml"
         if not bench:
             if os.path.exists(req):
@@ -113,6 +115,7 @@ def compare(out_dir, summary, expect_fail_somewhere):
 
 
 work = tempfile.mkdtemp()
+atexit.register(shutil.rmtree, work, True)
 paper = f"{src}/fixtures/campaigns/paper.yaml"
 out = f"{work}/paper"
 run([hilbench, "run", paper, "--out", out, "-q", "-j", "2"], ok=(0, 2, 3))
@@ -144,14 +147,26 @@ for trace in ("trace.bench", "trace.log"):
     else:
         print(f"agv.yaml on nominal {trace}: {len(r['checks'])} checks pass")
 
-# The same scenarios with limits a run cannot keep: both tools FAIL, the same way.
+# ... and fail where the run has a real fault: bus-off of wheels 2 and 4 (error frames, bus-off).
+r = analyse(f"{out}/scenarios/wheels-2-4-down/trace.bench", f"{work}/agv-faulted",
+            [f"{src}/fixtures/requirements/agv.yaml"])
+failed = {c["name"] for c in r["checks"] if not c["passed"]}
+for want in ("errors.error_frames", "errors.bus_off"):
+    if want not in failed:
+        fail(f"agv.yaml on wheels-2-4-down: {want} passed (failed: {sorted(failed)[:6]})")
+
+# The same scenarios with limits between the runs' figures (the paper run measures bus load
+# 37.8-48.7 %, jitter 1.0-4.1 ms, latency 11.7-35.1 ms): some scenarios FAIL, others PASS,
+# and both tools must say which.
 strict = open(paper).read()
-strict = re.sub(r"bus_load_max_pct: 60", "bus_load_max_pct: 40", strict)
-strict = re.sub(r'jitter_max_ms: \{"\*": 5\.0\}', 'jitter_max_ms: {"*": 0.05, HEARTBEAT_N1: 50}', strict)
-strict = re.sub(r'latency_max_ms: \{"\*": 40\.0,', 'latency_max_ms: {"*": 1.0,', strict)
-strict = re.sub(r"^campaign: paper", "campaign: paper-strict", strict, flags=re.M)
-if strict.count("0.05") != 1 or "bus_load_max_pct: 40" not in strict:
-    raise SystemExit("paper.yaml changed: the strict variant's substitutions no longer apply")
+subs = [(r"bus_load_max_pct: 60", "bus_load_max_pct: 40"),
+        (r'jitter_max_ms: \{"\*": 5\.0\}', 'jitter_max_ms: {"*": 3.0}'),
+        (r'latency_max_ms: \{"\*": 40\.0,', 'latency_max_ms: {"*": 20.0,'),
+        (r"(?m)^campaign: paper$", "campaign: paper-strict")]
+for pattern, replacement in subs:
+    strict, count = re.subn(pattern, replacement, strict)
+    if count != 1:
+        raise SystemExit(f"paper.yaml changed: '{pattern}' no longer applies")
 # Three scenarios are enough for the failing direction: nominal, a bus-off case, a crash.
 head, body = strict.split("\nscenarios:\n", 1)
 parts = re.split(r"(?m)^(?=  - name: )", body)
@@ -163,7 +178,9 @@ with open(f"{work}/strict.yaml", "w") as f:
     f.write(head + "\nscenarios:\n" + "".join(chosen))
 sout = f"{work}/strict"
 run([hilbench, "run", f"{work}/strict.yaml", "--out", sout, "-q", "-j", "2"], ok=(2,))
-compare(sout, json.load(open(f"{sout}/summary.json")), expect_fail_somewhere=True)
+got = compare(sout, json.load(open(f"{sout}/summary.json")), expect_fail_somewhere=True)
+if got["pass"] == 0:
+    fail("the strict campaign passed nothing: a tool that always fails would agree")
 
 if failures:
     print(f"agreement_test: {len(failures)} failures", file=sys.stderr)
