@@ -29,8 +29,8 @@ expect_err() {  # WHAT TEXT: stderr of the last command holds TEXT
 leftovers() { find "$1" -name '*.tmp.*' -o -name '*.old.*' | head -5; }
 set_files="summary.json junit.xml report.html trace.log trace.pcapng telemetry.lcmlog"
 
-# A one-scenario campaign of 3 simulated seconds, and a second one that differs from it.
-sed -e 's/duration_s: 20/duration_s: 3/' -e '/^  - name: supervisor-crash/,$d' \
+# A one-scenario campaign of 9 simulated seconds (the goal is reached at about 7 s), and a second one that differs from it.
+sed -e 's/duration_s: 20/duration_s: 9/' -e '/^  - name: supervisor-crash/,$d' \
   "$src/fixtures/campaigns/smoke.yaml" >"$work/one.yaml"
 sed -e 's/^campaign: smoke/campaign: other/' -e 's/seed: 7/seed: 8/' "$work/one.yaml" >"$work/other.yaml"
 
