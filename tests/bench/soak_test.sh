@@ -3,9 +3,10 @@
 # and open file descriptors are sampled from /proc (with the number of scenarios finished
 # at each sample, from the progress lines). Bounds:
 #   - open descriptors never above 64 (each scenario's files are closed when it ends);
-#   - after warm-up (the first quarter of the scenarios) the resident set grows by at most
-#     64 KiB per scenario (what the campaign keeps of each for its reports: verdicts,
-#     path, load series) plus 8 MiB, and never exceeds 256 MiB;
+#   - while the scenarios run, after warm-up (the first quarter), the resident set grows by
+#     at most 16 KiB per scenario (what the campaign keeps of each for its reports:
+#     verdicts, events, path, load series) plus 8 MiB; with the reports of the whole
+#     campaign rendered at the end it never exceeds 256 MiB;
 #   - every scenario ran and has its files; the set of the campaign is whole.
 #   soak_test.sh HILBENCH SOURCE_DIR
 # CI runs 40 scenarios; AGV_SOAK_BENCH=1 runs 1000.
@@ -54,17 +55,19 @@ for s in summary["scenarios"]:
 stray = [f for _, _, fs in os.walk(out) for f in fs if ".tmp." in f or ".old." in f]
 assert not stray, stray[:5]
 warm = [kb for d, kb, _ in samples if d < n // 4] or [samples[0][1]]
-later = [(d, kb) for d, kb, _ in samples if d >= n // 4]
+running = [kb for d, kb, _ in samples if n // 4 <= d < n]  # while scenarios run
 base = max(warm)
-top = max([kb for _, kb in later] or [base])
+top_running = max(running or [base])
+top = max(kb for _, kb, _ in samples)  # the reports of the whole campaign rendered at the end
 fds = max(f for _, _, f in samples)
-allowed = 8192 + 64 * (n - n // 4)
-print(f"bench soak: {n} scenarios, -j 2, {len(samples)} samples; RSS warm-up max {base} kB, later max {top} kB "
-      f"(growth {top - base} kB, allowed {allowed} kB); open descriptors max {fds}")
+allowed = 8192 + 16 * (n - n // 4)
+print(f"bench soak: {n} scenarios, -j 2, {len(samples)} samples; RSS warm-up max {base} kB, while running "
+      f"max {top_running} kB (growth {top_running - base} kB, allowed {allowed} kB), overall max {top} kB; "
+      f"open descriptors max {fds}")
 assert fds <= 64, f"{fds} descriptors open"
 if os.environ.get("AGV_SANITIZED"):
     print("note: under the sanitizers the resident-set bounds are not judged")
 else:
-    assert top - base <= allowed, f"resident set grew by {top - base} kB after warm-up"
+    assert top_running - base <= allowed, f"resident set grew by {top_running - base} kB after warm-up"
     assert top <= 262144, f"resident set {top} kB above 256 MiB"
 PY

@@ -101,6 +101,29 @@ TEST(Campaign, SyntaxErrorIsLocated) {
   }
 }
 
+// Scenario names name folders: the safe set passes, anything that could leave --out, hide
+// or pass the length fails, with the name's own location.
+TEST(Campaign, ScenarioNamesAreSafeFolderNames) {
+  for (const std::string& ok : std::initializer_list<std::string>{"nominal", "wheels-2-4-down", "a.b_c-1", "9", std::string(kMaxScenarioNameChars, 'x')}) {
+    EXPECT_EQ(scenario_name_problem(ok), "") << ok;
+  }
+  for (const std::string& bad : std::initializer_list<std::string>{"", ".", "..", "../x", "a/b", ".hidden", "-rf", "_x", "a b", "a\\b", "a\nb", "ü",
+                                std::string(kMaxScenarioNameChars + 1, 'x')}) {
+    EXPECT_NE(scenario_name_problem(bad), "") << bad;
+  }
+  const std::string file =
+      "campaign: x\ndefaults:\n  world: {width_m: 20, length_m: 12}\n  start: {x_m: 2.0, y_m: 3.0}\n"
+      "  mission: [{go_to: [9.0, 3.0]}]\nscenarios:\n  - name: good\n  - name: ../../../x\n";
+  try {
+    parse_campaign(file, "n.yaml");
+    FAIL() << "a path as a scenario name was accepted";
+  } catch (const CampaignError& e) {
+    ASSERT_EQ(e.errors().size(), 1U) << e.what();
+    EXPECT_EQ(e.errors()[0].rfind("n.yaml:8:11: error: scenarios[1].name: '.' at character 1 is not allowed", 0), 0U)
+        << e.errors()[0];
+  }
+}
+
 TEST(Campaign, MissingRequiredKeysAndBadReferences) {
   const std::string text =
       "campaign: c\n"
