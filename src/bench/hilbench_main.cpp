@@ -52,6 +52,21 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
   return hil::can::FolderLock(out);
 }
 
+// The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
+// a scenario that fails.
+Catalogue load_bench_catalogue(const std::string& dbc) {
+  const std::string path = dbc.empty() ? default_dbc_path() : dbc;
+  Catalogue catalogue(path);
+  if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
+  std::string missing;
+  for (const std::string& name : agv_names::required_messages())
+    if (catalogue.db().find(name) == nullptr) missing += (missing.empty() ? "" : ", ") + name;
+  if (!missing.empty()) {
+    throw std::invalid_argument(path + ": error: the catalogue lacks messages the bench's nodes send: " + missing);
+  }
+  return catalogue;
+}
+
 int exit_status(hil::Verdict v) {
   switch (v) {
     case hil::Verdict::pass: return 0;
@@ -79,7 +94,7 @@ void install_interrupt_handler() {
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -213,7 +228,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;

@@ -3,7 +3,8 @@
 # that cannot be put in place leaves the previous set whole; two runs into one --out race
 # and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
 # error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
-# mode; scenario names read back from a summary.json are checked before they become paths.
+# mode; scenario names read back from a summary.json are checked before they become paths;
+# a campaign without line ends and a catalogue without the nodes' messages are bad input.
 #   hostile_test.sh HILBENCH SOURCE_DIR
 set -uo pipefail
 hilbench=$1
@@ -130,6 +131,20 @@ PY
 expect_exit 1 "merge of a path-like name" "$hilbench" merge "$work/evil" --out "$work/evil-out"
 expect_err "merge of a path-like name" "scenarios[0].name: '.' at character 1 is not allowed in a scenario name"
 [ -e "$work/escaped" ] && fail "merge of a path-like name: wrote outside --out"
+
+# 6. Inputs that are not what they seem: a campaign without line ends is rejected at line 1
+#    in bounded memory; a catalogue without the nodes' messages is bad input, not a FAIL.
+(ulimit -v 1048576; exec timeout 60 "$hilbench" check /dev/zero) >"$work/out" 2>"$work/err"
+[ $? -eq 1 ] || fail "campaign /dev/zero: exit not 1"
+expect_err "campaign /dev/zero" "/dev/zero:1:65537: error: a line is longer than 65536 bytes"
+printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n' >"$work/empty.dbc"
+expect_exit 1 "empty DBC" "$hilbench" run "$work/one.yaml" --dbc "$work/empty.dbc" --out "$work/empty-dbc" -q
+expect_err "empty DBC" "$work/empty.dbc: error: the catalogue holds no messages"
+[ -e "$work/empty-dbc" ] && fail "empty DBC: an output folder was made"
+printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n\nBO_ 256 X: 8 A\n SG_ S : 0|8@1+ (1,0) [0|255] "" B\n' >"$work/other.dbc"
+expect_exit 1 "DBC without the nodes' messages" "$hilbench" run "$work/one.yaml" --dbc "$work/other.dbc" --out "$work/other-dbc" -q
+expect_err "DBC without the nodes' messages" "other.dbc: error: the catalogue lacks messages the bench's nodes send: TASK, IMU_MOTION"
+# ... and the shipped catalogue passes the same check (the run above, exit 0).
 
 [ "$failures" -eq 0 ] && echo "bench hostile_test: all passed"
 exit "$failures"

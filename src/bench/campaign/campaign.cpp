@@ -6,11 +6,13 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <system_error>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "bench/campaign/criteria/table.hpp"
+#include "can/file_io.hpp"
 #include "yaml_input/boundary.hpp"
 #include "yaml_input/duplicate_keys.hpp"
 
@@ -763,12 +765,15 @@ Campaign parse_campaign(const std::string& text, const std::string& filename) {
 }
 
 Campaign load_campaign(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open campaign file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error", path));
-  return parse_campaign(ss.str(), path);
+  std::string text;
+  try {
+    text = can::read_text_file(path);  // bounded: /dev/zero is an error at line 1, not all memory
+  } catch (const can::TextLimitError& e) {
+    throw CampaignError({fmt::format("{}:{}:{}: error: {}", path, e.line(), e.column(), e.what())});
+  } catch (const std::system_error& e) {
+    throw std::runtime_error(fmt::format("{}: error: cannot read the campaign file: {}", path, e.what()));
+  }
+  return parse_campaign(text, path);
 }
 
 std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenario) {

@@ -69,6 +69,19 @@ std::int64_t Catalogue::value_of(std::string_view message, std::string_view sign
 std::string agv_names::wheel_command(int wheel) { return fmt::format("WHEEL{}_CMD", wheel); }
 std::string agv_names::heartbeat(int node) { return fmt::format("HEARTBEAT_N{}", node); }
 
+std::vector<std::string> agv_names::required_messages() {
+  std::vector<std::string> names;
+  for (const std::string_view n : {kTask, kImuMotion, kWheelModeCmd}) names.emplace_back(n);
+  for (const char* n : {"IMU_VELOCITY", "LASER_OBSTACLES", "ULTRASONIC_RANGE", "RFWIRE_GUIDE", "BATTERY_STATUS", "MAP_POSE"})
+    names.emplace_back(n);
+  for (int w = 1; w <= 4; ++w) {
+    names.push_back(wheel_command(w));
+    names.push_back(fmt::format("WHEEL{}_STATUS", w));
+  }
+  for (int n = 1; n <= kNodeCount; ++n) names.push_back(heartbeat(n));
+  return names;
+}
+
 std::string default_dbc_path() {
 #ifdef AGV_DEFAULT_SOURCE_DIR
   return AGV_DEFAULT_SOURCE_DIR "/fixtures/agv.dbc";

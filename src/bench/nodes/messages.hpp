@@ -81,6 +81,9 @@ inline constexpr std::string_view kTargetSpeed = "TargetSpeed";
 std::string wheel_command(int wheel);
 /// HEARTBEAT_Nn, node n's heartbeat (1..8).
 std::string heartbeat(int node);
+/// The messages the emulated nodes send and the bench watches: a catalogue without one of
+/// them cannot fly the vehicle (hilbench refuses it before any scenario runs).
+std::vector<std::string> required_messages();
 }  // namespace agv_names
 
 /// Default location of the catalogue in the source tree.
