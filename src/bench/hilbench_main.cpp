@@ -32,6 +32,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
+#include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
 namespace fs = std::filesystem;
@@ -50,6 +51,21 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
   }
   fs::create_directories(out);
   return hil::can::FolderLock(out);
+}
+
+// The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
+// a scenario that fails.
+Catalogue load_bench_catalogue(const std::string& dbc) {
+  const std::string path = dbc.empty() ? default_dbc_path() : dbc;
+  Catalogue catalogue(path);
+  if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
+  std::string missing;
+  for (const std::string& name : agv_names::required_messages())
+    if (catalogue.db().find(name) == nullptr) missing += (missing.empty() ? "" : ", ") + name;
+  if (!missing.empty()) {
+    throw std::invalid_argument(path + ": error: the catalogue lacks messages the bench's nodes send: " + missing);
+  }
+  return catalogue;
 }
 
 int exit_status(hil::Verdict v) {
@@ -78,7 +94,7 @@ void install_interrupt_handler() {
 
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   const Campaign campaign = load_campaign(campaign_path, &catalogue);
   RunOptions opt;
   opt.out_dir = out;
@@ -126,6 +142,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
     shards.push_back(campaign_from_json(j, p.string()));
   }
   const CampaignResult merged = merge_results(shards, allow_partial);
+  const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
   fs::create_directories(fs::path(out) / "scenarios");
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     for (const auto& s : shards[i].scenarios) {
@@ -188,7 +205,7 @@ std::string resolve_executable(const std::string& command) {
 int cmd_certify(const std::string& firmware, int node, const std::string& campaign_path, const std::string& out,
                 const std::string& dbc, bool restart, double max_lateness_ms, int attempts, bool quiet) {
   const std::string exe = resolve_executable(firmware);
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   Campaign campaign = load_campaign(campaign_path, &catalogue);
   // Node `node` of every scenario is the firmware under test. The campaign's process
   // template (nodes.external as a map, on any node) is used with {firmware} replaced;
@@ -256,13 +273,13 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     fmt::print(stderr, "hilbench certify: still inconclusive after {} attempts ({})\n", attempt,
                inconclusive_names(result));
   }
-  write_campaign_outputs(result, out);
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},
                                          result);
   cert["attempts"] = attempt_log;
   cert["attempt_count"] = attempt;
-  write_certificate(cert, (fs::path(out) / "certificate.json").string());
+  // The certificate is one member of the report set: never beside another run's junit.xml.
+  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}});
   for (const auto& s : result.scenarios) {
     for (const auto& c : s.criteria) {
       fmt::print("{} {:<28} {:<12}  measured {}  {}\n", s.name, c.name, hil::verdict_label(c.verdict),
@@ -351,7 +368,7 @@ int main(int argc, char** argv) {
     if (*merge) return cmd_merge(shard_dirs, merge_out, allow_partial);
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
-      const Catalogue catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc);
+      const Catalogue catalogue = load_bench_catalogue(check_dbc);
       const Campaign c = load_campaign(check_path, &catalogue);
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
@@ -362,6 +379,17 @@ int main(int argc, char** argv) {
     }
   } catch (const CampaignError& e) {
     std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const hil::can::AtomicFileSetError& e) {
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text() << "\n";
+    return 1;
+  } catch (const OutputError& e) {
+    // A scenario's files could not be written: the campaign's set was not touched.
+    const std::string dir = *run ? out : *merge ? merge_out : cert_out;
+    std::error_code ec;
+    const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; the folder holds "
+              << (previous ? "the previous report set" : "no report set") << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "hilbench: " << e.what() << "\n";
