@@ -43,9 +43,9 @@ TEST(Uncertainty, JitterFailsWhenTheHostCannotExplainIt) {
 }
 
 TEST(Uncertainty, JitterIsInconclusiveWhenTheHostsDelayCouldExplainIt) {
-  // 10.81 ms measured against 8 ms: a FAIL without U; the host's delays give U = 9.8 ms.
+  // 10.81 ms measured against 8 ms: a FAIL without U; the host's delays give U = 17 ms.
   const double U = u::jitter_ms(busy_host());
-  EXPECT_NEAR(U, 2.0 * 12.0 / std::sqrt(6.0), 1e-9);
+  EXPECT_NEAR(U, std::sqrt(2.0) * 12.0, 1e-9);
   EXPECT_EQ(hil::decide_at_most(10.81, U, 8.0), Verdict::inconclusive);
   EXPECT_EQ(hil::decide_at_most(10.81, 0.0, 8.0), Verdict::fail);
 }
@@ -60,6 +60,19 @@ TEST(Uncertainty, CycleTimePassesAndFailsWhateverTheHost) {
 TEST(Uncertainty, CycleTimeIsInconclusiveWhenAFewPeriodsMeetALongDelay) {
   // 10 periods of 25 ms and a 30 ms delay: U = 12 %; a +6 % mean cannot be judged.
   EXPECT_EQ(hil::decide_at_most(6.0, u::cycle_pct(busy_host(), 10, 25.0), 5.0), Verdict::inconclusive);
+}
+
+TEST(Uncertainty, JitterBoundHoldsForBurstyDelays) {
+  // One slice in ten kept the firmware 100 ms, the rest none: frames alternate late and on
+  // time, so the host alone adds a period std-dev of up to sqrt(2 E[d^2]) = sqrt(2) D_rms.
+  HostTiming bursty;
+  bursty.slices = 100;
+  bursty.delay_max_ms = 100.0;
+  bursty.delay_rms_ms = std::sqrt(0.1 * 100.0 * 100.0);
+  const double host_share = std::sqrt(2.0 * 0.1 * 100.0 * 100.0);
+  EXPECT_GE(u::jitter_ms(bursty), host_share - 1e-9);
+  // A firmware with no jitter of its own, measured with the host's share, is not failed.
+  EXPECT_NE(hil::decide_at_most(host_share, u::jitter_ms(bursty), 8.0), Verdict::fail);
 }
 
 TEST(Uncertainty, NotMeasuredMeansNoUncertainty) {

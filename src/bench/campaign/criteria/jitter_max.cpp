@@ -40,7 +40,7 @@ void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vecto
   }
   worst.evidence = fmt::format("worst period std-dev {} of {} periodic messages judged", worst_name, judged_n);
   if (worst.uncertainty > 0) {
-    worst.evidence += fmt::format(" (U = 2 x host delay rms {} ms / sqrt 6, over {} slices)",
+    worst.evidence += fmt::format(" (U = sqrt 2 x host delay rms {} ms, over {} slices)",
                                   format_number(v.result.host.delay_rms_ms), v.result.host.slices);
   }
   out.push_back(std::move(worst));

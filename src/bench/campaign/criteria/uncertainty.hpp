@@ -7,11 +7,12 @@
 // kept waiting on a run queue, the bench late to read its socket). In each 100 ms slice j
 // the bench measures D_j = the firmware's growth of run-queue wait + the bench's latest
 // event; every d_i of the slice lies in [0, D_j].
-//  - Period std-dev (jitter_max): a period is T_i + d_i - d_{i-1}. Taking d_i uniform on
-//    [0, D_j], d_i - d_{i-1} has standard deviation D_j / sqrt(6); over the run the host's
-//    share of the measured std-dev is u = sqrt(mean(D_j^2) / 6) = D_rms / sqrt(6), and the
-//    measured std-dev exceeds the firmware's own by at most u (root-sum-square of
-//    independent parts). U = k u with k = 2.
+//  - Period std-dev (jitter_max): a period is T_i + d_i - d_{i-1}. The host's share of the
+//    measured variance is var(d_i - d_{i-1}) <= E[(d_i - d_{i-1})^2] <= 2 E[d^2] (both d are
+//    >= 0), whatever the delays' distribution (bursty loads are far from uniform); with the
+//    slices' mean(D_j^2) for E[d^2], the measured std-dev exceeds the firmware's own by at
+//    most U = sqrt(2) D_rms (a bound: no coverage factor). An earlier model took d uniform
+//    on [0, D_j] (U = 2 D_rms / sqrt 6) and let a good build FAIL under bursty load.
 //  - Mean period (cycle_time): the mean of N periods is (t_N - t_0) / N; its error is
 //    (d_N - d_0) / N, within +-D_max / N. U = 100 D_max / (N C) percent of the cycle C
 //    (a bound: no coverage factor).
@@ -36,10 +37,8 @@
 
 namespace hil::bench::criteria::uncertainty {
 
-inline constexpr double kCoverage = 2.0;  // k of the jitter's expanded uncertainty
-
 /// U of a period standard deviation, ms.
-inline double jitter_ms(const HostTiming& h) { return h.slices ? kCoverage * h.delay_rms_ms / std::sqrt(6.0) : 0.0; }
+inline double jitter_ms(const HostTiming& h) { return h.slices ? std::sqrt(2.0) * h.delay_rms_ms : 0.0; }
 
 /// U of a mean period's deviation from its cycle `cycle_ms` over `periods`, percent.
 inline double cycle_pct(const HostTiming& h, long periods, double cycle_ms) {
