@@ -83,4 +83,21 @@ std::int64_t DurationHistogram::quantile(double p) const {
   return max_;
 }
 
+LinearBins linear_bins(const DurationHistogram& h, int bins) {
+  LinearBins out;
+  if (h.count() == 0) return out;
+  bins = std::max(1, bins);
+  out.low_ns = h.min();
+  out.width_ns = std::max<std::int64_t>(1, (h.max() - h.min() + bins) / bins);
+  out.counts.assign(static_cast<std::size_t>(bins), 0);
+  for (int b = 0; b < DurationHistogram::kBuckets; ++b) {
+    const std::uint64_t n = h.bucket(b);
+    if (n == 0) continue;
+    const std::int64_t v = std::clamp(DurationHistogram::bucket_low(b), h.min(), h.max());
+    const auto at = static_cast<std::size_t>(std::min<std::int64_t>(bins - 1, (v - out.low_ns) / out.width_ns));
+    out.counts[at] += n;
+  }
+  return out;
+}
+
 }  // namespace hil::analyzer

@@ -51,4 +51,13 @@ class DurationHistogram {
   std::int64_t max_ = 0;
 };
 
+/// Samples regrouped into equal bins from the smallest to the largest (each fine bucket
+/// counted at its low edge, clamped to [min, max]): what a report draws as a histogram.
+struct LinearBins {
+  std::int64_t low_ns = 0, width_ns = 0;  // bin i covers [low + i width, low + (i + 1) width)
+  std::vector<std::uint64_t> counts;
+};
+/// `bins` bins (at least 1) of `h`; empty when `h` is.
+LinearBins linear_bins(const DurationHistogram& h, int bins);
+
 }  // namespace hil::analyzer

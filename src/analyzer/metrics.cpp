@@ -72,6 +72,7 @@ struct MetricsEngine::IdState {
   int last_bits = 0;
   std::unique_ptr<DurationHistogram> latency_exact, response_exact, latency_estimated,
       response_estimated;
+  std::unique_ptr<DurationHistogram> periods;  // allocated with the second frame
 };
 
 struct MetricsEngine::NodeHistory {
@@ -412,6 +413,8 @@ void MetricsEngine::add(const Record& record) {
     } else {
       ++m.periods;
       if (m.periods == 1) s.shift = p;
+      if (!s.periods) s.periods = std::make_unique<DurationHistogram>();
+      s.periods->add(p);
       const double d = static_cast<double>(p - s.shift);
       s.sum_d += d;
       s.sum_d2 += d * d;
@@ -650,6 +653,10 @@ Metrics MetricsEngine::finish() const {
       m.latency = stats_of(*s.latency_estimated, LatencyStats::Method::estimated);
       m.response = stats_of(*s.response_estimated, LatencyStats::Method::estimated);
     }
+    constexpr int kReportBins = 30;
+    if (s.periods) m.period_bins = linear_bins(*s.periods, kReportBins);
+    if (s.latency_exact) m.latency_bins = linear_bins(*s.latency_exact, kReportBins);
+    else if (s.latency_estimated) m.latency_bins = linear_bins(*s.latency_estimated, kReportBins);
     out.ids.push_back(std::move(m));
   }
   std::sort(out.ids.begin(), out.ids.end(), [](const IdMetrics& a, const IdMetrics& b) {

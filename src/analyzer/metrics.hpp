@@ -135,6 +135,9 @@ struct IdMetrics {
     bool ahead_truncated = false;   // more than the node history holds
   };
   std::optional<WorstInstance> worst_response;
+  /// For the reports' histograms: periods and latencies (the method of `latency`) in 30
+  /// equal bins from the smallest to the largest.
+  LinearBins period_bins, latency_bins;
 };
 
 struct StateTransition {

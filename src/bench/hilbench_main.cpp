@@ -255,6 +255,27 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     fmt::print(stderr, "hilbench certify: still inconclusive after {} attempts ({})\n", attempt,
                inconclusive_names(result));
   }
+  {
+    Certification c;
+    c.firmware_path = exe;
+    c.firmware_sha256 = sha256_file(exe);
+    c.node = node;
+    const auto& nodes = catalogue.db().nodes;
+    c.node_name = static_cast<std::size_t>(node) <= nodes.size() ? nodes[static_cast<std::size_t>(node - 1)].name : "";
+    c.dbc_path = dbc.empty() ? default_dbc_path() : dbc;
+    c.dbc_sha256 = sha256_file(c.dbc_path);
+    for (const auto& a : attempt_log) {
+      Certification::Attempt at;
+      at.number = a.at("attempt").get<int>();
+      at.started_utc = a.at("started_utc").get<std::string>();
+      at.verdict = hil::verdict_from_name(a.at("verdict").get<std::string>()).value_or(hil::Verdict::fail);
+      for (const auto& s : a.at("scenarios"))
+        at.scenarios.emplace_back(s.at("name").get<std::string>(),
+                                  hil::verdict_from_name(s.at("verdict").get<std::string>()).value_or(hil::Verdict::fail));
+      c.attempts.push_back(std::move(at));
+    }
+    result.certification = std::move(c);
+  }
   write_campaign_outputs(result, out);
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <regex>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -105,7 +107,9 @@ TEST(Report, MeasurementAboveItsBoundIsFlagged) {
   EXPECT_EQ(j["ids"][0]["exceeds_rta_bound"], true);
   EXPECT_EQ(j["rta"]["messages"].size(), 2U);
   EXPECT_NE(summary_text(ctx).find("OVER RTA"), std::string::npos);
-  EXPECT_NE(report_html(ctx).find("exceeded"), std::string::npos);
+  const std::string html = report_html(ctx);
+  EXPECT_NE(html.find("<tr id=\"id-0x010\" class=\"failing\" data-detail=\"hist-0x010\" title=\"response above the RTA bound\">"),
+            std::string::npos);
   const std::string text = rta_text(rta, {});
   EXPECT_NE(text.find("0x010"), std::string::npos);
   EXPECT_NE(text.find("960.0"), std::string::npos);
@@ -154,15 +158,11 @@ TEST(Report, WritesAllThreeOrNothing) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   EXPECT_NE(html.find("<svg"), std::string::npos);
-  EXPECT_EQ(html.find("<script"), std::string::npos);
-  // Self-contained: the only URLs are the SVG namespace declarations.
-  const auto count = [&](const std::string& what) {
-    std::size_t n = 0;
-    for (auto at = html.find(what); at != std::string::npos; at = html.find(what, at + 1)) ++n;
-    return n;
-  };
-  EXPECT_EQ(count("http"), count("xmlns=\"http://www.w3.org/2000/svg\""));
-  EXPECT_GT(count("<svg"), 0U);
+  // Self-contained: scripts are inline, nothing is loaded by URL.
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("href=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("<link rel=\"stylesheet\""), std::string::npos);
   fs::remove_all(dir.parent_path());
 
   // The output "folder" is a file: an error, and nothing written.
@@ -205,11 +205,102 @@ TEST(Report, CanFdFiguresInJsonAndHtml) {
   EXPECT_EQ(j["ids"][1]["fd"], false);
   EXPECT_EQ(j["ids"][1]["brs"], false);
   const std::string html = report_html(ctx);
-  EXPECT_NE(html.find("CAN FD data bitrate</th><td>2000000 bit/s"), std::string::npos);
-  EXPECT_NE(html.find("<td class=\"l\">FD BRS</td>"), std::string::npos);
-  EXPECT_NE(html.find("<td class=\"l\">CAN</td>"), std::string::npos);
+  EXPECT_NE(html.find("CAN FD data bitrate</th><td class=\"n\">2000000 bit/s"), std::string::npos);
+  EXPECT_NE(html.find("<td data-sort=\"FD BRS\">FD BRS</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td data-sort=\"CAN\">CAN</td>"), std::string::npos);
   EXPECT_NE(summary_text(ctx).find("CAN FD: 1 frames (1 with BRS, data phase at 2000000 bit/s); bits "),
             std::string::npos);
+}
+
+// The HTML page: a failed check comes first, named from the DBC, with a link to the
+// identifier's row; every in-page link has its element; a passing run has no failures.
+std::set<std::string> ids_of(const std::string& html) {
+  std::set<std::string> ids;
+  static const std::regex kId(" id=\"([^\"]+)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), kId); it != std::sregex_iterator(); ++it)
+    ids.insert((*it)[1].str());
+  return ids;
+}
+std::vector<std::string> links_of(const std::string& html) {
+  std::vector<std::string> links;
+  static const std::regex kHref("href=\"#([^\"]+)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), kHref); it != std::sregex_iterator(); ++it)
+    links.push_back((*it)[1].str());
+  return links;
+}
+
+TEST(ReportHtml, FailedChecksComeFirstNamedFromTheDbcWithEvidence) {
+  const Metrics m = sample_metrics();
+  ReportContext ctx;
+  ctx.inputs = {"a.log"};
+  ctx.metrics = &m;
+  ctx.catalogue[message_key(0x20, false)] = {"TASK", "WHEEL1", std::nullopt};
+  Check pass;
+  pass.name = "bus.load_mean";
+  pass.group = "bus";
+  pass.passed = true;
+  pass.limit = 0.5;
+  Check fail;
+  fail.name = "id.0x020.count_min";
+  fail.group = "id.0x020";
+  fail.detail = "1 frame < 5";
+  ctx.checks = {pass, fail};
+  const std::string html = report_html(ctx);
+  const auto failures = html.find("<section id=\"failures\">");
+  ASSERT_NE(failures, std::string::npos);
+  EXPECT_LT(failures, html.find("<section id=\"bus\">"));
+  EXPECT_NE(html.find("0x020 TASK: count_min: 1 frame &lt; 5 <a class=\"evidence\" href=\"#id-0x020\">"), std::string::npos);
+  // In the identifiers' table the failing row is listed before 0x010.
+  const auto ids = html.find("<table class=\"sortable\" id=\"ids\">");
+  ASSERT_NE(ids, std::string::npos);
+  EXPECT_LT(html.find("<tr id=\"id-0x020\" class=\"failing\"", ids), html.find("<tr id=\"id-0x010\"", ids));
+  // The bus check's limit is a line on the load plot.
+  EXPECT_NE(html.find("load_mean limit 50.0 %"), std::string::npos);
+  const std::set<std::string> anchors = ids_of(html);
+  for (const std::string& l : links_of(html)) EXPECT_TRUE(anchors.count(l)) << "link to #" << l << " has no element";
+
+  ctx.checks = {pass};
+  const std::string ok = report_html(ctx);
+  EXPECT_EQ(ok.find("<section id=\"failures\">"), std::string::npos);
+  EXPECT_EQ(ok.find("class=\"evidence\""), std::string::npos);
+  EXPECT_EQ(ok.find("class=\"failing\""), std::string::npos);
+}
+
+TEST(ReportHtml, PeakWindowIsNeverBeforeTheStart) {
+  // Frames from 2 ms on: the first 10 ms window (from 0) holds the peak and begins before
+  // the first frame; the page shows it from 0 s, not "-0.001 s".
+  MetricsEngine engine;
+  Record r;
+  r.frame.frame = can::Frame::make_data(0x10, std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8});
+  for (int i = 0; i < 8; ++i) {
+    r.frame.time_ns = 2 * kMs + i * 1'100 * kUs;
+    engine.add(r);
+  }
+  r.frame.time_ns = 200 * kMs;
+  engine.add(r);
+  const Metrics m = engine.finish();
+  ASSERT_LT(m.bus.windows[0].peak_start_ns, m.bus.start_ns);
+  ReportContext ctx;
+  ctx.inputs = {"a.log"};
+  ctx.metrics = &m;
+  const std::string html = report_html(ctx);
+  EXPECT_EQ(html.find(">-0.0"), std::string::npos);
+  EXPECT_EQ(html.find("e+0"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"n\" data-sort=\"0\">0.000</td>"), std::string::npos);
+}
+
+TEST(ReportHtml, EveryIdentifierHasItsHistograms) {
+  const Metrics m = sample_metrics();
+  ReportContext ctx;
+  ctx.inputs = {"a.log"};
+  ctx.metrics = &m;
+  const std::string html = report_html(ctx);
+  EXPECT_NE(html.find("<div class=\"hists\" id=\"hist-0x010\">"), std::string::npos);
+  EXPECT_NE(html.find("id=\"hist-0x010-period\""), std::string::npos);
+  EXPECT_NE(html.find("id=\"hist-0x010-latency\""), std::string::npos);
+  // 0x020 has one frame: no periods, and the page says so.
+  EXPECT_EQ(html.find("id=\"hist-0x020-period\""), std::string::npos);
+  EXPECT_NE(html.find("Fewer than two frames"), std::string::npos);
 }
 
 }  // namespace

@@ -613,7 +613,29 @@ YAML::Node pick(const YAML::Node& scenario, const YAML::Node& defaults, const ch
 
 constexpr std::initializer_list<const char*> kScenarioKeys = {
     "name", "description", "world", "start", "mission", "nodes", "faults", "seed",
-    "duration_s", "battery", "laser", "tx_policy", "criteria"};
+    "duration_s", "battery", "laser", "tx_policy", "criteria", "plot_signals"};
+
+// plot_signals: a list of MESSAGE.Signal names (checked against the catalogue by
+// check_plot_signals, which the runner calls: the reader has no DBC).
+std::vector<Scenario::PlotSignal> read_plot_signals(Reader& r, const YAML::Node& n, const std::string& path) {
+  std::vector<Scenario::PlotSignal> out;
+  if (!n.IsSequence()) {
+    r.error(n, path, "expected a list of MESSAGE.Signal names");
+    return out;
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node e = n[i];
+    const std::string text = e.IsScalar() ? e.Scalar() : "";
+    const auto dot = text.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == text.size() || text.find('.', dot + 1) != std::string::npos) {
+      r.error(e, fmt::format("{}[{}]", path, i), fmt::format("expected MESSAGE.Signal, got '{}'", Reader::scalar(e)));
+      continue;
+    }
+    const YAML::Mark m = e.Mark();
+    out.push_back({text.substr(0, dot), text.substr(dot + 1), m.is_null() ? 0 : m.line + 1, m.is_null() ? 0 : m.column + 1});
+  }
+  return out;
+}
 
 Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& defaults,
                        const std::string& path) {
@@ -686,6 +708,8 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
   }
   if (s["criteria"]) read_criteria(r, s["criteria"], p + ".criteria", sc.criteria);
   if (s["faults"]) sc.faults = read_faults(r, s["faults"], p + ".faults", duration_s);
+  if (const YAML::Node ps = pick(s, defaults, "plot_signals"))
+    sc.plot_signals = read_plot_signals(r, ps, s["plot_signals"] ? p + ".plot_signals" : "defaults.plot_signals");
   for (const Fault& f : sc.faults) {
     if ((f.kind == Fault::Kind::node_crash || f.kind == Fault::Kind::bus_off) && f.node >= 1 &&
         sc.nodes[static_cast<std::size_t>(f.node - 1)] != NodeMode::emulated) {
@@ -754,6 +778,33 @@ std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenari
     if (f.kind == Fault::Kind::bus_off) m.burst += 32;
   }
   return m;
+}
+
+std::vector<Scenario::PlotSignal> plot_signals_of(const Scenario& scenario) {
+  if (!scenario.plot_signals.empty()) return scenario.plot_signals;
+  std::vector<Scenario::PlotSignal> out;
+  for (const char* name : kDefaultPlotSignals) {
+    const std::string text = name;
+    const auto dot = text.find('.');
+    out.push_back({text.substr(0, dot), text.substr(dot + 1), 0, 0});
+  }
+  return out;
+}
+
+std::vector<std::string> check_plot_signals(const Campaign& campaign, const can::Database& catalogue) {
+  std::vector<std::string> errors;
+  for (const Scenario& sc : campaign.scenarios) {
+    for (const Scenario::PlotSignal& ps : plot_signals_of(sc)) {
+      const can::Message* m = catalogue.find(std::string_view(ps.message));
+      std::string what;
+      if (!m) what = fmt::format("the catalogue has no message '{}'", ps.message);
+      else if (!m->find_signal(ps.signal)) what = fmt::format("message {} has no signal '{}'", ps.message, ps.signal);
+      if (what.empty()) continue;
+      const std::string where = ps.line ? fmt::format("{}:{}:{}", campaign.path, ps.line, ps.column) : campaign.path;
+      errors.push_back(fmt::format("{}: error: scenarios[{}].plot_signals: {}", where, sc.name, what));
+    }
+  }
+  return errors;
 }
 
 }  // namespace hil::bench

@@ -19,6 +19,7 @@
 #include "bench/bus/tx_driver.hpp"
 #include "bench/io/socketcan_node.hpp"
 #include "bench/nodes/mission.hpp"
+#include "can/dbc.hpp"
 #include "can/frame.hpp"
 
 namespace hil::bench {
@@ -123,8 +124,24 @@ struct Scenario {
   /// firmware of earlier versions, which inverts priorities inside a node).
   TxPolicy tx_policy = TxPolicy::careful;
   Criteria criteria;
+  /// DBC signals report.html plots over time (`plot_signals: [MESSAGE.Signal, ...]`, in
+  /// the scenario or in defaults); empty: kDefaultPlotSignals.
+  struct PlotSignal {
+    std::string message, signal;
+    int line = 0, column = 0;  // where the file names it (0: a default)
+  };
+  std::vector<PlotSignal> plot_signals;
   int line = 0;
 };
+
+/// The signals plotted when a scenario names none: the four wheel speeds (encoder pulse
+/// rates), the battery's no-load voltage, the supervisor's task and the slip flag.
+inline constexpr const char* kDefaultPlotSignals[] = {
+    "WHEEL1_STATUS.EncoderPulseRate", "WHEEL2_STATUS.EncoderPulseRate", "WHEEL3_STATUS.EncoderPulseRate",
+    "WHEEL4_STATUS.EncoderPulseRate", "BATTERY_STATUS.NoLoadVoltage",   "TASK.Task",
+    "IMU_MOTION.SlipDetected"};
+/// The signals a scenario's report plots (its own or the defaults).
+std::vector<Scenario::PlotSignal> plot_signals_of(const Scenario& scenario);
 
 /// The scenario's injected bus errors as Tindell and Burns' error model (docs/rta.md):
 /// each bus_off fault hits every frame of its node until bus-off, 32 errors (TEC +8 each,
@@ -148,6 +165,10 @@ class CampaignError : public std::runtime_error {
  private:
   std::vector<std::string> errors_;
 };
+
+/// Every plot_signals entry the catalogue lacks, as located errors ("FILE:LINE:COL: error:
+/// ..."); empty when all are there. The runner refuses a campaign with any.
+std::vector<std::string> check_plot_signals(const Campaign& campaign, const can::Database& catalogue);
 
 /// Reads and checks `path`; throws CampaignError (or std::runtime_error if unreadable).
 Campaign load_campaign(const std::string& path);

@@ -1,12 +1,15 @@
 #pragma once
 // A scenario's outcome and the campaign reports written from it: summary.json (machines,
 // and the input of `hilbench merge`), junit.xml (one testcase per scenario, for CI
-// servers) and report.html (a self-contained page: verdict table, the vehicle's path over
-// the floor plan with its obstacles, bus load over time). Every file is written to a
-// temporary beside it and renamed, so it is whole or absent.
+// servers) and report.html (a self-contained page, report_page.cpp: verdicts with links to
+// their evidence, the path over the floor plan, bus load, DBC signals and per-message
+// timing over time). Every file is written to a temporary beside it and renamed, so it
+// is whole or absent.
 
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -27,6 +30,11 @@ struct CriterionResult {
   std::string evidence;     // one line a person reads
   double uncertainty = 0.0; // expanded uncertainty U of `measured` (docs/verdicts.md); 0: not timing
   bool passed() const { return verdict == Verdict::pass; }
+  // Evidence of a failed or inconclusive verdict, for report.html (not kept in
+  // summary.json): the moment it shows (s since the scenario's start, < 0: none) and the
+  // frames within +-0.5 s of it, decoded, one line each.
+  double at_s = -1;
+  std::vector<std::string> excerpt;
 };
 
 struct PathSample {
@@ -47,6 +55,22 @@ struct MessageFigures {
   double period_mean_ms = 0, period_max_ms = 0, jitter_std_ms = 0;
   double cycle_ms = 0;  // GenMsgCycleTime, 0 when not periodic
   double response_max_ms = 0;  // longest response, queue to end of frame (exact), 0 when none
+  double longest_gap_at_s = 0;  // when the longest period ended, s since the start
+  /// Histograms for report.html: bin i covers [low + i width, low + (i + 1) width) ms.
+  struct Bins {
+    double low_ms = 0, width_ms = 0;
+    std::vector<std::uint64_t> counts;
+  };
+  Bins periods, latencies;  // period; latency queue to SOF (exact on the virtual bus)
+};
+
+/// A DBC signal decoded from the trace over the run, for the report's signal plots (not
+/// kept in summary.json).
+struct SignalTrace {
+  std::string message, signal, unit;
+  bool step = false;  // an integer signal (a task, a flag): drawn as held steps
+  std::vector<std::pair<double, double>> points;  // (s since the start, physical value)
+  std::string name() const { return message + "." + signal; }
 };
 
 /// The timing error the host inflicted on a real-time run with external processes,
@@ -93,12 +117,28 @@ struct ScenarioResult {
   std::uint64_t late_events_1ms = 0, paced_events = 0;
   HostTiming host;
   std::vector<MessageFigures> messages;  // not kept in summary.json
+  std::vector<SignalTrace> signals;      // not kept in summary.json
   // What the floor plan shows.
   World world;
   Pose2 start;
   std::vector<Vec2> targets;
   std::vector<FrictionPatch> patches;  // from the world and from low_friction faults
   std::vector<WheelSwitch> wheel_switches;
+};
+
+/// What `hilbench certify` adds to the report: the build under test and every attempt.
+struct Certification {
+  std::string firmware_path, firmware_sha256;
+  int node = 0;
+  std::string node_name;  // the catalogue's name of the node (BU_), whose messages are plotted
+  std::string dbc_path, dbc_sha256;
+  struct Attempt {
+    int number = 0;
+    std::string started_utc;
+    Verdict verdict = Verdict::fail;
+    std::vector<std::pair<std::string, Verdict>> scenarios;  // name, verdict
+  };
+  std::vector<Attempt> attempts;
 };
 
 struct CampaignResult {
@@ -112,6 +152,7 @@ struct CampaignResult {
   std::vector<std::uint64_t> seeds;         // of the whole campaign, by index
   std::vector<ScenarioResult> scenarios;  // by index
   double wall_s = 0;
+  std::optional<Certification> certification;  // set by hilbench certify (not in summary.json)
   /// fail when a scenario failed or could not run or none ran, else inconclusive when
   /// one is, else pass.
   Verdict verdict() const;
@@ -125,6 +166,8 @@ CampaignResult campaign_from_json(const nlohmann::json& j, const std::string& so
 
 void write_summary_json(const CampaignResult& r, const std::string& path);
 void write_junit_xml(const CampaignResult& r, const std::string& path);
+/// The page (bench/campaign/report_page.cpp, through analyzer/html_plot.hpp).
+std::string report_html(const CampaignResult& r);
 void write_report_html(const CampaignResult& r, const std::string& path);
 
 /// The terminal's summary table.

@@ -52,6 +52,7 @@ std::pair<int, int> parse_shard(const std::string& text) {
 CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue, const RunOptions& options,
                             const ProgressFn& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
+  if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   CampaignResult result;
   result.campaign = campaign.name;
   result.source = campaign.path;

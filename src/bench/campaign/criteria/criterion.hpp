@@ -68,7 +68,7 @@ inline Judgement judge_at_most(std::string name, double measured, double u, doub
 
 /// The verdict line of the reports.
 inline CriterionResult to_result(const Judgement& j) {
-  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty};
+  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty, -1, {}};
 }
 
 /// What a criterion reads of the run.

@@ -11,6 +11,7 @@
 #include "agvlcm/agv_verdict_t.hpp"
 #include "bench/io/schedstat.hpp"
 #include "bench/campaign/criteria/criterion.hpp"
+#include "bench/campaign/run/evidence.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench::run {
@@ -150,6 +151,13 @@ ScenarioRun Run::run() {
   evaluate(r);
   r.verdict = Verdict::pass;
   for (const auto& c : r.criteria) r.verdict = worst(r.verdict, c.verdict);
+  // The evidence of each verdict that did not pass: its moment and the decoded frames
+  // around it (report.html links the verdict to them).
+  for (auto& c : r.criteria) {
+    if (c.verdict == Verdict::pass) continue;
+    c.at_s = evidence_moment(sc_, r, c);
+    c.excerpt = trace_excerpt(cat_, recorder_.frames_all_, static_cast<TimeNs>(std::llround(c.at_s * 1e9)), 500 * kMs);
+  }
   std::vector<std::string> events = fault_events_;
   events.insert(events.end(), recorder_.events_.begin(), recorder_.events_.end());
   std::stable_sort(events.begin(), events.end(), [](const std::string& a, const std::string& b) {
@@ -235,11 +243,19 @@ void Run::evaluate(ScenarioResult& r) {
   for (const auto& msg : cat_.db().messages) {
     const analyzer::IdMetrics* im = m.find(msg.id, msg.extended);
     if (!im || im->count == 0) continue;
-    r.messages.push_back({msg.name, msg.id, msg.sender, im->count, im->period_mean_ns / 1e6,
-                          static_cast<double>(im->period_max_ns) / 1e6, im->jitter_std_ns / 1e6,
-                          msg.cycle_time_ms ? static_cast<double>(*msg.cycle_time_ms) : 0.0,
-                          im->response.samples ? static_cast<double>(im->response.max_ns) / 1e6 : 0.0});
+    MessageFigures f{msg.name, msg.id, msg.sender, im->count, im->period_mean_ns / 1e6,
+                     static_cast<double>(im->period_max_ns) / 1e6, im->jitter_std_ns / 1e6,
+                     msg.cycle_time_ms ? static_cast<double>(*msg.cycle_time_ms) : 0.0,
+                     im->response.samples ? static_cast<double>(im->response.max_ns) / 1e6 : 0.0};
+    f.longest_gap_at_s = to_s(im->longest_gap_at_ns);
+    const auto bins = [](const analyzer::LinearBins& b) {
+      return MessageFigures::Bins{static_cast<double>(b.low_ns) / 1e6, static_cast<double>(b.width_ns) / 1e6, b.counts};
+    };
+    f.periods = bins(im->period_bins);
+    f.latencies = bins(im->latency_bins);
+    r.messages.push_back(std::move(f));
   }
+  r.signals = decode_signals(cat_, plot_signals_of(sc_), recorder_.frames_all_);
 
   criteria::RunView v{sc_, cat_, opt_, r, recorder_, m, truth_, *plant_, ctrl_, collisions_, patch_entry_ns_, end_ns_,
                       {}, {}, false};

@@ -1,0 +1,426 @@
+// hilbench's report.html (and the certify page, the same page with the build under test
+// first): drawn through the analyzer's plotting module (analyzer/html_plot.hpp,
+// analyzer/html_page.hpp), which cananalyze's report uses too. Every time axis is in s
+// since the scenario's start; faults are red markers and state changes grey ones on all
+// of them; each failed or inconclusive verdict links to its evidence.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "analyzer/html_page.hpp"
+#include "analyzer/html_plot.hpp"
+#include "bench/campaign/results.hpp"
+
+namespace hil::bench {
+namespace {
+
+namespace html = analyzer::html;
+using html::escape;
+
+std::string verdict_class(const ScenarioResult& s) { return s.not_run ? "fail" : std::string(verdict_name(s.verdict)); }
+std::string verdict_text(const ScenarioResult& s) { return s.not_run ? "NOT RUN" : std::string(verdict_label(s.verdict)); }
+
+// The events' lines are "   12.300 s  what": faults and controller states as fault
+// markers, the rest (task, wheel set, supervisor) as state changes.
+std::vector<html::Marker> markers_of(const ScenarioResult& s) {
+  std::vector<html::Marker> out;
+  for (const std::string& e : s.events) {
+    const auto unit = e.find(" s  ");
+    if (unit == std::string::npos) continue;
+    double t = 0;
+    try {
+      t = std::stod(e.substr(0, unit));
+    } catch (const std::exception&) {
+      continue;
+    }
+    const std::string what = e.substr(unit + 4);
+    const bool fault = what.find("fault") != std::string::npos || what.find("failed") != std::string::npos ||
+                       what.find("bus-off") != std::string::npos || what.find("error-passive") != std::string::npos ||
+                       what.find("collision") != std::string::npos || what.find("crash") != std::string::npos;
+    out.push_back({t, what, fault ? html::Marker::Kind::fault : html::Marker::Kind::state});
+  }
+  return out;
+}
+
+std::string anchor(const ScenarioResult& s, const std::string& what) { return fmt::format("s{}-{}", s.index, what); }
+
+// Which plot shows a criterion.
+std::string plot_of(const ScenarioResult& s, const std::string& criterion) {
+  static const std::map<std::string, std::string> kPlot = {
+      {"bus_load_max", "load"},         {"cycle_time", "timing"},       {"jitter_max", "timing"},
+      {"latency_max", "timing"},        {"heartbeats_present", "timing"}, {"realtime_kept", "realtime"},
+      {"goal_reached", "floor"},        {"no_collision", "floor"},      {"min_obstacle_clearance", "floor"},
+      {"rf_guidance", "floor"},         {"normal_wheels_on_rough", "floor"}, {"rough_switch", "floor"},
+      {"no_lateral_on_normal_wheels", "floor"}, {"switch_back_on_smooth", "floor"}, {"no_error_passive", "load"}};
+  const auto it = kPlot.find(criterion);
+  if (it != kPlot.end()) return anchor(s, it->second);
+  return s.signals.empty() ? anchor(s, "floor") : anchor(s, "signals-0");
+}
+
+std::string floor_plot(const ScenarioResult& s) {
+  html::MapFrame f;
+  f.x0 = 0;
+  f.x1 = std::max(1.0, s.world.width_m);
+  f.y0 = 0;
+  f.y1 = std::max(1.0, s.world.length_m);
+  f.scale = std::clamp(800.0 / std::max(f.x1, f.y1), 10.0, 60.0);
+  std::string o;
+  const auto X = [&](double x) { return f.px(x); };
+  const auto Y = [&](double y) { return f.py(y); };
+  for (const auto& p : s.patches)
+    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#9cd3f5\" fill-opacity=\"0.6\">"
+                     "<title>low friction mu={}</title></rect>",
+                     X(p.area.x_m), Y(p.area.y_m + p.area.h_m), p.area.w_m * f.scale, p.area.h_m * f.scale, p.friction);
+  for (const auto& rp : s.world.rough)
+    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#d9c39a\" fill-opacity=\"0.6\" "
+                     "stroke=\"#a08050\" stroke-dasharray=\"3 3\"><title>rough floor (bumps {:.0f} mm)</title></rect>",
+                     X(rp.area.x_m), Y(rp.area.y_m + rp.area.h_m), rp.area.w_m * f.scale, rp.area.h_m * f.scale,
+                     rp.bump_height_m * 1000);
+  for (const auto& r : s.world.obstacles)
+    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#555\"><title>obstacle</title></rect>",
+                     X(r.x_m), Y(r.y_m + r.h_m), r.w_m * f.scale, r.h_m * f.scale);
+  if (s.world.rf_wire.size() >= 2) {
+    std::string pts;
+    for (const auto& p : s.world.rf_wire) pts += fmt::format("{:.1f},{:.1f} ", X(p.x_m), Y(p.y_m));
+    o += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#e69500\" stroke-width=\"3\" stroke-dasharray=\"8 4\">"
+                     "<title>RF guide wire</title></polyline>", pts);
+  }
+  o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"12\" height=\"12\" fill=\"#2a2\"><title>charger</title></rect>",
+                   X(s.world.charger.x_m) - 6, Y(s.world.charger.y_m) - 6);
+  for (const auto& t : s.targets)
+    o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"none\" stroke=\"#c00\" stroke-width=\"2\">"
+                     "<title>target ({}, {}) m</title></circle>",
+                     X(t.x_m), Y(t.y_m), html::format_number(t.x_m), html::format_number(t.y_m));
+  if (!s.path.empty()) {
+    std::string pts;
+    for (const auto& p : s.path) pts += fmt::format("{:.1f},{:.1f} ", X(p.x_m), Y(p.y_m));
+    o += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#1f4fbf\" stroke-width=\"2\"><title>path</title></polyline>", pts);
+    // A tick every 5 s of the run, labelled, so the path reads against the time plots.
+    for (const auto& p : s.path) {
+      const double k = p.t_s / 5.0;
+      if (p.t_s <= 0 || std::abs(k - std::round(k)) > 0.011) continue;
+      o += fmt::format("<circle cx=\"{0:.1f}\" cy=\"{1:.1f}\" r=\"2.5\" fill=\"#1f4fbf\"/><text x=\"{2:.1f}\" y=\"{3:.1f}\" "
+                       "font-size=\"9\" fill=\"#1f4fbf\">{4} s</text>",
+                       X(p.x_m), Y(p.y_m), X(p.x_m) + 4, Y(p.y_m) - 4, html::format_number(std::round(p.t_s)));
+    }
+    const auto& e = s.path.back();
+    o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#1f4fbf\"><title>end {} s</title></circle>", X(e.x_m),
+                     Y(e.y_m), html::format_fixed(e.t_s, 2));
+  }
+  for (const auto& ws : s.wheel_switches) {
+    const double cx = X(ws.x_m), cy = Y(ws.y_m);
+    o += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"#000\" "
+                     "class=\"wheel-switch\"><title>{} s: {} wheels</title></polygon>",
+                     cx, cy - 7, cx + 7, cy, cx, cy + 7, cx - 7, cy, ws.normal ? "#8b5a2b" : "#3b7dd8",
+                     html::format_fixed(ws.t_s, 2), ws.normal ? "normal" : "Mecanum");
+  }
+  o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#000\"><title>start</title></circle>", X(s.start.x_m),
+                   Y(s.start.y_m));
+  return html::render_map(anchor(s, "floor"), s.name + ": path over the floor plan (ticks every 5 s)", f, o,
+                          {{"#000", "start"},
+                           {"#1f4fbf", "path"},
+                           {"#fff", "target (red ring)"},
+                           {"#555", "obstacle"},
+                           {"#e69500", "RF wire"},
+                           {"#2a2", "charger"},
+                           {"#9cd3f5", "low friction"},
+                           {"#d9c39a", "rough"},
+                           {"#8b5a2b", "to normal wheels"},
+                           {"#3b7dd8", "to Mecanum"}});
+}
+
+std::string load_plot(const ScenarioResult& s, double top_pct) {
+  html::LinePlot p;
+  p.id = anchor(s, "load");
+  p.title = s.name + ": bus load over 100 ms windows";
+  p.x = {"time since scenario start", "s", 0, std::max(0.1, s.sim_s), true};
+  p.y = {"bus load", "%", 0, top_pct, true};
+  html::Series load{"load (100 ms windows)", "#b03060", {}, false, "load"};
+  for (const auto& l : s.bus_load) load.points.emplace_back(l.t_s + 0.05, l.load_pct);
+  p.series.push_back(std::move(load));
+  for (const auto& c : s.criteria)
+    if (c.name == "bus_load_max") p.y_limits.push_back({c.limit, fmt::format("limit {} %", html::format_number(c.limit))});
+  p.markers = markers_of(s);
+  html::ZoomData z{p.id, {"time [s]", "load [%]"}, {}, "time since scenario start [s]", "bus load [%]"};
+  for (const auto& [x, y] : p.series[0].points) z.rows.push_back({x, y});
+  return html::render(p) + html::render(z);
+}
+
+// One plot per unit for the continuous signals (the four wheel speeds share one), one per
+// held signal (task, flags).
+std::string signal_plots(const ScenarioResult& s) {
+  if (s.signals.empty()) return "<p>No signals decoded.</p>\n";
+  std::vector<std::vector<const SignalTrace*>> groups;
+  std::map<std::string, std::size_t> by_unit;
+  for (const SignalTrace& t : s.signals) {
+    if (t.step) {
+      groups.push_back({&t});
+      continue;
+    }
+    const auto [it, fresh] = by_unit.emplace(t.unit, groups.size());
+    if (fresh) groups.emplace_back();
+    groups[it->second].push_back(&t);
+  }
+  std::string o;
+  const auto markers = markers_of(s);
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    html::LinePlot p;
+    p.id = anchor(s, fmt::format("signals-{}", g));
+    std::string names;
+    for (const SignalTrace* t : groups[g]) names += (names.empty() ? "" : ", ") + t->name();
+    p.title = s.name + ": " + names;
+    p.x = {"time since scenario start", "s", 0, std::max(0.1, s.sim_s), true};
+    const SignalTrace& first = *groups[g].front();
+    p.y = {groups[g].size() == 1 ? first.signal : first.unit.empty() ? "value" : "signal", first.unit};
+    p.height = first.step ? 180 : 240;
+    html::ZoomData z{p.id, {"time [s]"}, {}, "time since scenario start [s]", p.y.text()};
+    for (const SignalTrace* t : groups[g]) {
+      p.series.push_back({t->name(), "", t->points, t->step, t->name()});
+      z.labels.push_back(t->name());
+    }
+    // Zoom rows: every time of any series, the others' values empty there.
+    for (std::size_t k = 0; k < groups[g].size(); ++k)
+      for (const auto& [x, y] : groups[g][k]->points) {
+        std::vector<double> row(groups[g].size() + 1, std::nan(""));
+        row[0] = x;
+        row[k + 1] = y;
+        z.rows.push_back(std::move(row));
+      }
+    std::stable_sort(z.rows.begin(), z.rows.end(), [](const auto& a, const auto& b) { return a[0] < b[0]; });
+    p.markers = markers;
+    o += html::render(p) + html::render(z);
+  }
+  return o;
+}
+
+html::HistogramPlot bins_plot(const std::string& id, const std::string& title, const std::string& what,
+                              const MessageFigures::Bins& b) {
+  html::HistogramPlot h;
+  h.id = id;
+  h.title = title;
+  h.x = {what, "ms"};
+  h.y = {"frames", ""};
+  for (std::size_t i = 0; i < b.counts.size(); ++i)
+    h.bins.push_back({b.low_ms + static_cast<double>(i) * b.width_ms, b.low_ms + static_cast<double>(i + 1) * b.width_ms,
+                      static_cast<double>(b.counts[i])});
+  return h;
+}
+
+// A message fails when a timing verdict that did not pass names it, or a cycle was missed.
+bool message_failing(const ScenarioResult& s, const MessageFigures& m, std::string& why) {
+  for (const auto& c : s.criteria) {
+    if (c.verdict == Verdict::pass) continue;
+    if (c.name != "cycle_time" && c.name != "jitter_max" && c.name != "latency_max" && c.name != "heartbeats_present") continue;
+    if (c.evidence.find(m.name) != std::string::npos) {
+      why = c.name + ": " + c.evidence;
+      return true;
+    }
+  }
+  if (m.cycle_ms > 0 && m.period_max_ms >= 1.5 * m.cycle_ms) {
+    why = fmt::format("longest period {} ms, 1.5 x the cycle time {} ms or more: a frame missed",
+                      html::format_number(m.period_max_ms), html::format_number(m.cycle_ms));
+    return true;
+  }
+  return false;
+}
+
+std::string timing_section(const ScenarioResult& s) {
+  if (s.messages.empty()) return "<p id=\"" + anchor(s, "timing") + "\">No message timing (not kept in summary.json).</p>\n";
+  html::Table t;
+  t.id = anchor(s, "timing");
+  t.caption = s.name + ": timing per message (failing rows first; a click on a row shows its histograms)";
+  t.columns = {{"id", false},          {"name", false},          {"sender", false},          {"count", true},
+               {"cycle [ms]", true},   {"period mean [ms]", true}, {"period max [ms]", true}, {"jitter std [ms]", true},
+               {"response max [ms]", true}};
+  std::string hists;
+  for (const MessageFigures& m : s.messages) {
+    html::Row r;
+    r.failing = message_failing(s, m, r.why);
+    r.id = anchor(s, "msg-" + m.name);
+    const std::string hist = anchor(s, "hist-" + m.name);
+    if (!m.periods.counts.empty() || !m.latencies.counts.empty()) r.detail = hist;
+    r.cells = {{fmt::format("0x{:03X}", m.id), static_cast<double>(m.id)},
+               html::Cell::text(m.name),
+               html::Cell::text(m.sender),
+               html::Cell::number(static_cast<double>(m.count), 0),
+               m.cycle_ms > 0 ? html::Cell::number(m.cycle_ms, 1) : html::Cell::blank(),
+               html::Cell::number(m.period_mean_ms, 3),
+               html::Cell::number(m.period_max_ms, 3),
+               html::Cell::number(m.jitter_std_ms, 3),
+               m.response_max_ms > 0 ? html::Cell::number(m.response_max_ms, 3) : html::Cell::blank()};
+    if (!r.detail.empty()) {
+      hists += fmt::format("<div class=\"hists\" id=\"{}\"><h4>{} 0x{:03X}</h4>", hist, escape(m.name), m.id);
+      if (!m.periods.counts.empty()) {
+        auto h = bins_plot(hist + "-period", s.name + ": " + m.name + " periods", "period", m.periods);
+        if (m.cycle_ms > 0) h.x_limits.push_back({m.cycle_ms, fmt::format("cycle time {} ms", html::format_number(m.cycle_ms))});
+        hists += html::render(h);
+      }
+      if (!m.latencies.counts.empty()) {
+        auto h = bins_plot(hist + "-latency", s.name + ": " + m.name + " latency, queue to SOF", "latency", m.latencies);
+        h.colour = "#1f77b4";
+        hists += html::render(h);
+      }
+      hists += "</div>\n";
+    }
+    t.rows.push_back(std::move(r));
+  }
+  return html::render(t) + "<details><summary>Histograms of every message</summary>\n" + hists + "</details>\n";
+}
+
+std::string evidence_block(const ScenarioResult& s, std::size_t k) {
+  const CriterionResult& c = s.criteria[k];
+  std::string o = fmt::format("<div class=\"evidence\" id=\"{}\"><h4><span class=\"{}\">{}</span> {}: {}</h4><p>{} "
+                              "Shown in <a href=\"#{}\">this plot</a>.",
+                              anchor(s, fmt::format("ev-{}", k)), verdict_name(c.verdict), verdict_label(c.verdict),
+                              escape(c.name), escape(format_measure(c)), escape(c.evidence), plot_of(s, c.name));
+  if (c.at_s >= 0) o += fmt::format(" The moment: {} s.", html::format_fixed(c.at_s, 3));
+  o += "</p>";
+  if (!c.excerpt.empty()) {
+    o += fmt::format("<p>The frames within &plusmn;0.5 s of {} s, decoded:</p><pre class=\"excerpt\">", html::format_fixed(c.at_s, 3));
+    for (const std::string& line : c.excerpt) o += escape(line) + "\n";
+    o += "</pre>";
+  } else {
+    o += "<p>No trace excerpt: the result was read back from summary.json, which keeps no frames.</p>";
+  }
+  return o + "</div>\n";
+}
+
+std::string certification_section(const CampaignResult& r) {
+  const Certification& c = *r.certification;
+  std::string o = "<section id=\"certification\"><h2>Certification</h2>\n<table>";
+  const auto row = [&](const std::string& k, const std::string& v) { o += "<tr><th>" + k + "</th><td>" + v + "</td></tr>"; };
+  row("firmware (build under test)", "<code>" + escape(c.firmware_path) + "</code>");
+  row("build SHA-256", "<code id=\"build-sha256\">" + escape(c.firmware_sha256) + "</code>");
+  row("node", fmt::format("{} ({})", c.node, escape(c.node_name)));
+  row("campaign SHA-256", "<code id=\"campaign-sha256\">" + escape(r.campaign_sha256) + "</code>");
+  if (!c.dbc_path.empty()) row("catalogue", "<code>" + escape(c.dbc_path) + "</code> SHA-256 <code>" + escape(c.dbc_sha256) + "</code>");
+  row("bench", escape(r.version));
+  o += "</table>\n";
+  html::Table t;
+  t.id = "attempts";
+  t.caption = "Attempts (an inconclusive attempt is run again)";
+  t.filter = false;
+  t.columns = {{"attempt", true}, {"started (UTC)", false}, {"verdict", false}, {"scenarios", false}};
+  for (const auto& a : c.attempts) {
+    html::Row row_;
+    row_.failing = a.verdict == Verdict::fail;
+    if (row_.failing) row_.why = "failed";
+    std::string sc;
+    for (const auto& [name, v] : a.scenarios)
+      sc += fmt::format("{}{} <span class=\"{}\">{}</span>", sc.empty() ? "" : ", ", escape(name), verdict_name(v), verdict_label(v));
+    row_.cells = {html::Cell::number(a.number, 0), html::Cell::text(a.started_utc),
+                  {fmt::format("<span class=\"{}\">{}</span>", verdict_name(a.verdict), verdict_label(a.verdict)),
+                   std::nullopt},
+                  {sc, std::nullopt}};
+    t.rows.push_back(std::move(row_));
+  }
+  o += html::render(t);
+  o += "<h3>Periods of the messages of the build under test, against their cycle times</h3>\n";
+  bool any = false;
+  for (const auto& s : r.scenarios) {
+    for (const MessageFigures& m : s.messages) {
+      if (m.sender != c.node_name || m.periods.counts.empty()) continue;
+      any = true;
+      auto h = bins_plot(anchor(s, "cert-" + m.name), s.name + ": " + m.name + " periods", "period", m.periods);
+      if (m.cycle_ms > 0) h.x_limits.push_back({m.cycle_ms, fmt::format("cycle time {} ms", html::format_number(m.cycle_ms))});
+      o += html::render(h);
+    }
+  }
+  if (!any) o += "<p>The build under test sent no message twice.</p>\n";
+  return o + "</section>\n";
+}
+
+}  // namespace
+
+std::string report_html(const CampaignResult& r) {
+  std::string h = html::page_open(r.campaign + " - hilbench report",
+                                  ".evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
+  int passed = 0;
+  for (const auto& s : r.scenarios) passed += !s.not_run && s.verdict == Verdict::pass ? 1 : 0;
+  h += fmt::format("<h1>{} {}: <span class=\"{}\">{}</span></h1>\n", r.certification ? "Certification of campaign" : "Campaign",
+                   escape(r.campaign), verdict_name(r.verdict()), verdict_label(r.verdict()));
+  h += fmt::format("<p>{} of {} scenarios passed. Source: {}{} (SHA-256 <code>{}</code>). Simulated {} s in {} s wall-clock.</p>\n",
+                   passed, r.scenarios.size(), escape(r.source), r.shard.empty() ? "" : ", shard " + escape(r.shard),
+                   escape(r.campaign_sha256.empty() ? "unknown" : r.campaign_sha256), html::format_fixed(r.sim_s(), 1),
+                   html::format_fixed(r.wall_s, 1));
+  if (r.certification) h += certification_section(r);
+
+  html::Table verdicts;
+  verdicts.id = "verdicts";
+  verdicts.caption = "Verdicts (failing first; each that did not pass links to its evidence)";
+  verdicts.columns = {{"scenario", false}, {"criterion", false}, {"verdict", false}, {"measured", true},
+                      {"U", true},        {"limit", true},     {"unit", false},    {"evidence", false}};
+  for (const auto& s : r.scenarios) {
+    if (s.criteria.empty()) {
+      html::Row row;
+      row.failing = true;
+      row.why = s.error;
+      row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
+                   html::Cell::text(""),
+                   {fmt::format("<span class=\"fail\">{}</span>", verdict_text(s)), std::nullopt},
+                   {}, {}, {}, {},
+                   html::Cell::text(s.error)};
+      verdicts.rows.push_back(std::move(row));
+    }
+    for (std::size_t k = 0; k < s.criteria.size(); ++k) {
+      const auto& c = s.criteria[k];
+      html::Row row;
+      row.failing = c.verdict != Verdict::pass;
+      if (row.failing) row.why = c.evidence;
+      std::string evidence = escape(c.evidence);
+      if (row.failing) evidence += fmt::format(" <a class=\"evidence\" href=\"#{}\">evidence</a>", anchor(s, fmt::format("ev-{}", k)));
+      row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
+                   html::Cell::text(c.name),
+                   {fmt::format("<span class=\"{}\">{}</span>", verdict_name(c.verdict), verdict_label(c.verdict)), std::nullopt},
+                   {html::format_number(c.measured), std::isfinite(c.measured) ? std::optional<double>(c.measured) : std::nullopt},
+                   c.uncertainty > 0 ? html::Cell{html::format_number(c.uncertainty), c.uncertainty} : html::Cell::blank(),
+                   {html::format_number(c.limit), std::isfinite(c.limit) ? std::optional<double>(c.limit) : std::nullopt},
+                   html::Cell::text(c.unit),
+                   {evidence, std::nullopt}};
+      verdicts.rows.push_back(std::move(row));
+    }
+  }
+  h += html::render(verdicts);
+
+  // One top for every scenario's load plot: the largest peak or limit, rounded up to 10 %.
+  double top = 10;
+  for (const auto& s : r.scenarios) {
+    for (const auto& l : s.bus_load) top = std::max(top, l.load_pct);
+    for (const auto& c : s.criteria)
+      if (c.name == "bus_load_max" && std::isfinite(c.limit)) top = std::max(top, c.limit);
+  }
+  top = std::min(100.0, std::ceil(top / 10.0) * 10.0);
+
+  for (const auto& s : r.scenarios) {
+    h += fmt::format("<section id=\"s{}\"><h2>{} <span class=\"{}\">{}</span></h2>\n<p>{}</p>\n", s.index, escape(s.name),
+                     verdict_class(s), verdict_text(s), escape(s.description));
+    if (!s.error.empty()) h += "<p class=\"fail\">" + escape(s.error) + "</p>\n";
+    h += fmt::format("<p>{} s simulated, {} frames, {} error frames, bus load mean {} % peak {} % (100 ms windows).</p>\n",
+                     html::format_fixed(s.sim_s, 1), s.frames, s.error_frames, html::format_fixed(s.bus_load_mean_pct, 1),
+                     html::format_fixed(s.bus_load_peak_pct, 1));
+    if (s.realtime)
+      h += fmt::format("<p id=\"{}\">Real time: event lateness mean {} ms, max {} ms; {} of {} events more than 1 ms late.</p>\n",
+                       anchor(s, "realtime"), html::format_number(s.lateness_mean_ms), html::format_number(s.lateness_max_ms),
+                       s.late_events_1ms, s.paced_events);
+    else
+      h += fmt::format("<p id=\"{}\">Virtual time (not paced against the clock).</p>\n", anchor(s, "realtime"));
+    for (std::size_t k = 0; k < s.criteria.size(); ++k)
+      if (s.criteria[k].verdict != Verdict::pass) h += evidence_block(s, k);
+    h += "<h3>Path over the floor plan</h3>\n" + floor_plot(s);
+    h += "<h3>Bus load</h3>\n" + load_plot(s, top);
+    h += "<h3>Signals</h3>\n" + signal_plots(s);
+    h += "<h3>Timing per message</h3>\n" + timing_section(s);
+    if (!s.events.empty()) {
+      h += "<h3>Events</h3>\n<ul class=\"events\">";
+      for (const auto& e : s.events) h += "<li>" + escape(e) + "</li>";
+      h += "</ul>\n";
+    }
+    h += "</section>\n";
+  }
+  return h + html::page_close();
+}
+
+}  // namespace hil::bench

@@ -1,0 +1,34 @@
+#pragma once
+// What report.html shows of a run beyond its figures: DBC signals decoded from the trace
+// over time, and the trace excerpt around the moment that shows a failed or
+// inconclusive verdict (the frames within +-0.5 s, decoded).
+
+#include <string>
+#include <vector>
+
+#include "bench/campaign/campaign.hpp"
+#include "bench/campaign/results.hpp"
+#include "bench/nodes/messages.hpp"
+#include "can/frame.hpp"
+
+namespace hil::bench::run {
+
+/// The signals' values over the run, one series per signal, from every frame of its
+/// message (times in s since the scenario's start, which is virtual time 0). A value
+/// that does not change is kept only where it changes, then at the end, so an hour of a
+/// flag stays small.
+std::vector<SignalTrace> decode_signals(const Catalogue& catalogue, const std::vector<Scenario::PlotSignal>& signals,
+                                        const std::vector<can::TimedFrame>& frames);
+
+/// The frames with time in [at - half, at + half], decoded, one line each
+/// ("  12.345678 s  0x020 TASK  Task=2 (Drive) IssuingNode=1 ..."); at most `max_lines`,
+/// the nearest to `at` kept, and a line saying how many were left out.
+std::vector<std::string> trace_excerpt(const Catalogue& catalogue, const std::vector<can::TimedFrame>& frames,
+                                       TimeNs at_ns, TimeNs half_ns, std::size_t max_lines = 400);
+
+/// The moment that shows criterion `c` of scenario `s`: for the timing criteria the end
+/// of the longest period among the messages, relative to their cycle time; else the
+/// first injected fault; else the end of the run. In s since the start.
+double evidence_moment(const Scenario& sc, const ScenarioResult& s, const CriterionResult& c);
+
+}  // namespace hil::bench::run
