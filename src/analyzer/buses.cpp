@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "analyzer/html_page.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::analyzer {
@@ -24,14 +25,6 @@ std::int64_t parse_rate(const std::string& text, const std::string& whole) {
         "--bitrate expects B or NAME=B with B from 1000 to 1000000 bit/s, e.g. can1=500000, got '{}'", whole));
   }
   return v;
-}
-
-// The body of a one-bus HTML report, between <body> and </body>.
-std::string html_body(const std::string& html) {
-  const std::size_t open = html.find("<body>");
-  const std::size_t close = html.rfind("</body>");
-  if (open == std::string::npos || close == std::string::npos || close < open) return html;
-  return html.substr(open + 6, close - open - 6);
 }
 
 }  // namespace
@@ -173,9 +166,7 @@ std::string buses_junit_xml(const std::vector<BusReport>& buses) {
 std::string buses_report_html(const std::vector<BusReport>& buses) {
   if (buses.empty()) throw std::invalid_argument("no bus to report");
   if (buses.size() == 1) return report_html(buses.front().context);
-  const std::string first = report_html(buses.front().context);
-  const std::size_t open = first.find("<body>");
-  std::string h = first.substr(0, open + 6) + "\n";
+  std::string h = html::page_open("cananalyze report");
   const bool passed = buses_passed(buses);
   h += fmt::format("<h1>CAN buses: <span class=\"{}\">{}</span></h1>\n<p>", passed ? "pass" : "fail",
                    passed ? "PASS" : "FAIL");
@@ -186,11 +177,10 @@ std::string buses_report_html(const std::vector<BusReport>& buses) {
   h += "</p>\n";
   for (const BusReport& b : buses) {
     h += fmt::format("<section id=\"bus-{0}\"><h1>Bus {0}</h1>\n", bus_display_name(b.name));
-    h += html_body(report_html(b.context));
+    h += html::prefix_ids(report_html_body(b.context), "bus-" + bus_display_name(b.name) + "-");
     h += "</section>\n";
   }
-  h += "</body></html>\n";
-  return h;
+  return h + html::page_close();
 }
 
 std::string buses_summary_text(const std::vector<BusReport>& buses) {

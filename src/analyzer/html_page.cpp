@@ -112,6 +112,29 @@ std::string render(const Table& t) {
   return s;
 }
 
+std::string prefix_ids(const std::string& body, const std::string& prefix) {
+  static constexpr const char* kRefs[] = {" id=\"", "href=\"#", "data-detail=\"", "data-plot=\"", "url(#"};
+  const std::string p = escape(prefix);
+  std::string out;
+  out.reserve(body.size() + body.size() / 20);
+  std::size_t at = 0;
+  while (at < body.size()) {
+    std::size_t next = std::string::npos, len = 0;
+    for (const char* r : kRefs) {
+      const std::size_t f = body.find(r, at);
+      if (f < next) next = f, len = std::char_traits<char>::length(r);
+    }
+    if (next == std::string::npos) {
+      out.append(body, at, std::string::npos);
+      break;
+    }
+    out.append(body, at, next + len - at);
+    out += p;
+    at = next + len;
+  }
+  return out;
+}
+
 std::string render(const ZoomData& d) {
   nlohmann::json j;
   j["labels"] = d.labels;

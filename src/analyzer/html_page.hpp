@@ -48,6 +48,11 @@ struct Table {
 /// panel under the table.
 std::string render(const Table& table);
 
+/// `body` (HTML this module wrote: every quote in text is escaped) with `prefix` put in
+/// front of every id and every reference to one (href="#", data-detail, data-plot,
+/// url(#)), so several reports share one page with unique ids.
+std::string prefix_ids(const std::string& body, const std::string& prefix);
+
 /// The dygraphs library as embedded (empty when the build had none: the page then keeps
 /// its static plots). `embedded_dygraphs_source()` names the file it came from.
 const std::string& embedded_dygraphs();

@@ -1,7 +1,8 @@
 #pragma once
 // The analyzer's reports: report.json (schema in docs/analyzer.md and
 // docs/analyzer-report.schema.json), junit.xml (one testcase per check), report.html
-// (self-contained, inline SVG plots) and the terminal summary. write_reports() writes the
+// (self-contained, report_html.cpp: static SVG plots through html_plot.hpp, enhanced by
+// the page's script) and the terminal summary. write_reports() writes the
 // three files as one set: a failed run leaves the previous set whole, never a mix.
 
 #include <cstdint>
@@ -53,6 +54,9 @@ std::string latency_method_note(LatencyStats::Method method);
 nlohmann::json report_json(const ReportContext& context);
 std::string junit_xml(const ReportContext& context);
 std::string report_html(const ReportContext& context);
+/// The page's content without its head and scripts, for a page of several buses (each
+/// body's ids prefixed with html::prefix_ids so they stay unique).
+std::string report_html_body(const ReportContext& context);
 /// The terminal summary (fmt tables), ending with the verdict line.
 std::string summary_text(const ReportContext& context);
 /// The analysis as used, in one line (method, stuffing, error model).

@@ -316,14 +316,17 @@ std::string errors_section(const ReportContext& c) {
 }  // namespace
 
 std::string report_html(const ReportContext& c) {
+  return html::page_open("cananalyze report") + report_html_body(c) + html::page_close();
+}
+
+std::string report_html_body(const ReportContext& c) {
   const Metrics& m = *c.metrics;
   const BusMetrics& b = m.bus;
   std::map<std::string, std::vector<const Check*>> failed_by_group;
   for (const Check& ch : c.checks)
     if (!ch.passed) failed_by_group[ch.group].push_back(&ch);
 
-  std::string h = html::page_open("cananalyze report");
-  h += fmt::format("<h1>CAN bus report: <span class=\"{}\">{}</span></h1>\n", c.passed() ? "pass" : "fail",
+  std::string h = fmt::format("<h1>CAN bus report: <span class=\"{}\">{}</span></h1>\n", c.passed() ? "pass" : "fail",
                    c.passed() ? "PASS" : "FAIL");
   h += "<p>Inputs: ";
   for (const std::string& in : c.inputs) h += "<code>" + escape(in) + "</code> ";
@@ -439,7 +442,7 @@ std::string report_html(const ReportContext& c) {
     h += html::render(t);
   }
   h += "</section>\n";
-  return h + html::page_close();
+  return h;
 }
 
 }  // namespace hil::analyzer

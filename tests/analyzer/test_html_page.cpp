@@ -82,5 +82,20 @@ TEST(HtmlPage, ZoomDataCannotEndItsScriptElement) {
   EXPECT_NE(s.find("data-plot=\"plot\""), std::string::npos);
 }
 
+TEST(HtmlPage, PrefixedIdsStayUniqueAndLinked) {
+  const std::string body = render(sample_table()) +
+                           "<a href=\"#hist-beta\">x</a><p>quote &quot; id=&quot;text&quot;</p>"
+                           "<g clip-path=\"url(#c)\"></g><script class=\"zoom-data\" data-plot=\"p\"></script>";
+  const std::string out = prefix_ids(body, "bus-can0-");
+  EXPECT_NE(out.find("<table class=\"sortable\" id=\"bus-can0-ids\">"), std::string::npos);
+  EXPECT_NE(out.find("id=\"bus-can0-ids-detail\""), std::string::npos);
+  EXPECT_NE(out.find("data-detail=\"bus-can0-hist-beta\""), std::string::npos);
+  EXPECT_NE(out.find("href=\"#bus-can0-hist-beta\""), std::string::npos);
+  EXPECT_NE(out.find("url(#bus-can0-c)"), std::string::npos);
+  EXPECT_NE(out.find("data-plot=\"bus-can0-p\""), std::string::npos);
+  EXPECT_NE(out.find("id=&quot;text&quot;"), std::string::npos);  // text is left alone
+  EXPECT_EQ(prefix_ids(body, ""), body);
+}
+
 }  // namespace
 }  // namespace hil::analyzer::html

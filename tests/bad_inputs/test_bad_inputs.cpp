@@ -98,7 +98,10 @@ const std::map<std::string, Parser>& parsers() {
       {"campaign",
        [](const std::string& path) -> std::optional<std::string> {
          try {
-           hil::bench::load_campaign(path);
+           const hil::bench::Campaign c = hil::bench::load_campaign(path);
+           // What the runner checks before a run: the signals to plot are in the catalogue.
+           const auto errors = hil::bench::check_plot_signals(c, hil::can::load_dbc(AGV_SOURCE_DIR "/fixtures/agv.dbc"));
+           if (!errors.empty()) return errors.front();
          } catch (const hil::bench::CampaignError& e) {
            return e.errors().empty() ? std::string(e.what()) : e.errors().front();
          }

@@ -6,10 +6,11 @@ through Selenium (python3-selenium).
   report_browser_test.py bench HILBENCH SOURCE_DIR WORK_DIR
 
 Each mode writes the report of a passing and of a failing run (cananalyze on the short
-AGV trace with fixtures/requirements/agv-short.yaml and agv-short-fail.yaml; hilbench on
+AGV trace with fixtures/requirements/agv-short.yaml and agv-short-fail.yaml, and the
+two-bus trace on one page; hilbench on
 fixtures/campaigns/paper.yaml and report-failing.yaml), opens each page from the file and
 checks, failing with the reason:
-  - the console holds no error (nothing at level SEVERE);
+  - the console holds no error (nothing at level SEVERE); no id is used twice;
   - every plot (figure.plot) has its SVG with a non-empty x and y axis label;
   - clicking a column head of every sortable table with two or more distinct values
     reorders its rows into that column's order, both ways;
@@ -70,6 +71,13 @@ def check_page(d, path, name, work, failing):
     errors = [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
     if errors:
         fail(f"{name}: console errors: {errors}")
+
+    dup = d.execute_script("""
+        const seen = new Map();
+        document.querySelectorAll('[id]').forEach(e => seen.set(e.id, (seen.get(e.id) || 0) + 1));
+        return Array.from(seen).filter(([k, n]) => n > 1).map(([k]) => k);""")
+    if dup:
+        fail(f"{name}: ids used more than once: {dup[:10]}")
 
     plots = d.find_elements(By.CSS_SELECTOR, "figure.plot")
     if not plots:
@@ -203,6 +211,9 @@ def main():
             out = os.path.join(work, name)
             run([tool, trace, "--dbc", dbc, "-r", os.path.join(src, "fixtures/requirements", req), "-o", out], codes)
             reports.append((name, os.path.join(out, "report.html"), failing))
+        out = os.path.join(work, "analyzer-two-buses")
+        run([tool, os.path.join(src, "fixtures/traces/agv-two-buses.log"), "--dbc", dbc, "-o", out], (0,))
+        reports.append(("analyzer-two-buses", os.path.join(out, "report.html"), False))
     else:
         for name, campaign, codes, failing in (("bench-paper", "paper.yaml", (0,), False),
                                                ("bench-failing", "report-failing.yaml", (1, 2), True)):

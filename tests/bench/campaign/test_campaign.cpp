@@ -260,5 +260,50 @@ TEST(Campaign, ExternalSocketCanErrorsAreLocated) {
   }
 }
 
+// plot_signals: the defaults when none are named, the file's own (from defaults or the
+// scenario) otherwise; each checked against the catalogue before a run.
+TEST(Campaign, PlotSignalsDefaultOrNamedAndCheckedAgainstTheCatalogue) {
+  const can::Database dbc = can::load_dbc(AGV_FIXTURES_DIR "/agv.dbc");
+  const Campaign paper = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const auto defaults = plot_signals_of(paper.scenarios.front());
+  ASSERT_EQ(defaults.size(), 7U);
+  EXPECT_EQ(defaults[0].message, "WHEEL1_STATUS");
+  EXPECT_EQ(defaults[4].signal, "NoLoadVoltage");
+  EXPECT_TRUE(check_plot_signals(paper, dbc).empty());
+
+  const Campaign named = load_campaign(AGV_FIXTURES_DIR "/campaigns/report-failing.yaml");
+  const auto own = plot_signals_of(named.scenarios.back());
+  ASSERT_EQ(own.size(), 6U);
+  EXPECT_EQ(own[2].message, "WHEEL1_CMD");
+  EXPECT_EQ(own[2].signal, "TargetSpeed");
+  EXPECT_GT(own[2].line, 0);
+  EXPECT_TRUE(check_plot_signals(named, dbc).empty());
+
+  const std::string text = R"(campaign: x
+defaults:
+  world: {width_m: 20, length_m: 12}
+  start: {x_m: 2.0, y_m: 3.0, yaw_deg: 0}
+  mission:
+    - {go_to: [9.0, 3.0], speed_m_s: 0.5}
+scenarios:
+  - name: a
+    plot_signals: [TASK.Task, NOPE.Task, TASK.Nope]
+)";
+  Campaign bad = parse_campaign(text, "x.yaml");
+  bad.path = "x.yaml";
+  const auto errors = check_plot_signals(bad, dbc);
+  ASSERT_EQ(errors.size(), 2U);
+  EXPECT_EQ(errors[0], "x.yaml:9:31: error: scenarios[a].plot_signals: the catalogue has no message 'NOPE'");
+  EXPECT_EQ(errors[1], "x.yaml:9:42: error: scenarios[a].plot_signals: message TASK has no signal 'Nope'");
+  try {
+    parse_campaign("campaign: x\nscenarios:\n  - name: a\n    plot_signals: TASK.Task\n", "y.yaml");
+    ADD_FAILURE() << "a scalar plot_signals was accepted";
+  } catch (const CampaignError& e) {
+    bool found = false;
+    for (const auto& err : e.errors()) found = found || err.find("plot_signals: expected a list of MESSAGE.Signal names") != std::string::npos;
+    EXPECT_TRUE(found) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hil::bench

@@ -27,13 +27,13 @@ CampaignResult two_scenarios(Verdict second) {
   a.index = 0;
   a.name = "a";
   a.verdict = Verdict::pass;
-  a.criteria.push_back({"goal_reached", Verdict::pass, 7.130000000000001, 12, "s", "e", 0});
+  a.criteria.push_back({"goal_reached", Verdict::pass, 7.130000000000001, 12, "s", "e", 0, -1, {}});
   ScenarioResult b;
   b.index = 1;
   b.name = "b";
   b.verdict = second;
-  b.criteria.push_back({"jitter_max", second, 10.81, 8, "ms", "HEARTBEAT_N2", second == Verdict::inconclusive ? 9.8 : 0});
-  b.criteria.push_back({"cycle_time", second, 24.6, 5, "%", "WHEEL2_STATUS", 0.1});
+  b.criteria.push_back({"jitter_max", second, 10.81, 8, "ms", "HEARTBEAT_N2", second == Verdict::inconclusive ? 9.8 : 0, -1, {}});
+  b.criteria.push_back({"cycle_time", second, 24.6, 5, "%", "WHEEL2_STATUS", 0.1, -1, {}});
   r.scenarios = {a, b};
   return r;
 }

@@ -53,8 +53,12 @@ std::vector<SignalTrace> decode_signals(const Catalogue& catalogue, const std::v
       }
     }
   }
-  for (SignalTrace& t : out)
-    if (!t.points.empty() && t.points.back().first < last_t) t.points.emplace_back(last_t, t.points.back().second);
+  for (SignalTrace& t : out) {
+    auto& pts = t.points;
+    if (pts.empty() || pts.back().first >= last_t) continue;
+    if (pts.size() >= 2 && pts[pts.size() - 2].second == pts.back().second) pts.back().first = last_t;
+    else pts.emplace_back(last_t, pts.back().second);
+  }
   return out;
 }
 
