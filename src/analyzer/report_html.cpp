@@ -163,7 +163,7 @@ std::string ids_section(const ReportContext& c, const std::map<std::string, std:
   html::Table t;
   t.id = "ids";
   t.caption = "Per identifier (failing rows first; a click on a row shows its histograms)";
-  t.columns = {{"id", false},          {"name", false},          {"sender", false},        {"format", false},
+  t.columns = {{"id", true},           {"name", false},          {"sender", false},        {"format", false},
                {"count", true},        {"rate [Hz]", true},      {"cycle [ms]", true},     {"period mean [ms]", true},
                {"period min [ms]", true}, {"period max [ms]", true}, {"jitter std [us]", true}, {"jitter p-p [us]", true},
                {"release jitter [us]", true}, {"missed", true},   {"late", true},           {"latency p99 [us]", true},
@@ -391,7 +391,7 @@ std::string report_html_body(const ReportContext& c) {
                      c.rta->schedulable ? "every message schedulable" : "<span class=\"fail\">NOT schedulable</span>");
     html::Table t;
     t.id = "rta-table";
-    t.columns = {{"id", false},    {"name", false},  {"C [us]", true},    {"T [ms]", true}, {"J [us]", true}, {"D [ms]", true},
+    t.columns = {{"id", true},     {"name", false},  {"C [us]", true},    {"T [ms]", true}, {"J [us]", true}, {"D [ms]", true},
                  {"B [us]", true}, {"busy [us]", true}, {"Q", true}, {"R [us]", true}, {"schedulable", false}};
     for (const RtaResult& r : c.rta->results) {
       html::Row row_;
@@ -436,7 +436,9 @@ std::string report_html_body(const ReportContext& c) {
                  {html::format_number(ch.limit, 6), ch.limit},
                  html::Cell::text(ch.unit),
                  html::Cell::text(ch.detail),
-                 {fmt::format("<a class=\"evidence\" href=\"#{}\">evidence</a>", evidence_of(c, ch)), std::nullopt}};
+                 {ch.passed ? fmt::format("<a href=\"#{}\">shown in</a>", evidence_of(c, ch))
+                            : fmt::format("<a class=\"evidence\" href=\"#{}\">evidence</a>", evidence_of(c, ch)),
+                  std::nullopt}};
       t.rows.push_back(std::move(r));
     }
     h += html::render(t);

@@ -19,7 +19,9 @@
       if (ka === null && kb === null) return 0;
       if (ka === null) return 1;   // blanks last either way
       if (kb === null) return -1;
-      var c = numeric ? parseFloat(ka) - parseFloat(kb) : ka.localeCompare(kb);
+      // Text by code unit, ignoring case: the same order everywhere (no locale).
+      var la = ka.toLowerCase(), lb = kb.toLowerCase();
+      var c = numeric ? parseFloat(ka) - parseFloat(kb) : (la < lb ? -1 : la > lb ? 1 : 0);
       return descending ? -c : c;
     });
     rows.forEach(function (r) { body.appendChild(r); });

@@ -119,9 +119,9 @@ def check_page(d, path, name, work, failing):
             conv = [float(k) for k in keys] if kind == "number" else keys
             want = sorted(conv, reverse=descending)
             if kind != "number":
-                # the page sorts text with localeCompare: compare case-insensitively
-                want = sorted(conv, key=str.lower, reverse=descending)
-                conv_cmp, want_cmp = [k.lower() for k in conv], [k.lower() for k in want]
+                # the page sorts text by code unit, ignoring case
+                conv_cmp = [k.lower() for k in conv]
+                want_cmp = sorted(conv_cmp, reverse=descending)
             else:
                 conv_cmp, want_cmp = conv, want
             if conv_cmp != want_cmp:
@@ -174,7 +174,7 @@ def check_page(d, path, name, work, failing):
     if errors:
         fail(f"{name}: console errors after the clicks: {errors}")
 
-    d.execute_script("window.scrollTo(0, 0);")
+    d.get("file://" + os.path.abspath(path))  # the page as it opens: failing rows first
     shot = os.path.join(work, name + ".png")
     if not d.save_screenshot(shot):
         fail(f"{name}: no screenshot")

@@ -232,7 +232,7 @@ std::string timing_section(const ScenarioResult& s) {
   html::Table t;
   t.id = anchor(s, "timing");
   t.caption = s.name + ": timing per message (failing rows first; a click on a row shows its histograms)";
-  t.columns = {{"id", false},          {"name", false},          {"sender", false},          {"count", true},
+  t.columns = {{"id", true},           {"name", false},          {"sender", false},          {"count", true},
                {"cycle [ms]", true},   {"period mean [ms]", true}, {"period max [ms]", true}, {"jitter std [ms]", true},
                {"response max [ms]", true}};
   std::string hists;

@@ -246,8 +246,8 @@ void Run::evaluate(ScenarioResult& r) {
     MessageFigures f{msg.name, msg.id, msg.sender, im->count, im->period_mean_ns / 1e6,
                      static_cast<double>(im->period_max_ns) / 1e6, im->jitter_std_ns / 1e6,
                      msg.cycle_time_ms ? static_cast<double>(*msg.cycle_time_ms) : 0.0,
-                     im->response.samples ? static_cast<double>(im->response.max_ns) / 1e6 : 0.0};
-    f.longest_gap_at_s = to_s(im->longest_gap_at_ns);
+                     im->response.samples ? static_cast<double>(im->response.max_ns) / 1e6 : 0.0,
+                     to_s(im->longest_gap_at_ns), {}, {}};
     const auto bins = [](const analyzer::LinearBins& b) {
       return MessageFigures::Bins{static_cast<double>(b.low_ns) / 1e6, static_cast<double>(b.width_ns) / 1e6, b.counts};
     };
