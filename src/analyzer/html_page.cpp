@@ -39,11 +39,11 @@ constexpr const char* kStyle =
     "figcaption{font-size:12px;color:#444}button.zoom{margin-left:.5em;font-size:11px}"
     ".dygraph{margin-top:.4em}.detail{border:1px solid #bbb;padding:.3em;margin:.3em 0}"
     "input.filter{margin:.3em 0;width:24em}"
-    "pre.excerpt{background:#f6f6f6;padding:6px;font-size:11px;white-space:pre;overflow-x:auto}"
+    "pre.excerpt{background:#f6f6f6;padding:6px;font-size:11px;white-space:pre;overflow:auto;max-height:22em}"
     ".events{font-size:12px;columns:2}"
     ":target{outline:3px solid #ff7f0e}"
     "@media print{input.filter,button.zoom,.dygraph,.detail{display:none!important}"
-    "section{break-inside:avoid-page}body{max-width:none}}";
+    "pre.excerpt{max-height:none;white-space:pre-wrap}body{max-width:none}}";
 
 }  // namespace
 

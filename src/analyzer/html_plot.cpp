@@ -162,7 +162,7 @@ std::string draw_legend(const Frame& f, const std::vector<std::tuple<std::string
     s += fmt::format("<line x1=\"{0:.1f}\" y1=\"12\" x2=\"{1:.1f}\" y2=\"12\" stroke=\"{2}\" stroke-width=\"2\"{3}/>"
                      "<text x=\"{4:.1f}\" y=\"15.5\" font-size=\"10\">{5}</text>",
                      x, x + 16, colour, dashed ? " stroke-dasharray=\"4 3\"" : "", x + 20, escape(text));
-    x += 28 + 5.6 * static_cast<double>(text.size());
+    x += 30 + 6.2 * static_cast<double>(text.size());
   }
   return s + "</g>";
 }
@@ -340,7 +340,21 @@ std::string render(const BarsPlot& p) {
 
 std::string render_map(const std::string& id, const std::string& title, const MapFrame& m, const std::string& shapes,
                        const std::vector<std::pair<std::string, std::string>>& legend) {
-  const double w = m.width(), h = m.height() + 18;
+  // The legend wraps onto as many rows as the width needs.
+  const double w = std::max(m.width(), 300.0);
+  std::vector<std::pair<double, double>> at;  // x, row of each entry
+  {
+    double x = m.left;
+    double row = 0;
+    for (const auto& entry : legend) {
+      const double width = 22 + 6.2 * static_cast<double>(entry.second.size());
+      if (x + width > w && x > m.left) x = m.left, row += 1;
+      at.emplace_back(x, row);
+      x += width;
+    }
+  }
+  const double rows = at.empty() ? 0 : at.back().second + 1;
+  const double h = m.height() + 16 * rows + 4;
   std::string s = open_figure(id, title, w, h);
   s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#fafaf5\" stroke=\"#888\"/>",
                    m.px(m.x0), m.py(m.y1), (m.x1 - m.x0) * m.scale, (m.y1 - m.y0) * m.scale);
@@ -366,12 +380,12 @@ std::string render_map(const std::string& id, const std::string& title, const Ma
                    (m.py(m.y0) + m.py(m.y1)) / 2);
   s += shapes;
   s += "<g class=\"legend\">";
-  double x = m.left;
-  for (const auto& [colour, text] : legend) {
+  for (std::size_t i = 0; i < legend.size(); ++i) {
+    const auto& [colour, text] = legend[i];
+    const double x = at[i].first, y = m.height() + 16 * at[i].second;
     s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"10\" height=\"10\" fill=\"{}\" stroke=\"#555\"/>"
                      "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\">{}</text>",
-                     x, h - 14, colour, x + 13, h - 5, escape(text));
-    x += 22 + 5.4 * static_cast<double>(text.size());
+                     x, y + 2, colour, x + 13, y + 11, escape(text));
   }
   s += "</g>";
   return s + close_figure(title);

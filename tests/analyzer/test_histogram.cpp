@@ -70,5 +70,26 @@ TEST(Histogram, MergeEqualsAddingAll) {
   EXPECT_EQ(a.quantile(0.9), all.quantile(0.9));
 }
 
+// The reports' histograms: equal bins from the smallest to the largest sample, every
+// sample in one of them.
+TEST(LinearBins, EverySampleInOneOfEqualBinsFromMinToMax) {
+  EXPECT_TRUE(linear_bins(DurationHistogram{}, 30).counts.empty());
+  DurationHistogram h;
+  for (int i = 0; i < 1000; ++i) h.add(10'000'000 + (i % 10) * 100'000);  // 10.0 .. 10.9 ms
+  h.add(25'000'000);                                                       // one long period
+  const LinearBins b = linear_bins(h, 30);
+  ASSERT_EQ(b.counts.size(), 30U);
+  EXPECT_EQ(b.low_ns, 10'000'000);
+  EXPECT_GE(b.low_ns + 30 * b.width_ns, 25'000'000);
+  std::uint64_t total = 0;
+  for (const auto n : b.counts) total += n;
+  EXPECT_EQ(total, 1001U);
+  EXPECT_EQ(b.counts.back(), 1U);     // the long one alone in the last bin
+  EXPECT_EQ(b.counts[0] + b.counts[1], 1000U);  // the rest within the first 1 ms (0.5 ms bins)
+  const LinearBins one = linear_bins(h, 0);      // at least one bin
+  ASSERT_EQ(one.counts.size(), 1U);
+  EXPECT_EQ(one.counts[0], 1001U);
+}
+
 }  // namespace
 }  // namespace hil::analyzer

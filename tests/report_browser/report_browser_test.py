@@ -16,6 +16,7 @@ checks, failing with the reason:
     reorders its rows into that column's order, both ways;
   - a click on a row with a detail shows its histogram in the panel under the table;
   - the filter box hides the rows that do not match;
+  - a time plot's zoom button draws its dygraphs chart;
   - every in-page link (href="#...") resolves to an element, and a failing run has at
     least one evidence link;
   - the page without script still holds every plot (it reads without script).
@@ -156,6 +157,16 @@ def check_page(d, path, name, work, failing):
             fail(f"{name}: the filter of '{tid}' left {visible} rows that do not match")
         box.clear()
         d.execute_script("arguments[0].dispatchEvent(new Event('input'));", box)
+
+    # The zoomable view of a time plot (dygraphs, embedded).
+    buttons = d.find_elements(By.CSS_SELECTOR, "button.zoom")
+    if not buttons:
+        fail(f"{name}: no time plot offers a zoomable view")
+    d.execute_script("arguments[0].scrollIntoView(); arguments[0].click();", buttons[0])
+    canvases = d.execute_script(
+        "return arguments[0].closest('figure').querySelectorAll('.dygraph canvas').length;", buttons[0])
+    if not canvases:
+        fail(f"{name}: the zoom button drew no dygraphs chart")
 
     # In-page links.
     links = d.execute_script("""

@@ -337,7 +337,7 @@ std::string certification_section(const CampaignResult& r) {
 
 std::string report_html(const CampaignResult& r) {
   std::string h = html::page_open(r.campaign + " - hilbench report",
-                                  ".evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
+                                  "div.evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
   int passed = 0;
   for (const auto& s : r.scenarios) passed += !s.not_run && s.verdict == Verdict::pass ? 1 : 0;
   h += fmt::format("<h1>{} {}: <span class=\"{}\">{}</span></h1>\n", r.certification ? "Certification of campaign" : "Campaign",

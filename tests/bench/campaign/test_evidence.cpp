@@ -41,6 +41,13 @@ TEST(Evidence, SignalsKeepHeldValuesOnlyWhereTheyChange) {
   EXPECT_FALSE(s[1].step);
   EXPECT_EQ(s[1].points.size(), 6U);  // every change is kept
   EXPECT_NEAR(s[1].points[0].second, 24.95, 1e-3);
+  // The battery's sender goes quiet at 3 s, the task goes on to 5 s: the task holds to
+  // 5 s, the voltage ends with its last frame.
+  auto longer = trace();
+  longer.push_back({5000 * kMs, agv().encode("TASK", {{"Task", 2.0}, {"IssuingNode", 1}})});
+  const auto l = decode_signals(agv(), {{"TASK", "Task", 0, 0}, {"BATTERY_STATUS", "NoLoadVoltage", 0, 0}}, longer);
+  EXPECT_DOUBLE_EQ(l[0].points.back().first, 5.0);
+  EXPECT_DOUBLE_EQ(l[1].points.back().first, 3.001);
 }
 
 TEST(Evidence, ExcerptHoldsTheFramesAroundTheMomentDecoded) {

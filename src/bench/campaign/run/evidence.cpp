@@ -53,9 +53,11 @@ std::vector<SignalTrace> decode_signals(const Catalogue& catalogue, const std::v
       }
     }
   }
+  // A held value (a task) holds to the end of the trace; a measured one ends with its
+  // sender's last frame (a crashed node draws no line after it).
   for (SignalTrace& t : out) {
     auto& pts = t.points;
-    if (pts.empty() || pts.back().first >= last_t) continue;
+    if (!t.step || pts.empty() || pts.back().first >= last_t) continue;
     if (pts.size() >= 2 && pts[pts.size() - 2].second == pts.back().second) pts.back().first = last_t;
     else pts.emplace_back(last_t, pts.back().second);
   }

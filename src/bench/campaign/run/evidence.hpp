@@ -15,8 +15,9 @@ namespace hil::bench::run {
 
 /// The signals' values over the run, one series per signal, from every frame of its
 /// message (times in s since the scenario's start, which is virtual time 0). A value
-/// that does not change is kept only where it changes, then at the end, so an hour of a
-/// flag stays small.
+/// that does not change is kept only where it changes, so an hour of a flag stays small;
+/// an integer signal (a task, a flag) holds to the end of the trace, a measured one ends
+/// with its sender's last frame.
 std::vector<SignalTrace> decode_signals(const Catalogue& catalogue, const std::vector<Scenario::PlotSignal>& signals,
                                         const std::vector<can::TimedFrame>& frames);
 
