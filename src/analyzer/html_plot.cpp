@@ -65,7 +65,7 @@ Ticks nice_ticks(double lo, double hi, int target) {
   const double raw = (hi - lo) / std::max(1, target);
   const double power = std::pow(10.0, std::floor(std::log10(raw)));
   const double f = raw / power;
-  const double mult = f <= 1 ? 1 : f <= 2 ? 2 : f <= 5 ? 5 : 10;
+  const double mult = f < 1.5 ? 1 : f < 3 ? 2 : f < 7 ? 5 : 10;  // the nearest nice step
   t.step = mult * power;
   t.lo = std::floor(lo / t.step + 1e-9) * t.step;
   t.hi = std::ceil(hi / t.step - 1e-9) * t.step;

@@ -25,8 +25,8 @@ namespace hil::analyzer::html {
 /// ends replaced by '?'.
 std::string escape(std::string_view text);
 
-/// Ticks of an axis from lo to hi at a step of 1, 2 or 5 times a power of ten (about
-/// `target` of them), each formatted with as many decimals as the step needs, without
+/// Ticks of an axis from lo to hi at a step of 1, 2 or 5 times a power of ten (the
+/// nearest to (hi - lo) / `target`), each formatted with as many decimals as the step needs, without
 /// exponent.
 struct Ticks {
   double lo = 0, hi = 1, step = 1;

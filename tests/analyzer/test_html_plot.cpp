@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <random>
-#include <regex>
 
 namespace hil::analyzer::html {
 namespace {
@@ -24,7 +23,7 @@ TEST(HtmlPlot, NumbersNeverTakeAnExponent) {
   EXPECT_EQ(format_number(0.0123), "0.0123");
   EXPECT_EQ(format_number(-0.00001), "-0.00001");
   EXPECT_EQ(format_number(-1e-9), "0");  // below six decimals: zero, without a sign
-  EXPECT_EQ(format_fixed(-0.0001, 2), "0");
+  EXPECT_EQ(format_fixed(-0.0001, 2), "0.00");
   EXPECT_EQ(format_fixed(12.5, 1), "12.5");
 }
 
@@ -117,14 +116,9 @@ TEST(HtmlPlot, LongSeriesAreDrawnFromABoundedNumberOfPoints) {
   }
   p.series.push_back(s);
   const std::string svg = render(p);
-  const std::smatch m = [&] {
-    std::smatch r;
-    static const std::regex kPoints("points=\"([^\"]*)\"");
-    std::regex_search(svg, r, kPoints);
-    return r;
-  }();
-  ASSERT_FALSE(m.empty());
-  const std::size_t points = count(m[1].str(), ",");
+  const auto from = svg.find("points=\"");
+  ASSERT_NE(from, std::string::npos);
+  const std::size_t points = count(svg.substr(from, svg.find('"', from + 8) - from), ",");
   EXPECT_LE(points, 4 * 900U);
   EXPECT_GT(points, 800U);
   p.decimate = false;

@@ -72,6 +72,7 @@ CampaignResult campaign(Verdict second) {
   for (int i = 0; i < 100; ++i) b.bus_load.push_back({i * 0.1, i == 50 ? 64.0 : 40.0});
   b.events = {"    5.000 s  fault: bit errors on every frame of node 2", "    6.100 s  task Drive"};
   b.messages = {message("TASK", 0x20, 100, 100.5), message("WHEEL2_STATUS", 0x62, 10, 12.4)};
+  b.messages[0].sender = "WHEEL1";
   b.signals.push_back({"TASK", "Task", "", true, {{0, 1}, {6.1, 2}, {10, 2}}});
   b.signals.push_back({"WHEEL1_STATUS", "EncoderPulseRate", "pulses/s", false, {{0, 0}, {5, 900}, {10, 950}}});
   b.signals.push_back({"WHEEL2_STATUS", "EncoderPulseRate", "pulses/s", false, {{0, 0}, {5, 880}, {10, 0}}});
