@@ -79,6 +79,8 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  // Before the output folder is made: a bad campaign leaves nothing.
+  if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -212,6 +214,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -370,6 +373,9 @@ int main(int argc, char** argv) {
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
       const Campaign c = load_campaign(check_path);
+      // What a run refuses too: signals to plot that the catalogue lacks.
+      if (auto errors = check_plot_signals(c, Catalogue(default_dbc_path()).db()); !errors.empty())
+        throw CampaignError(std::move(errors));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);

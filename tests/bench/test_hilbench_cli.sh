@@ -26,6 +26,28 @@ set -e
 grep -q "bad.yaml:7:.*faults\[0\].node" "$tmp/err" || { echo "no located error:"; cat "$tmp/err"; exit 1; }
 [ ! -e "$tmp/bad-out" ] || { echo "a bad campaign left output"; ls -R "$tmp/bad-out"; exit 1; }
 
+# 1b. A signal to plot that the catalogue lacks: run and check exit 1 with its place, no output.
+cat > "$tmp/bad-signal.yaml" <<'YAML'
+campaign: bad-signal
+scenarios:
+  - name: a
+    world: {width_m: 10, length_m: 6}
+    start: {x_m: 1, y_m: 1}
+    mission: [{go_to: [2, 2]}]
+    plot_signals: [TASK.Task, TASK.NoSuchSignal]
+YAML
+for cmd in run check; do
+  set +e
+  if [ $cmd = run ]; then "$hilbench" run "$tmp/bad-signal.yaml" --out "$tmp/bad-signal-out" 2> "$tmp/err"
+  else "$hilbench" check "$tmp/bad-signal.yaml" > /dev/null 2> "$tmp/err"; fi
+  rc=$?
+  set -e
+  [ "$rc" -eq 1 ] || { echo "unknown plot signal, $cmd: exit $rc, expected 1"; exit 1; }
+  grep -q "bad-signal.yaml:7:31: error: scenarios\[a\].plot_signals: message TASK has no signal 'NoSuchSignal'" "$tmp/err" ||
+    { echo "unknown plot signal, $cmd: no located error:"; cat "$tmp/err"; exit 1; }
+done
+[ ! -e "$tmp/bad-signal-out" ] || { echo "an unknown plot signal left output"; exit 1; }
+
 # 2. Misuse: exit 1.
 set +e
 "$hilbench" run > /dev/null 2>&1; rc=$?

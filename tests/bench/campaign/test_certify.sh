@@ -82,6 +82,19 @@ field "$tmp/good/certificate.json" "[k['evidence'] for s in c['scenarios'] for k
   || { echo "drift SHA-256 disagrees with sha256sum"; exit 1; }
 [ "$(field "$tmp/good/certificate.json" "c['campaign']['sha256']")" = "$(sha256sum "$campaign" | cut -d' ' -f1)" ] \
   || { echo "campaign SHA-256 disagrees with sha256sum"; exit 1; }
+# The certify page: the build's and the campaign's hashes, every attempt, the periods of
+# the build's messages against their cycle times.
+for d in good drift; do
+  fw=$good; [ $d = drift ] && fw=$drift
+  grep -q "<code id=\"build-sha256\">$(sha256sum "$fw" | cut -d' ' -f1)</code>" "$tmp/$d/report.html" \
+    || { echo "$d: report.html lacks the build's SHA-256"; exit 1; }
+  grep -q "<code id=\"campaign-sha256\">$(sha256sum "$campaign" | cut -d' ' -f1)</code>" "$tmp/$d/report.html" \
+    || { echo "$d: report.html lacks the campaign's SHA-256"; exit 1; }
+  attempts=$(field "$tmp/$d/certificate.json" "len(c['attempts'])")
+  [ "$(grep -o '<td data-sort="20[0-9][0-9]-[0-9][0-9]-[0-9][0-9]T' "$tmp/$d/report.html" | wc -l)" = "$attempts" ] \
+    || { echo "$d: report.html does not list the $attempts attempts"; exit 1; }
+  grep -q 'cert-WHEEL2_STATUS' "$tmp/$d/report.html" || { echo "$d: no period plot of WHEEL2_STATUS"; exit 1; }
+done
 grep -q "<failure" "$tmp/drift/junit.xml" || { echo "drift: junit.xml has no failure"; exit 1; }
 if [ "$sanitized" != 1 ] && grep -q "<failure" "$tmp/good/junit.xml"; then echo "good: junit.xml has a failure"; exit 1; fi
 
