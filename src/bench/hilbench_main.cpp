@@ -31,6 +31,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
+#include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
 namespace fs = std::filesystem;
@@ -49,6 +50,21 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
   }
   fs::create_directories(out);
   return hil::can::FolderLock(out);
+}
+
+// The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
+// a scenario that fails.
+Catalogue load_bench_catalogue(const std::string& dbc) {
+  const std::string path = dbc.empty() ? default_dbc_path() : dbc;
+  Catalogue catalogue(path);
+  if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
+  std::string missing;
+  for (const std::string& name : agv_names::required_messages())
+    if (catalogue.db().find(name) == nullptr) missing += (missing.empty() ? "" : ", ") + name;
+  if (!missing.empty()) {
+    throw std::invalid_argument(path + ": error: the catalogue lacks messages the bench's nodes send: " + missing);
+  }
+  return catalogue;
 }
 
 int exit_status(hil::Verdict v) {
@@ -78,7 +94,7 @@ void install_interrupt_handler() {
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   // Before the output folder is made: a bad campaign leaves nothing.
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
@@ -127,6 +143,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
     shards.push_back(campaign_from_json(j, p.string()));
   }
   const CampaignResult merged = merge_results(shards, allow_partial);
+  const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
   fs::create_directories(fs::path(out) / "scenarios");
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     for (const auto& s : shards[i].scenarios) {
@@ -213,7 +230,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc);
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
@@ -279,13 +296,13 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     }
     result.certification = std::move(c);
   }
-  write_campaign_outputs(result, out);
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},
                                          result);
   cert["attempts"] = attempt_log;
   cert["attempt_count"] = attempt;
-  write_certificate(cert, (fs::path(out) / "certificate.json").string());
+  // The certificate is one member of the report set: never beside another run's junit.xml.
+  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}});
   for (const auto& s : result.scenarios) {
     for (const auto& c : s.criteria) {
       fmt::print("{} {:<28} {:<12}  measured {}  {}\n", s.name, c.name, hil::verdict_label(c.verdict),
@@ -384,6 +401,17 @@ int main(int argc, char** argv) {
     }
   } catch (const CampaignError& e) {
     std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const hil::can::AtomicFileSetError& e) {
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text() << "\n";
+    return 1;
+  } catch (const OutputError& e) {
+    // A scenario's files could not be written: the campaign's set was not touched.
+    const std::string dir = *run ? out : *merge ? merge_out : cert_out;
+    std::error_code ec;
+    const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; the folder holds "
+              << (previous ? "the previous report set" : "no report set") << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "hilbench: " << e.what() << "\n";

@@ -335,7 +335,7 @@ std::string certification_section(const CampaignResult& r) {
 
 }  // namespace
 
-std::string report_html(const CampaignResult& r) {
+std::string report_html_text(const CampaignResult& r) {
   std::string h = html::page_open(r.campaign + " - hilbench report",
                                   "div.evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
   int passed = 0;

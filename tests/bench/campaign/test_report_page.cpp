@@ -81,7 +81,7 @@ CampaignResult campaign(Verdict second) {
 }
 
 TEST(ReportPage, AFailedVerdictLinksToItsEvidence) {
-  const std::string html = report_html(campaign(Verdict::fail));
+  const std::string html = report_html_text(campaign(Verdict::fail));
   EXPECT_NE(html.find("<a class=\"evidence\" href=\"#s1-ev-1\">evidence</a>"), std::string::npos);
   const auto ev = html.find("<div class=\"evidence\" id=\"s1-ev-1\">");
   ASSERT_NE(ev, std::string::npos);
@@ -95,14 +95,14 @@ TEST(ReportPage, AFailedVerdictLinksToItsEvidence) {
 }
 
 TEST(ReportPage, APassingCampaignLinksNoEvidence) {
-  const std::string html = report_html(campaign(Verdict::pass));
+  const std::string html = report_html_text(campaign(Verdict::pass));
   EXPECT_EQ(html.find("class=\"evidence\""), std::string::npos);
   EXPECT_EQ(html.find("<tr class=\"failing\""), std::string::npos);
   expect_links_resolve(html);
 }
 
 TEST(ReportPage, OneLoadScaleForEveryScenarioWithTheLimitAndTheFaults) {
-  const std::string html = report_html(campaign(Verdict::fail));
+  const std::string html = report_html_text(campaign(Verdict::fail));
   // The top is the largest limit (70 %) for both scenarios, also the quiet one at 20 %.
   const auto quiet = html.find("id=\"s0-load\""), busy = html.find("id=\"s1-load\"");
   ASSERT_NE(quiet, std::string::npos);
@@ -125,7 +125,7 @@ TEST(ReportPage, OneLoadScaleForEveryScenarioWithTheLimitAndTheFaults) {
 }
 
 TEST(ReportPage, SignalsShareAPlotPerUnit) {
-  const std::string html = report_html(campaign(Verdict::fail));
+  const std::string html = report_html_text(campaign(Verdict::fail));
   EXPECT_NE(html.find("id=\"s1-signals-0\""), std::string::npos);  // TASK.Task
   EXPECT_NE(html.find("id=\"s1-signals-1\""), std::string::npos);  // both wheel speeds
   EXPECT_EQ(html.find("id=\"s1-signals-2\""), std::string::npos);
@@ -138,7 +138,7 @@ TEST(ReportPage, SignalsShareAPlotPerUnit) {
 }
 
 TEST(ReportPage, FailingMessagesComeFirstWithTheirHistograms) {
-  const std::string html = report_html(campaign(Verdict::fail));
+  const std::string html = report_html_text(campaign(Verdict::fail));
   const auto table = html.find("id=\"s1-timing\"");
   ASSERT_NE(table, std::string::npos);
   const auto wheel = html.find("<tr id=\"s1-msg-WHEEL2_STATUS\" class=\"failing\"", table);
@@ -147,12 +147,12 @@ TEST(ReportPage, FailingMessagesComeFirstWithTheirHistograms) {
   EXPECT_NE(html.find("id=\"s1-hist-WHEEL2_STATUS-period\""), std::string::npos);
   EXPECT_NE(html.find("cycle time 10 ms"), std::string::npos);
   // In the passing campaign the same message is not marked.
-  EXPECT_EQ(report_html(campaign(Verdict::pass)).find("class=\"failing\""), std::string::npos);
+  EXPECT_EQ(report_html_text(campaign(Verdict::pass)).find("class=\"failing\""), std::string::npos);
 }
 
 TEST(ReportPage, TheCertifyPageShowsTheBuildAndEveryAttempt) {
   CampaignResult r = campaign(Verdict::pass);
-  EXPECT_EQ(report_html(r).find("id=\"certification\""), std::string::npos);
+  EXPECT_EQ(report_html_text(r).find("id=\"certification\""), std::string::npos);
   Certification c;
   c.firmware_path = "/fw/wheel_node";
   c.firmware_sha256 = "0123456789abcdef";
@@ -161,7 +161,7 @@ TEST(ReportPage, TheCertifyPageShowsTheBuildAndEveryAttempt) {
   c.attempts = {{1, "2026-01-01T00:00:00Z", Verdict::inconclusive, {{"quiet", Verdict::pass}, {"busy", Verdict::inconclusive}}},
                 {2, "2026-01-01T00:01:00Z", Verdict::pass, {{"quiet", Verdict::pass}, {"busy", Verdict::pass}}}};
   r.certification = c;
-  const std::string html = report_html(r);
+  const std::string html = report_html_text(r);
   EXPECT_NE(html.find("<code id=\"build-sha256\">0123456789abcdef</code>"), std::string::npos);
   EXPECT_NE(html.find("<code id=\"campaign-sha256\">ab12</code>"), std::string::npos);
   const auto attempts = html.find("id=\"attempts\"");
