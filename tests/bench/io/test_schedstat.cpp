@@ -3,6 +3,8 @@
 
 #include <unistd.h>
 
+#include <cstdint>
+
 #include <gtest/gtest.h>
 
 namespace hil::bench {
@@ -25,6 +27,11 @@ TEST(SchedStat, RefusesAnythingElse) {
 }
 
 TEST(SchedStat, ReadsThisProcessAndNotAGoneOne) {
+  // The kernel folds a task's run time into its schedstat when the task leaves the CPU, so
+  // a process younger than one scheduler tick may still read 0: work a little, then sleep.
+  volatile std::uint64_t sink = 0;
+  for (std::uint64_t i = 0; i < 2'000'000; ++i) sink = sink + i;
+  ::usleep(2000);
   const auto self = read_schedstat(::getpid());
   if (!self) GTEST_SKIP() << "kernel without schedstat";
   EXPECT_GT(self->cpu_ns, 0U);
