@@ -96,6 +96,8 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Catalogue catalogue = load_bench_catalogue(dbc);
   const Campaign campaign = load_campaign(campaign_path, &catalogue);
+  // Before the output folder is made: a bad campaign leaves nothing.
+  if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -230,6 +232,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
+  if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -272,6 +275,27 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
   if (result.verdict() == hil::Verdict::inconclusive) {
     fmt::print(stderr, "hilbench certify: still inconclusive after {} attempts ({})\n", attempt,
                inconclusive_names(result));
+  }
+  {
+    Certification c;
+    c.firmware_path = exe;
+    c.firmware_sha256 = sha256_file(exe);
+    c.node = node;
+    const auto& nodes = catalogue.db().nodes;
+    c.node_name = static_cast<std::size_t>(node) <= nodes.size() ? nodes[static_cast<std::size_t>(node - 1)].name : "";
+    c.dbc_path = dbc.empty() ? default_dbc_path() : dbc;
+    c.dbc_sha256 = sha256_file(c.dbc_path);
+    for (const auto& a : attempt_log) {
+      Certification::Attempt at;
+      at.number = a.at("attempt").get<int>();
+      at.started_utc = a.at("started_utc").get<std::string>();
+      at.verdict = hil::verdict_from_name(a.at("verdict").get<std::string>()).value_or(hil::Verdict::fail);
+      for (const auto& s : a.at("scenarios"))
+        at.scenarios.emplace_back(s.at("name").get<std::string>(),
+                                  hil::verdict_from_name(s.at("verdict").get<std::string>()).value_or(hil::Verdict::fail));
+      c.attempts.push_back(std::move(at));
+    }
+    result.certification = std::move(c);
   }
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},
@@ -370,6 +394,8 @@ int main(int argc, char** argv) {
     if (*check) {
       const Catalogue catalogue = load_bench_catalogue(check_dbc);
       const Campaign c = load_campaign(check_path, &catalogue);
+      // What a run refuses too: signals to plot that the catalogue lacks.
+      if (auto errors = check_plot_signals(c, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);
