@@ -461,7 +461,7 @@ std::vector<Scenario::PlotSignal> read_plot_signals(Reader& r, const YAML::Node&
     const std::string text = e.IsScalar() ? e.Scalar() : "";
     const auto dot = text.find('.');
     if (dot == std::string::npos || dot == 0 || dot + 1 == text.size() || text.find('.', dot + 1) != std::string::npos) {
-      r.error(e, fmt::format("{}[{}]", path, i), fmt::format("expected MESSAGE.Signal, got '{}'", Reader::scalar(e)));
+      r.error(e, fmt::format("{}[{}]", path, i), fmt::format("expected MESSAGE.Signal, got '{}'", yaml_input::scalar_text(e)));
       continue;
     }
     const YAML::Mark m = e.Mark();
