@@ -11,7 +11,8 @@
 namespace hil::analyzer {
 namespace {
 
-std::int64_t parse_rate(const std::string& text, const std::string& whole) {
+std::int64_t parse_rate(const std::string& text, const std::string& whole, const char* option = "--bitrate",
+                        long long max = 1'000'000, const char* example = "can1=500000") {
   std::size_t used = 0;
   long long v = 0;
   try {
@@ -19,9 +20,9 @@ std::int64_t parse_rate(const std::string& text, const std::string& whole) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || used != text.size() || v < 1000 || v > 1'000'000) {
-    throw std::invalid_argument(fmt::format(
-        "--bitrate expects B or NAME=B with B from 1000 to 1000000 bit/s, e.g. can1=500000, got '{}'", whole));
+  if (used == 0 || used != text.size() || v < 1000 || v > max) {
+    throw std::invalid_argument(fmt::format("{} expects B or NAME=B with B from 1000 to {} bit/s, e.g. {}, got '{}'",
+                                            option, max, example, whole));
   }
   return v;
 }
@@ -51,6 +52,18 @@ BitrateOptions parse_bitrates(const std::vector<std::string>& values, std::int64
   return o;
 }
 
+void parse_data_bitrates(BitrateOptions& rates, const std::vector<std::string>& values) {
+  for (const std::string& v : values) {
+    const std::size_t eq = v.find('=');
+    if (eq == std::string::npos) {
+      rates.data_default_bps = parse_rate(v, v, "--data-bitrate", 20'000'000, "can1=2000000");
+    } else {
+      if (eq == 0) throw std::invalid_argument(fmt::format("--data-bitrate NAME=B: the bus name is missing in '{}'", v));
+      rates.data_by_bus[v.substr(0, eq)] = parse_rate(v.substr(eq + 1), v, "--data-bitrate", 20'000'000, "can1=2000000");
+    }
+  }
+}
+
 std::string bus_display_name(const std::string& name) { return name.empty() ? "bus" : name; }
 
 BusSet::BusSet(MetricsConfig base, BitrateOptions bitrates, std::vector<std::string> selected, Setup setup)
@@ -77,6 +90,7 @@ void BusSet::add(const std::string& bus, const Record& record) {
   }
   MetricsConfig config = base_;
   config.bitrate_bps = bitrates_.for_bus(bus);
+  config.data_bitrate_bps = bitrates_.data_for_bus(bus);
   Bus b{bus, std::make_unique<MetricsEngine>(config)};
   if (setup_) setup_(bus, *b.engine);
   buses_.push_back(std::move(b));

@@ -30,19 +30,30 @@
 
 namespace hil::analyzer {
 
-/// --bitrate values: "125000" (every bus) or "NAME=125000" (one bus), repeatable.
+/// --bitrate values: "125000" (every bus) or "NAME=125000" (one bus), repeatable; the same
+/// for --data-bitrate, the CAN FD data phase (0: the bus's bitrate).
 struct BitrateOptions {
   std::int64_t default_bps = 125'000;
   std::map<std::string, std::int64_t> by_bus;
+  std::int64_t data_default_bps = 0;
+  std::map<std::string, std::int64_t> data_by_bus;
   std::int64_t for_bus(const std::string& bus) const {
     const auto it = by_bus.find(bus);
     return it == by_bus.end() ? default_bps : it->second;
+  }
+  /// The data-phase bitrate of bus `bus`; 0: its bitrate.
+  std::int64_t data_for_bus(const std::string& bus) const {
+    const auto it = data_by_bus.find(bus);
+    return it == data_by_bus.end() ? data_default_bps : it->second;
   }
 };
 
 /// Parses --bitrate values; throws std::invalid_argument (saying which value) for a
 /// malformed one or a rate outside 1000..1000000 bit/s.
 BitrateOptions parse_bitrates(const std::vector<std::string>& values, std::int64_t default_bps = 125'000);
+/// Adds --data-bitrate values (B or NAME=B, B from 1000 to 20000000 bit/s) to `rates`;
+/// throws std::invalid_argument as parse_bitrates does.
+void parse_data_bitrates(BitrateOptions& rates, const std::vector<std::string>& values);
 
 /// The name a bus is reported under: its interface name, or "bus" when the trace has none.
 std::string bus_display_name(const std::string& name);
@@ -68,6 +79,8 @@ class BusSet {
   std::vector<Metrics> finish() const;
   /// The bitrate bus `bus` is measured at.
   std::int64_t bitrate(const std::string& bus) const { return bitrates_.for_bus(bus); }
+  /// Its CAN FD data-phase bitrate (0: the bitrate).
+  std::int64_t data_bitrate(const std::string& bus) const { return bitrates_.data_for_bus(bus); }
   std::uint64_t skipped_records() const { return skipped_; }
 
  private:

@@ -1,9 +1,9 @@
 // cananalyze: measures a CAN bus from its traces and certifies it against requirements.
 //
-//   cananalyze TRACE...|- --out DIR [--dbc FILE] [--bitrate B|NAME=B]... [--bus NAME]...
+//   cananalyze TRACE...|- --out DIR [--dbc FILE] [--bitrate B|NAME=B]... [--data-bitrate B|NAME=B]... [--bus NAME]...
 //              [--mode exact|worst-case|no-stuffing] [--requirements FILE]... [--windows-ms 10,100,1000]
 //              [--progress]
-//   cananalyze rta --dbc FILE [--bitrate B] [--requirements FILE] [--jitter-us ID=US]...
+//   cananalyze rta --dbc FILE [--bitrate B] [--data-bitrate B] [--requirements FILE] [--jitter-us ID=US]...
 //                  [--deadline-ms ID=MS]...
 //
 // Exit codes: 0 every check passed (rta: every message schedulable); 1 bad usage or bad
@@ -55,7 +55,8 @@ struct Options {
   std::int64_t bitrate = 125'000;            // rta
   std::vector<std::string> bitrates;         // analysis: B or NAME=B, repeatable
   std::vector<std::string> buses;            // --bus: analyse only these
-  std::int64_t data_bitrate = 0;  // CAN FD data phase; 0: the bitrate
+  std::vector<std::string> data_bitrates;    // CAN FD data phase: B or NAME=B; none: the bitrate
+  std::int64_t rta_data_bitrate = 0;         // rta: CAN FD data phase; 0: the bitrate
   std::string fd_format = "iso";
   std::string mode = "exact";
   std::vector<double> windows_ms = {10, 100, 1000};
@@ -103,9 +104,12 @@ RtaOverrides overrides_of(const Options& o, const Requirements* req) {
   return r;
 }
 
-RtaOptions rta_options(std::int64_t bitrate_bps, const Requirements* req) {
+RtaOptions rta_options(std::int64_t bitrate_bps, std::int64_t data_bitrate_bps, can::FdFormat fd_format,
+                       const Requirements* req) {
   RtaOptions ro;
   ro.bitrate_bps = bitrate_bps;
+  ro.data_bitrate_bps = data_bitrate_bps;
+  ro.fd_format = fd_format;
   if (req) {
     ro.errors = req->rta.errors;
     ro.transmit = req->rta.nodes;
@@ -119,22 +123,20 @@ int run_rta(const Options& o) {
   const can::Database db = load_catalogue_dbc(o.dbc);
   for (const std::string& w : db.warnings) std::cerr << w << '\n';
   const Catalogue cat = make_catalogue(db, overrides_of(o, req ? &*req : nullptr));
-  const RtaReport rta = analyse(cat.rta_messages, rta_options(o.bitrate, req ? &*req : nullptr));
+  const RtaReport rta = analyse(cat.rta_messages, rta_options(o.bitrate, o.rta_data_bitrate,
+                                                              can::parse_fd_format(o.fd_format.c_str()),
+                                                              req ? &*req : nullptr));
   std::cout << rta_text(rta, cat.info);
-  if (!cat.fd_not_analysed.empty()) {
-    std::cout << "not analysed (CAN FD; the RTA covers classical frames):";
-    for (const std::string& n : cat.fd_not_analysed) std::cout << ' ' << n;
-    std::cout << '\n';
-  }
   return rta.schedulable ? 0 : 2;
 }
 
 int run_analysis(const Options& o) {
   // Everything that can be wrong with the inputs is found before the first report byte.
-  const BitrateOptions rates = parse_bitrates(o.bitrates);
+  BitrateOptions rates = parse_bitrates(o.bitrates);
+  parse_data_bitrates(rates, o.data_bitrates);
   MetricsConfig config;
   config.bitrate_bps = rates.default_bps;
-  config.data_bitrate_bps = o.data_bitrate;
+  config.data_bitrate_bps = rates.data_default_bps;
   config.fd_format = can::parse_fd_format(o.fd_format.c_str());
   config.mode = can::parse_length_mode(o.mode.c_str());
   config.late_tolerance = o.late_tolerance;
@@ -165,7 +167,8 @@ int run_analysis(const Options& o) {
     const can::Database db = load_catalogue_dbc(o.dbc);
     for (const std::string& w : db.warnings) std::cerr << w << '\n';
     cat = make_catalogue(db, overrides);
-    (void)analyse(cat->rta_messages, rta_options(rates.default_bps, reqs.empty() ? nullptr : &reqs.front()));  // throws for bad inputs
+    (void)analyse(cat->rta_messages, rta_options(rates.default_bps, rates.data_default_bps, config.fd_format,
+                                                 reqs.empty() ? nullptr : &reqs.front()));  // throws for bad inputs
   }
 
   const auto setup = [&](const std::string& bus, MetricsEngine& engine) {
@@ -251,6 +254,12 @@ int run_analysis(const Options& o) {
       throw std::invalid_argument(fmt::format("--bitrate {}=...: the traces have no such bus (buses: {})", name,
                                               present.empty() ? "none" : present));
   }
+  for (const auto& [name, rate] : rates.data_by_bus) {
+    (void)rate;
+    if (std::none_of(buses.begin(), buses.end(), [&](const std::string& b) { return bus_display_name(b) == name; }))
+      throw std::invalid_argument(fmt::format("--data-bitrate {}=...: the traces have no such bus (buses: {})", name,
+                                              present.empty() ? "none" : present));
+  }
   if (buses.empty()) {  // no frame at all: one empty bus, reported as such
     buses.emplace_back();
     MetricsEngine empty(config);
@@ -265,7 +274,8 @@ int run_analysis(const Options& o) {
     std::optional<Catalogue> bus_cat = cat;  // the trace's own frames join the RTA of their bus
     if (bus_cat) {
       add_trace_frames(*bus_cat, metrics[i], overrides);
-      rtas[i] = analyse(bus_cat->rta_messages, rta_options(rates.for_bus(buses[i]), rta_requirements(buses[i])));
+      rtas[i] = analyse(bus_cat->rta_messages, rta_options(rates.for_bus(buses[i]), rates.data_for_bus(buses[i]),
+                                                           config.fd_format, rta_requirements(buses[i])));
     }
     BusReport br;
     br.name = buses[i];
@@ -306,9 +316,9 @@ int main(int argc, char** argv) {
   app.add_option("--bitrate,-b", o.bitrates,
                  "bitrate in bit/s: B for every bus (default 125000), NAME=B for one bus (repeatable)");
   app.add_option("--bus", o.buses, "analyse only this bus (interface name, channel; repeatable)");
-  app.add_option("--data-bitrate", o.data_bitrate,
-                 "bit rate of the data phase of CAN FD frames with BRS, in bit/s (default: the bitrate)")
-      ->check(CLI::Range(1000, 20000000));
+  app.add_option("--data-bitrate", o.data_bitrates,
+                 "bit rate of the data phase of CAN FD frames with BRS, in bit/s: B for every bus, NAME=B for one "
+                 "bus (repeatable; default: the bus's bitrate); the RTA's FD frame times use it too");
   app.add_option("--fd-format", o.fd_format, "CAN FD frame format: iso (ISO 11898-1:2015) or non-iso (Bosch 1.0)")
       ->capture_default_str()
       ->check(CLI::IsMember({"iso", "non-iso"}));
@@ -337,6 +347,12 @@ int main(int argc, char** argv) {
   rta->add_option("--requirements,-r", o.requirements, "requirements file: its rta section (errors, event "
                   "message intervals, transmit paths)")->check(CLI::ExistingFile);
   rta->add_option("--bitrate,-b", o.bitrate, "bus bitrate in bit/s")->capture_default_str()->check(CLI::Range(1000, 1000000));
+  rta->add_option("--data-bitrate", o.rta_data_bitrate,
+                  "data-phase bitrate of CAN FD messages with BRS, in bit/s (default: the bitrate)")
+      ->check(CLI::Range(1000, 20000000));
+  rta->add_option("--fd-format", o.fd_format, "CAN FD frame format: iso or non-iso")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"iso", "non-iso"}));
   rta->add_option("--jitter-us", o.jitter_us, "queuing jitter of one message, ID=US (repeatable)");
   rta->add_option("--default-jitter-us", o.default_jitter_us, "queuing jitter of every message")
       ->check(CLI::NonNegativeNumber);

@@ -40,15 +40,13 @@ Catalogue make_catalogue(const can::Database& db, const RtaOverrides& overrides)
     info.sender = m.sender;
     if (m.cycle_time_ms) info.cycle_ns = static_cast<TimeNs>(std::llround(*m.cycle_time_ms * 1e6));
     c.info[key] = info;
-    if (m.fd) {
-      c.fd_not_analysed.push_back(m.name);
-      continue;
-    }
     RtaMessage r;
     r.name = m.name;
     r.id = m.id;
     r.extended = m.extended;
     r.data_bytes = m.dlc;
+    r.fd = m.fd;    // VFrameFormat ..._FD or a length above 8
+    r.brs = m.fd && m.brs;  // CANFD_BRS
     r.sender = m.sender;
     if (m.cycle_time_ms) {
       r.arrival = Arrival::periodic;
@@ -79,7 +77,12 @@ std::size_t add_trace_frames(Catalogue& catalogue, const Metrics& metrics, const
     RtaMessage r;
     r.id = m.id;
     r.extended = m.extended;
-    r.data_bytes = std::min(m.max_data_bytes, 8);
+    // A CAN FD identifier: its longest length rounded up to an FD length, and without BRS
+    // (the metrics say some frame switched, not that every one did; at the nominal rate
+    // throughout C is the longest).
+    r.fd = m.fd;
+    r.data_bytes = m.fd ? static_cast<int>(can::fd_dlc_to_length(can::fd_length_to_dlc(static_cast<std::size_t>(std::min(m.max_data_bytes, 64)))))
+                        : std::min(m.max_data_bytes, 8);
     r.arrival = Arrival::unbounded;
     r.from_trace = true;
     apply(r, key, overrides);

@@ -12,6 +12,8 @@
 // Frames a trace shows that the DBC lacks are added by add_trace_frames() (unbounded,
 // with the longest data length seen, unless an override gives them a minimum interval).
 // Queuing jitter and deadlines default to 0 and T and can be set per message (overrides).
+// CAN FD messages (VFrameFormat StandardCAN_FD/ExtendedCAN_FD or a length above 8) enter
+// with their length and BRS (CANFD_BRS): C from the worst-case FD length per phase.
 
 #include <map>
 #include <string>
@@ -28,7 +30,6 @@ struct Catalogue {
   std::vector<RtaMessage> rta_messages;           // every message, in DBC order, then trace-only frames
   std::map<std::uint32_t, MessageInfo> info;      // every message, by message_key()
   std::vector<std::string> not_periodic;          // names of messages without a cycle time
-  std::vector<std::string> fd_not_analysed;       // CAN FD messages: the RTA is of classical frames
 };
 
 /// Per-message overrides of the RTA inputs, by message_key(); times in ns.

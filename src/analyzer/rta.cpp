@@ -1,13 +1,16 @@
 #include "analyzer/rta.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <span>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "can/fd_length.hpp"
 #include "can/frame_length.hpp"
 
 namespace hil::analyzer {
@@ -40,14 +43,25 @@ std::string id_text(const RtaMessage& m) {
 
 void validate(const std::vector<RtaMessage>& messages, const RtaOptions& options) {
   if (options.bitrate_bps <= 0) throw std::invalid_argument("RTA: bitrate must be positive");
+  if (options.data_bitrate_bps < 0) throw std::invalid_argument("RTA: the data bitrate must be positive (or 0: the bitrate)");
   if (options.horizon_ns <= 0 || options.horizon_ns > 1'000'000'000'000'000LL)
     throw std::invalid_argument("RTA: horizon must be in (0, 1e15] ns");
   const double horizon = static_cast<double>(options.horizon_ns);
   for (const RtaMessage& m : messages) {
     if (!can::id_in_range(m.id, m.extended))
       throw std::invalid_argument(fmt::format("RTA: identifier of {} out of range", label(m)));
-    if (m.data_bytes < 0 || m.data_bytes > can::kMaxDlc)
+    if (m.fd) {
+      if (m.data_bytes < 0 || m.data_bytes > 64 || !can::is_fd_length(static_cast<std::size_t>(m.data_bytes)))
+        throw std::invalid_argument(fmt::format(
+            "RTA: {} has {} data bytes, expected a CAN FD length (0..8, 12, 16, 20, 24, 32, 48, 64)", label(m),
+            m.data_bytes));
+      if (m.frame_bits)
+        throw std::invalid_argument(fmt::format("RTA: {} is CAN FD: an exact frame length is for classical frames", label(m)));
+    } else if (m.brs) {
+      throw std::invalid_argument(fmt::format("RTA: {} has BRS but is no CAN FD frame", label(m)));
+    } else if (m.data_bytes < 0 || m.data_bytes > can::kMaxDlc) {
       throw std::invalid_argument(fmt::format("RTA: {} has {} data bytes, expected 0..8", label(m), m.data_bytes));
+    }
     if (m.arrival != Arrival::unbounded && !(std::isfinite(m.period_ns) && m.period_ns > 0))
       throw std::invalid_argument(fmt::format("RTA: {} needs a positive period (cycle time)", label(m)));
     if (m.arrival != Arrival::unbounded && m.period_ns > horizon)
@@ -111,7 +125,21 @@ bool higher_priority(std::uint32_t a, bool a_ext, std::uint32_t b, bool b_ext) {
 }
 
 namespace {
-Ps transmission_ps(const RtaMessage& message, std::int64_t bitrate_bps) {
+Ps transmission_ps(const RtaMessage& message, std::int64_t bitrate_bps, std::int64_t data_bitrate_bps,
+                   can::FdFormat format) {
+  if (message.fd) {
+    // The worst case per phase (can/fd_length.hpp): with the nominal phase at its most
+    // stuffed, the rest of the kernel's worst-case total at the data bitrate. The time
+    // nominal / f_n + data / f_d grows with the nominal share (f_n <= f_d), so no stuffing
+    // pattern of the same or fewer total bits takes longer. Each phase rounded up.
+    std::array<std::uint8_t, 64> zeros{};
+    const can::Frame f = can::Frame::make_fd(0, std::span<const std::uint8_t>(zeros.data(), static_cast<std::size_t>(message.data_bytes)),
+                                             message.extended, message.brs);
+    const can::PhaseBits b = can::fd_frame_bits(f, can::LengthMode::worst_case, format);
+    const std::int64_t fd = data_bitrate_bps > 0 ? data_bitrate_bps : bitrate_bps;
+    return ceil_div(static_cast<std::int64_t>(b.nominal) * 1'000'000'000'000LL, bitrate_bps) +
+           ceil_div(static_cast<std::int64_t>(b.data) * 1'000'000'000'000LL, fd);
+  }
   const std::int64_t bits =
       message.frame_bits ? *message.frame_bits : can::frame_bits_worst_case(message.extended, message.data_bytes);
   // bits x 1e12 / bitrate, rounded up: exact integer arithmetic (bits <= 160, so no overflow).
@@ -119,8 +147,9 @@ Ps transmission_ps(const RtaMessage& message, std::int64_t bitrate_bps) {
 }
 }  // namespace
 
-TimeNs worst_case_transmission_ns(const RtaMessage& message, std::int64_t bitrate_bps) {
-  return ps_to_ns_up(transmission_ps(message, bitrate_bps));
+TimeNs worst_case_transmission_ns(const RtaMessage& message, std::int64_t bitrate_bps, std::int64_t data_bitrate_bps,
+                                  can::FdFormat format) {
+  return ps_to_ns_up(transmission_ps(message, bitrate_bps, data_bitrate_bps, format));
 }
 
 const RtaResult* RtaReport::find(std::uint32_t id, bool extended) const {
@@ -152,7 +181,7 @@ RtaReport analyse(const std::vector<RtaMessage>& messages, const RtaOptions& opt
   std::vector<Ps> c(n), t_period(n), jitter(n), max_terms(n);
   std::size_t first_unbounded = n;
   for (std::size_t i = 0; i < n; ++i) {
-    c[i] = transmission_ps(set[i], options.bitrate_bps);
+    c[i] = transmission_ps(set[i], options.bitrate_bps, options.data_bitrate_bps, options.fd_format);
     jitter[i] = to_ps(set[i].jitter_ns, true);
     if (set[i].arrival == Arrival::unbounded) {
       t_period[i] = 0;

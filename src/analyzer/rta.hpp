@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "can/fd_bitstream.hpp"
 #include "can/frame.hpp"
 
 namespace hil::analyzer {
@@ -54,14 +55,17 @@ struct RtaMessage {
   std::string name;            // for reports; may be empty
   std::uint32_t id = 0;        // identifier = priority (lower wins)
   bool extended = false;       // 29-bit identifier
-  int data_bytes = 8;          // n, 0..8 (0 for remote frames)
+  int data_bytes = 8;          // n, 0..8 (0 for remote frames); CAN FD: one of the FD lengths 0..64
+  bool fd = false;             // a CAN FD frame (C from its worst-case FD length, per phase)
+  bool brs = false;            // CAN FD with bit rate switch: the data phase at the data bitrate
   Arrival arrival = Arrival::periodic;
   double period_ns = 0;        // T_m: the cycle, or the minimum inter-arrival; > 0 unless unbounded
   double jitter_ns = 0;        // J_m, queuing jitter, >= 0
   std::optional<double> deadline_ns;  // D_m; T_m when unset
   std::string sender;          // transmitting node: picks its TransmitPath
   /// The exact on-wire length in bits (SOF through the 3-bit intermission) when the payload
-  /// is known, e.g. in a simulation; unset: the worst case for data_bytes.
+  /// is known, e.g. in a simulation; unset: the worst case for data_bytes. Classical
+  /// frames only.
   std::optional<int> frame_bits;
   /// A frame the analysis must count (blocking, interference) but whose own bound nobody
   /// asked for (a frame only the trace shows): reported all the same.
@@ -100,6 +104,9 @@ struct ErrorModel {
 
 struct RtaOptions {
   std::int64_t bitrate_bps = 125'000;
+  /// CAN FD: the data phase's bitrate for frames with BRS; 0: the bitrate.
+  std::int64_t data_bitrate_bps = 0;
+  can::FdFormat fd_format = can::FdFormat::iso;
   /// Iteration guard: a busy period longer than this is treated as not converging.
   TimeNs horizon_ns = 3'600'000'000'000;  // one hour
   ErrorModel errors;
@@ -141,8 +148,13 @@ struct RtaReport {
 /// The 11-bit base identifier decides first; with equal bases a standard frame wins.
 bool higher_priority(std::uint32_t a, bool a_ext, std::uint32_t b, bool b_ext);
 
-/// Worst-case transmission time C_m of a message in ns at `bitrate_bps`, rounded up.
-TimeNs worst_case_transmission_ns(const RtaMessage& message, std::int64_t bitrate_bps);
+/// Worst-case transmission time C_m of a message in ns at `bitrate_bps`, rounded up. A CAN
+/// FD message: its worst-case length (can/fd_length.hpp, the kernel's formula) split into
+/// the nominal phase (SOF..BRS worst-case stuffed, plus CRC delimiter to intermission) at
+/// `bitrate_bps` and the rest at `data_bitrate_bps` (0: `bitrate_bps`) when it has BRS;
+/// each phase rounded up.
+TimeNs worst_case_transmission_ns(const RtaMessage& message, std::int64_t bitrate_bps,
+                                  std::int64_t data_bitrate_bps = 0, can::FdFormat format = can::FdFormat::iso);
 
 /// Runs the analysis. Throws std::invalid_argument for a bad message set (period <= 0 for
 /// a periodic or sporadic message, a negative or non-finite time, data bytes outside 0..8,

@@ -31,6 +31,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
+#include "bench/campaign/senders.hpp"
 #include "can/folder_lock.hpp"
 
 namespace fs = std::filesystem;
@@ -49,6 +50,13 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
   }
   fs::create_directories(out);
   return hil::can::FolderLock(out);
+}
+
+// Real nodes sharing an interface must be told apart by the catalogue's senders
+// (bench/campaign/senders.hpp): refused like any other error of the campaign file.
+void check_senders(const Campaign& campaign, const Catalogue& catalogue) {
+  std::vector<std::string> errors = check_real_nodes(campaign, catalogue);
+  if (!errors.empty()) throw CampaignError(std::move(errors));
 }
 
 int exit_status(hil::Verdict v) {
@@ -79,6 +87,7 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  check_senders(campaign, catalogue);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -212,6 +221,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
+  check_senders(campaign, catalogue);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -306,6 +316,9 @@ int main(int argc, char** argv) {
   std::string check_path;
   auto* check = app.add_subcommand("check", "Check a campaign file and list its scenarios; runs nothing");
   check->add_option("campaign", check_path, "Campaign file (YAML)")->required()->check(CLI::ExistingFile);
+  std::string check_dbc;
+  check->add_option("--dbc", check_dbc, "Message catalogue whose senders tell real nodes on one interface apart "
+                                        "(default: fixtures/agv.dbc of the source tree)");
   std::string firmware, cert_campaign, cert_out, cert_dbc;
   int cert_node = 0;
   bool restart = false;
@@ -349,6 +362,7 @@ int main(int argc, char** argv) {
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
       const Campaign c = load_campaign(check_path);
+      check_senders(c, Catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);

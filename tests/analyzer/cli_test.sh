@@ -86,6 +86,34 @@ PY
 fi
 expect_exit 1 "--data-bitrate out of range" "$tool" "$trace" --data-bitrate 10 --out "$work/fdbad"
 
+# Two CAN FD buses with their own data bitrates: each bus's FD frames and its RTA take its
+# own. FAST (64 bytes, BRS) at 500 kbit/s: 34 nominal + 678 data bits worst case
+# (docs/rta.md, CAN FD messages); R = C_SLOW + C_FAST = 270,000 + 407,000 ns with a 2 Mbit/s
+# data phase (can0), 270,000 + 237,500 ns with 4 Mbit/s (can1).
+expect_exit 0 "CAN FD, a data bitrate per bus" "$tool" "$src/fixtures/traces/fd-two-buses.log" \
+  --dbc "$src/fixtures/dbc/fd-rta.dbc" --bitrate 500000 --data-bitrate can0=2000000 --data-bitrate can1=4000000 \
+  --out "$work/fd2" --quiet
+python3 - "$work/fd2/report.json" <<'PY' || fail "CAN FD per-bus data bitrate: report.json content"
+import json, sys
+r = json.load(open(sys.argv[1]))
+buses = {b["name"]: b for b in r["buses"]}
+assert set(buses) == {"can0", "can1"}, buses.keys()
+want = {"can0": (2000000, 407000, 677000), "can1": (4000000, 237500, 507500)}
+for name, (rate, c, resp) in want.items():
+    b = buses[name]
+    assert b["config"]["data_bitrate"] == rate, (name, b["config"])
+    assert b["bus"]["fd_frames"] == 20 and b["bus"]["brs_frames"] == 20, b["bus"]
+    m = {x["id"]: x for x in b["rta"]["messages"]}
+    assert m[0x100]["transmission_ns"] == c, (name, m[0x100])
+    assert m[0x100]["response_ns"] == resp and m[0x200]["response_ns"] == resp, (name, m[0x100], m[0x200])
+    ids = {i["id"]: i for i in b["ids"]}
+    assert ids[0x100]["rta_bound_ns"] == resp and ids[0x100]["fd"], ids[0x100]
+assert buses["can1"]["bus"]["bits_data"] == buses["can0"]["bus"]["bits_data"]
+assert buses["can1"]["bus"]["load_mean"] < buses["can0"]["bus"]["load_mean"]
+PY
+expect_exit 1 "--data-bitrate of a bus the traces lack" "$tool" "$src/fixtures/traces/fd-two-buses.log" \
+  --data-bitrate can7=2000000 --out "$work/fd3"
+
 # A failing run: exit 2, the failures in JUnit.
 expect_exit 2 "failing requirements" "$tool" "$trace" --requirements "$src/fixtures/requirements/agv-short-fail.yaml" \
   --out "$work/fail" --quiet

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <stdexcept>
 
 namespace hil::analyzer {
@@ -33,6 +34,50 @@ TEST(Bitrates, MalformedValuesAreRefusedByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("got 'can1=12'"), std::string::npos);
   }
+}
+
+TEST(Bitrates, DataBitratesOneForAllAndOnePerBus) {
+  BitrateOptions o = parse_bitrates({"500000"});
+  EXPECT_EQ(o.data_for_bus("can0"), 0);  // none given: the bus's bitrate
+  parse_data_bitrates(o, {"can1=4000000", "2000000"});
+  EXPECT_EQ(o.data_for_bus("can0"), 2'000'000);
+  EXPECT_EQ(o.data_for_bus("can1"), 4'000'000);
+  EXPECT_THROW(parse_data_bitrates(o, {"can1=30000000"}), std::invalid_argument);
+  EXPECT_THROW(parse_data_bitrates(o, {"=2000000"}), std::invalid_argument);
+  try {
+    parse_data_bitrates(o, {"can2=fast"});
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--data-bitrate expects"), std::string::npos) << e.what();
+  }
+}
+
+// Two FD buses at one nominal and two data bitrates: each bus's FD frame takes its own
+// data-phase time. A 64-byte base FD frame with BRS, zero bytes: its exact length is the
+// same on both buses, its data bits at 2 and at 4 Mbit/s.
+TEST(BusSet, EachBusHasItsOwnDataBitrate) {
+  BitrateOptions rates = parse_bitrates({"500000"});
+  parse_data_bitrates(rates, {"can0=2000000", "can1=4000000"});
+  BusSet set(MetricsConfig{}, rates, {}, nullptr);
+  const std::array<std::uint8_t, 64> zeros{};
+  for (const TimeNs t : {TimeNs{1'000'000}, TimeNs{11'000'000}}) {
+    for (const char* bus : {"can0", "can1"}) {
+      Record r;
+      r.frame.time_ns = t;
+      r.frame.frame = can::Frame::make_fd(0x100, zeros, false, true);
+      set.add(bus, r);
+    }
+  }
+  EXPECT_EQ(set.data_bitrate("can0"), 2'000'000);
+  EXPECT_EQ(set.data_bitrate("can1"), 4'000'000);
+  const auto m = set.finish();
+  ASSERT_EQ(m.size(), 2U);
+  EXPECT_EQ(m[0].bus.data_bitrate_bps, 2'000'000);
+  EXPECT_EQ(m[1].bus.data_bitrate_bps, 4'000'000);
+  EXPECT_EQ(m[0].bus.bits_data, m[1].bus.bits_data);
+  EXPECT_GT(m[0].bus.bits_data, 0U);
+  // The same bits, twice the data bitrate: a lower load on can1.
+  EXPECT_LT(m[1].bus.load_mean_exact, m[0].bus.load_mean_exact);
 }
 
 // The defect: frames of can0 and can10 were one bus (0x101 every 60 us, load above 100 %).

@@ -456,5 +456,112 @@ TEST(Rta, ShortcutsChangeNoResult) {
   }
 }
 
+// ---- CAN FD frames (issue: the RTA with FD frame times) ----
+
+// A base CAN FD frame of 64 bytes, worst case (the kernel's can/length.h, can/fd_length.hpp),
+// derived field by field: SOF..data unstuffed L = 22 + 8 x 64 = 534 bits, worst-case
+// stuffed L + (L - 1) / 4 = 534 + 133 = 667; the CRC field (ISO: 4 stuff count bits,
+// CRC-21, 7 fixed stuff bits) 32; CRC delimiter, ACK, ACK delimiter, 7 EOF, 3 intermission
+// 13: 712 bits. With BRS the nominal phase is SOF..BRS, 17 bits stuffed to 17 + 16 / 4 =
+// 21, plus the 13 tail bits: 34; the data phase the other 678.
+//   500 kbit/s, 2 Mbit/s: 34 x 2000 ns + 678 x 500 ns = 68,000 + 339,000 = 407,000 ns
+//   500 kbit/s, 4 Mbit/s: 68,000 + 678 x 250 ns = 237,500 ns
+//   without BRS: 712 x 2000 ns = 1,424,000 ns (the data bitrate does not apply)
+// A classical 8-byte frame at 500 kbit/s: 135 x 2000 ns = 270,000 ns.
+TEST(Rta, CanFdFrameTimesPerPhase) {
+  RtaMessage fd = message(0x100, 64, 10 * kMs);
+  fd.fd = true;
+  fd.brs = true;
+  EXPECT_EQ(worst_case_transmission_ns(fd, 500'000, 2'000'000), 407'000);
+  EXPECT_EQ(worst_case_transmission_ns(fd, 500'000, 4'000'000), 237'500);
+  EXPECT_EQ(worst_case_transmission_ns(fd, 500'000), 1'424'000);  // no data bitrate: the bitrate
+  RtaMessage plain = fd;
+  plain.brs = false;
+  EXPECT_EQ(worst_case_transmission_ns(plain, 500'000, 2'000'000), 1'424'000);
+  // 12 bytes, CRC-17: L = 22 + 96 = 118, stuffed 118 + 29 = 147, CRC field 4 + 17 + 6 = 27,
+  // tail 13: 187 bits; nominal 34, data 153: 68,000 + 153 x 500 = 144,500 ns.
+  RtaMessage twelve = fd;
+  twelve.data_bytes = 12;
+  EXPECT_EQ(worst_case_transmission_ns(twelve, 500'000, 2'000'000), 144'500);
+}
+
+// FAST (0x100, FD 64 bytes with BRS, every 10 ms) above SLOW (0x200, classical 8 bytes,
+// every 100 ms), at 500 kbit/s:
+//   R_FAST = B + C_FAST = C_SLOW + C_FAST = 270,000 + 407,000 = 677,000 ns (2 Mbit/s data);
+//   R_SLOW = w + C_SLOW with w = ceil((w + tau) / 10 ms) C_FAST = 407,000: 677,000 ns.
+// At a 4 Mbit/s data phase C_FAST = 237,500: both 507,500 ns. Treated as classical frames
+// (the 64 bytes cut to 8, as before), the analysis would have been on the unsafe side.
+TEST(Rta, CanFdMessagesTakePartWithTheirFrameTimes) {
+  RtaMessage fast = message(0x100, 64, 10 * kMs), slow = message(0x200, 8, 100 * kMs);
+  fast.fd = true;
+  fast.brs = true;
+  RtaOptions o;
+  o.bitrate_bps = 500'000;
+  o.data_bitrate_bps = 2'000'000;
+  RtaReport r = analyse({fast, slow}, o);
+  ASSERT_TRUE(r.find(0x100)->response_ns && r.find(0x200)->response_ns);
+  EXPECT_EQ(r.find(0x100)->transmission_ns, 407'000);
+  EXPECT_EQ(r.find(0x100)->blocking_ns, 270'000);
+  EXPECT_EQ(*r.find(0x100)->response_ns, 677'000);
+  EXPECT_EQ(*r.find(0x200)->response_ns, 677'000);
+  o.data_bitrate_bps = 4'000'000;
+  r = analyse({fast, slow}, o);
+  EXPECT_EQ(*r.find(0x100)->response_ns, 507'500);
+  EXPECT_EQ(*r.find(0x200)->response_ns, 507'500);
+  // The error term's retransmission is the longest frame: the FD frame.
+  o.errors.burst = 1;
+  r = analyse({fast, slow}, o);
+  EXPECT_EQ(*r.find(0x200)->response_ns, 507'500 + 31 * 2'000 + 237'500);
+}
+
+TEST(Rta, CanFdMessageSetsAreChecked) {
+  RtaMessage bad = message(0x100, 9, 10 * kMs);
+  bad.fd = true;
+  EXPECT_THROW(analyse({bad}), std::invalid_argument);  // 9 is no FD length
+  RtaMessage big = message(0x100, 64, 10 * kMs);
+  EXPECT_THROW(analyse({big}), std::invalid_argument);  // 64 bytes, classical
+  RtaMessage brs = message(0x100, 8, 10 * kMs);
+  brs.brs = true;
+  EXPECT_THROW(analyse({brs}), std::invalid_argument);  // BRS without FD
+  RtaMessage exact = message(0x100, 8, 10 * kMs);
+  exact.fd = true;
+  exact.frame_bits = 120;
+  EXPECT_THROW(analyse({exact}), std::invalid_argument);
+  RtaOptions o;
+  o.data_bitrate_bps = -1;
+  EXPECT_THROW(analyse({message(0x100, 8, 10 * kMs)}, o), std::invalid_argument);
+}
+
+// A DBC's FD messages enter the analysis with their length and BRS (they were left out).
+TEST(Rta, DbcCanFdMessagesAreAnalysed) {
+  const can::Database db = can::parse_dbc(
+      "VERSION \"\"\nBU_: A B\n"
+      "BO_ 256 FAST: 64 A\n SG_ X : 0|8@1+ (1,0) [0|255] \"\" B\n"
+      "BO_ 257 NOBRS: 12 A\n SG_ Y : 0|8@1+ (1,0) [0|255] \"\" B\n"
+      "BO_ 512 SLOW: 8 B\n SG_ Z : 0|8@1+ (1,0) [0|255] \"\" A\n"
+      "BA_DEF_ BO_ \"VFrameFormat\" ENUM \"StandardCAN\",\"ExtendedCAN\",\"r\",\"J1939PG\",\"r\",\"r\",\"r\",\"r\",\"r\",\"r\",\"r\",\"r\",\"r\",\"r\",\"StandardCAN_FD\",\"ExtendedCAN_FD\";\n"
+      "BA_DEF_ BO_ \"CANFD_BRS\" ENUM \"0\",\"1\";\n"
+      "BA_DEF_ BO_ \"GenMsgCycleTime\" INT 0 10000;\n"
+      "BA_DEF_DEF_ \"VFrameFormat\" \"StandardCAN\";\nBA_DEF_DEF_ \"CANFD_BRS\" \"1\";\nBA_DEF_DEF_ \"GenMsgCycleTime\" 0;\n"
+      "BA_ \"VFrameFormat\" BO_ 256 14;\nBA_ \"VFrameFormat\" BO_ 257 14;\nBA_ \"CANFD_BRS\" BO_ 257 0;\n"
+      "BA_ \"GenMsgCycleTime\" BO_ 256 10;\nBA_ \"GenMsgCycleTime\" BO_ 257 10;\nBA_ \"GenMsgCycleTime\" BO_ 512 100;\n",
+      "fd.dbc");
+  const Catalogue cat = make_catalogue(db);
+  ASSERT_EQ(cat.rta_messages.size(), 3U);
+  EXPECT_TRUE(cat.rta_messages[0].fd);
+  EXPECT_TRUE(cat.rta_messages[0].brs);
+  EXPECT_EQ(cat.rta_messages[0].data_bytes, 64);
+  EXPECT_TRUE(cat.rta_messages[1].fd);
+  EXPECT_FALSE(cat.rta_messages[1].brs);
+  EXPECT_FALSE(cat.rta_messages[2].fd);
+  RtaOptions o;
+  o.bitrate_bps = 500'000;
+  o.data_bitrate_bps = 2'000'000;
+  const RtaReport r = analyse(cat.rta_messages, o);
+  EXPECT_EQ(r.find(0x100)->transmission_ns, 407'000);
+  // NOBRS, 12 bytes without BRS: 187 x 2000 = 374,000 ns.
+  EXPECT_EQ(r.find(0x101)->transmission_ns, 374'000);
+}
+
 }  // namespace
 }  // namespace hil::analyzer

@@ -6,6 +6,8 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -76,6 +78,12 @@ class Reader {
     }
   }
   const std::vector<std::string>& errors() const { return errors_; }
+  /// "FILE:LINE:COL" of `at`, for an error found later (when the catalogue is known).
+  std::string where(const YAML::Node& at) const {
+    const YAML::Mark m = at.Mark();
+    if (m.is_null()) return file_;
+    return fmt::format("{}:{}:{}", file_, m.line + 1, m.column + 1);
+  }
   int line(const YAML::Node& n) const { return n.Mark().is_null() ? 0 : n.Mark().line + 1; }
 
   /// True if `n` is a map; reports every key not in `allowed`.
@@ -323,7 +331,7 @@ void read_externals(Reader& r, const YAML::Node& l, const std::string& path, std
         r.error(kv.second, p, std::string(kInterfaceForm) + ", or a map {process: [...]} or {socketcan: IFACE}");
         continue;
       }
-      interfaces[i] = ExternalInterface{*name, wheel ? *name : std::string(), 0};
+      interfaces[i] = ExternalInterface{*name, wheel ? *name : std::string(), 0, r.where(kv.second), p};
       continue;
     }
     if (kv.second.IsMap() && kv.second["socketcan"]) {
@@ -337,6 +345,8 @@ void read_externals(Reader& r, const YAML::Node& l, const std::string& path, std
       }
       ei.bus = *name;
       ei.io = wheel ? ei.bus : std::string();
+      ei.where = r.where(kv.second);
+      ei.key = p;
       if (const YAML::Node io = kv.second["io"]) {
         const auto io_name = io.IsScalar() ? socketcan_interface(io.Scalar()) : std::nullopt;
         if (!io_name) {
@@ -371,16 +381,6 @@ void read_externals(Reader& r, const YAML::Node& l, const std::string& path, std
     }
     ep.restart = r.boolean(kv.second, "restart", p).value_or(false);
     processes[i] = std::move(ep);
-  }
-  // One real node per interface: the bench's socket on it stands for that node alone.
-  for (std::size_t a = 0; a < kNodeCount; ++a) {
-    for (std::size_t b = a + 1; b < kNodeCount; ++b) {
-      if (interfaces[a] && interfaces[b] && interfaces[a]->bus == interfaces[b]->bus) {
-        const YAML::Node second = l[static_cast<int>(b + 1)];
-        r.error(second ? second : l, fmt::format("{}.{}", path, b + 1),
-                fmt::format("node {} is on {} too: one external node per interface", a + 1, interfaces[a]->bus));
-      }
-    }
   }
 }
 
@@ -581,6 +581,21 @@ void read_criteria(Reader& r, const YAML::Node& n, const std::string& path, Crit
   if (auto v = r.number(n, "cycle_time_tolerance_pct", path, 0, 100)) c.cycle_time_tolerance_pct = *v;
   if (auto b = r.boolean(n, "heartbeats_present", path)) c.heartbeats_present = *b;
   if (auto b = r.boolean(n, "single_supervisor", path)) c.single_supervisor = *b;
+  if (const YAML::Node b = n["response_within_rta"]) {
+    const std::string p = path + ".response_within_rta";
+    if (b.IsScalar()) {
+      if (auto on = r.boolean(n, "response_within_rta", path)) {
+        if (*on) c.response_within_rta = c.response_within_rta.value_or(Criteria::RtaBound{});
+        else c.response_within_rta.reset();
+      }
+    } else if (r.map(b, p, {"errors", "exceedance", "window_s"})) {
+      Criteria::RtaBound rb = c.response_within_rta.value_or(Criteria::RtaBound{});
+      rb.errors = r.boolean(b, "errors", p).value_or(rb.errors);
+      rb.exceedance = r.number(b, "exceedance", p, 1e-300, 0.5).value_or(rb.exceedance);
+      rb.window_s = r.number(b, "window_s", p, 0.001, 3600).value_or(rb.window_s);
+      c.response_within_rta = rb;
+    }
+  }
   if (const YAML::Node l = n["no_commands_to"]) {
     c.no_commands_to.clear();
     if (!l.IsSequence()) r.error(l, path + ".no_commands_to", "expected a list of wheel nodes 1..4");
@@ -747,11 +762,46 @@ Campaign load_campaign(const std::string& path) {
   return parse_campaign(ss.str(), path);
 }
 
-std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenario) {
+std::int64_t corrupted_frames_bound(std::int64_t frames, double p, double exceedance) {
+  if (!(p >= 0 && p <= 1)) throw std::invalid_argument(fmt::format("corruption rate {} is outside 0..1", p));
+  if (!(exceedance > 0 && exceedance < 1)) throw std::invalid_argument(fmt::format("exceedance {} is outside (0, 1)", exceedance));
+  if (frames < 0 || frames > 10'000'000) throw std::invalid_argument(fmt::format("{} frames is outside 0..10^7", frames));
+  if (p == 0 || frames == 0) return 0;
+  if (p == 1) return frames;
+  // The probabilities of j hits, j = 0..frames, in log space (no underflow of p^j), then
+  // the upper tail summed from the top, smallest terms first.
+  const double lp = std::log(p), lq = std::log1p(-p);
+  const double lf = std::lgamma(static_cast<double>(frames) + 1);
+  std::vector<double> pmf(static_cast<std::size_t>(frames) + 1);
+  for (std::int64_t j = 0; j <= frames; ++j) {
+    const double jd = static_cast<double>(j);
+    pmf[static_cast<std::size_t>(j)] =
+        std::exp(lf - std::lgamma(jd + 1) - std::lgamma(static_cast<double>(frames - j) + 1) + jd * lp +
+                 static_cast<double>(frames - j) * lq);
+  }
+  double tail = 0;  // P(X > k) for the k below
+  for (std::int64_t k = frames; k > 0; --k) {
+    tail += pmf[static_cast<std::size_t>(k)];
+    if (tail > exceedance) return k;  // P(X > k - 1) exceeds it: k is the smallest
+  }
+  return 0;
+}
+
+analyzer::ErrorModel injected_error_model(const Scenario& scenario, const CorruptionBound& corruption) {
   analyzer::ErrorModel m;
+  double rate = 0;
   for (const Fault& f : scenario.faults) {
-    if (f.kind == Fault::Kind::frame_corruption) return std::nullopt;
+    if (f.kind == Fault::Kind::frame_corruption) rate += f.rate;
     if (f.kind == Fault::Kind::bus_off) m.burst += 32;
+  }
+  if (rate > 0) {
+    // The shortest frame: 47 bit times (SOF, 11-bit identifier, RTR, IDE, r0, DLC 0, CRC
+    // and its delimiter, ACK, EOF, intermission; no stuff bits).
+    const double shortest_ns = 47.0 * 1e9 / static_cast<double>(corruption.bitrate_bps);
+    const auto frames = static_cast<std::int64_t>(std::floor(corruption.window_ns / shortest_ns)) + 1;
+    const std::int64_t k = corrupted_frames_bound(frames, std::min(rate, 1.0), corruption.exceedance);
+    m.burst += static_cast<int>(k);
+    if (k > 0) m.interval_ns = corruption.window_ns / static_cast<double>(k);
   }
   return m;
 }

@@ -83,6 +83,14 @@ struct Criteria {
   /// At most one node issues TASK at a time (criteria/single_supervisor.hpp); on unless
   /// a scenario says `single_supervisor: false`.
   bool single_supervisor = true;
+  /// Measured responses within the response-time bound with the injected errors
+  /// (criteria/response_within_rta.cpp).
+  struct RtaBound {
+    bool errors = true;         // false: against the error-free bound
+    double exceedance = 1e-9;   // CorruptionBound
+    double window_s = 1.0;
+  };
+  std::optional<RtaBound> response_within_rta;
 };
 
 /// An external node played by a firmware process (bench/firmware_process.hpp) joined
@@ -126,12 +134,32 @@ struct Scenario {
   int line = 0;
 };
 
+/// How a frame_corruption fault (each frame hit independently with probability `rate`)
+/// becomes a bound on the errors in a window (docs/rta.md, "Injected errors"): in any
+/// window of `window_ns` at most M = floor(window / C_min) + 1 frames start (C_min the
+/// shortest frame, 47 bit times: a frame with no data, unstuffed, with its intermission);
+/// the number hit is at most k, the smallest k with P(Binomial(M, rate) > k) <= exceedance.
+/// The bound holds with probability at least 1 - exceedance per window, not always: random
+/// errors have no deterministic bound.
+struct CorruptionBound {
+  double exceedance = 1e-9;
+  double window_ns = 1e9;
+  std::int64_t bitrate_bps = 125'000;
+};
+
+/// The smallest k with P(Binomial(frames, p) > k) <= exceedance (frames when p is 1).
+/// Throws std::invalid_argument for p outside [0, 1], exceedance outside (0, 1) or
+/// frames outside 0..10^7.
+std::int64_t corrupted_frames_bound(std::int64_t frames, double p, double exceedance);
+
 /// The scenario's injected bus errors as Tindell and Burns' error model (docs/rta.md):
 /// each bus_off fault hits every frame of its node until bus-off, 32 errors (TEC +8 each,
-/// error passive at 128, bus-off above 255), a burst. Empty when the scenario injects
-/// errors no such model bounds (frame_corruption: random, unbounded in count); a scenario
-/// without injected errors gives a model with no errors.
-std::optional<analyzer::ErrorModel> injected_error_model(const Scenario& scenario);
+/// error passive at 128, bus-off above 255), a burst; the frame_corruption faults together
+/// (their rates summed, a union bound) at most k errors in any window (CorruptionBound),
+/// modelled as a burst of k and then one every window / k, which covers k in every window
+/// and more in every longer one. A scenario without injected errors gives a model with no
+/// errors.
+analyzer::ErrorModel injected_error_model(const Scenario& scenario, const CorruptionBound& corruption = {});
 
 struct Campaign {
   std::string name;

@@ -6,6 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 namespace {
 
 using namespace hil::bench;
@@ -256,7 +259,95 @@ TEST(Campaign, ExternalSocketCanErrorsAreLocated) {
     EXPECT_NE(all.find("m.yaml:10:12: error: scenarios[only].nodes.external.2: expected socketcan:IFACE"), std::string::npos) << all;
     EXPECT_NE(all.find("external.4.io: expected socketcan:IFACE"), std::string::npos) << all;
     EXPECT_NE(all.find("external.5.io: only wheel nodes (1-4) have plant I/O"), std::string::npos) << all;
-    EXPECT_NE(all.find("m.yaml:14:12: error: scenarios[only].nodes.external.6: node 3 is on can1 too: one external node per interface"), std::string::npos) << all;
+    // Node 6 beside node 3 on can1 is no error: several real nodes share an interface
+    // (bench/campaign/senders.hpp tells their frames apart).
+    EXPECT_EQ(all.find("external.6"), std::string::npos) << all;
+  }
+}
+
+// The binomial bound, on cases worked by hand: 10 frames hit with probability 1/2 each:
+// P(X > 9) = 1/1024 = 0.000977, P(X > 8) = 11/1024 = 0.0107; P(X > 10) = 0.
+TEST(Campaign, CorruptedFramesBoundIsTheBinomialQuantile) {
+  EXPECT_EQ(corrupted_frames_bound(10, 0.5, 1e-3), 9);
+  EXPECT_EQ(corrupted_frames_bound(10, 0.5, 0.011), 8);
+  EXPECT_EQ(corrupted_frames_bound(10, 0.5, 1e-4), 10);
+  EXPECT_EQ(corrupted_frames_bound(2660, 0.0, 1e-9), 0);
+  EXPECT_EQ(corrupted_frames_bound(2660, 1.0, 1e-9), 2660);
+  // 2660 frames at p = 0.01 (mean 26.6): the bound against a sum of the terms by the
+  // recurrence pmf(j + 1) = pmf(j) (n - j) / (j + 1) p / (1 - p), not the log-gamma form.
+  const std::int64_t n = 2660;
+  const double p = 0.01;
+  const std::int64_t k = corrupted_frames_bound(n, p, 1e-9);
+  std::vector<double> pmf(static_cast<std::size_t>(n) + 1);
+  pmf[0] = std::pow(1 - p, static_cast<double>(n));
+  for (std::int64_t j = 0; j < n; ++j)
+    pmf[static_cast<std::size_t>(j + 1)] = pmf[static_cast<std::size_t>(j)] * static_cast<double>(n - j) / static_cast<double>(j + 1) * p / (1 - p);
+  auto above = [&](std::int64_t x) {
+    double t = 0;
+    for (std::int64_t j = n; j > x; --j) t += pmf[static_cast<std::size_t>(j)];
+    return t;
+  };
+  EXPECT_LE(above(k), 1e-9);
+  EXPECT_GT(above(k - 1), 1e-9);
+  EXPECT_GT(k, 27);   // well above the mean
+  EXPECT_LT(k, 100);
+  EXPECT_THROW(corrupted_frames_bound(10, 1.5, 1e-9), std::invalid_argument);
+  EXPECT_THROW(corrupted_frames_bound(10, 0.5, 0.0), std::invalid_argument);
+}
+
+TEST(Campaign, InjectedErrorsBecomeTheErrorModel) {
+  const Campaign c = parse_campaign(
+      "campaign: m\n"
+      "defaults: {world: {width_m: 5, length_m: 5}, start: {x_m: 1, y_m: 2}, mission: [{go_to: [3, 2]}]}\n"
+      "scenarios:\n"
+      "  - name: clean\n"
+      "  - name: off\n"
+      "    faults: [{kind: bus_off, node: 2, at_s: 1}, {kind: bus_off, node: 3, at_s: 1}]\n"
+      "  - name: noisy\n"
+      "    faults: [{kind: frame_corruption, rate: 0.004, at_s: 1}, {kind: frame_corruption, rate: 0.006, at_s: 2},\n"
+      "             {kind: bus_off, node: 4, at_s: 1}]\n"
+      "    criteria: {response_within_rta: {exceedance: 1e-6, window_s: 0.5}}\n"
+      "  - name: judged\n"
+      "    criteria: {response_within_rta: true}\n",
+      "m.yaml");
+  EXPECT_FALSE(injected_error_model(c.scenarios[0]).any());
+  EXPECT_EQ(injected_error_model(c.scenarios[1]).burst, 64);
+  EXPECT_EQ(injected_error_model(c.scenarios[1]).interval_ns, 0);
+  // The rates add up (0.01); 1 s at 125 kbit/s holds at most floor(1e9 / 376000) + 1 = 2660
+  // frames of 47 bits.
+  const auto noisy = injected_error_model(c.scenarios[2]);
+  const std::int64_t k = corrupted_frames_bound(2660, 0.01, 1e-9);
+  EXPECT_EQ(noisy.burst, 32 + k);
+  EXPECT_DOUBLE_EQ(noisy.interval_ns, 1e9 / static_cast<double>(k));
+  // The criterion's own window and exceedance: 0.5 s holds 1330 frames.
+  const auto& rb = c.scenarios[2].criteria.response_within_rta;
+  ASSERT_TRUE(rb.has_value());
+  EXPECT_TRUE(rb->errors);
+  EXPECT_DOUBLE_EQ(rb->exceedance, 1e-6);
+  const auto half = injected_error_model(c.scenarios[2], {rb->exceedance, rb->window_s * 1e9, 125'000});
+  EXPECT_EQ(half.burst, 32 + corrupted_frames_bound(1330, 0.01, 1e-6));
+  EXPECT_FALSE(c.scenarios[0].criteria.response_within_rta.has_value());
+  ASSERT_TRUE(c.scenarios[3].criteria.response_within_rta.has_value());
+  EXPECT_DOUBLE_EQ(c.scenarios[3].criteria.response_within_rta->window_s, 1.0);
+}
+
+TEST(Campaign, ResponseWithinRtaErrorsAreLocated) {
+  try {
+    parse_campaign(
+        "campaign: m\n"
+        "defaults: {world: {width_m: 5, length_m: 5}, start: {x_m: 1, y_m: 2}, mission: [{go_to: [3, 2]}]}\n"
+        "scenarios:\n"
+        "  - name: a\n"
+        "    criteria: {response_within_rta: {errors: maybe, exceedance: 2}}\n"
+        "  - name: b\n"
+        "    criteria: {response_within_rta: {window: 1}}\n",
+        "m.yaml");
+    FAIL() << "no error";
+  } catch (const CampaignError& e) {
+    const std::string all = e.what();
+    EXPECT_NE(all.find("scenarios[a].criteria.response_within_rta.errors"), std::string::npos) << all;
+    EXPECT_NE(all.find("scenarios[a].criteria.response_within_rta.exceedance"), std::string::npos) << all;
+    EXPECT_NE(all.find("scenarios[b].criteria.response_within_rta"), std::string::npos) << all;
   }
 }
 

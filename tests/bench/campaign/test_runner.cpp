@@ -434,12 +434,11 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   int error_free = 0, with_errors = 0;
   for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
     const auto errors = injected_error_model(c.scenarios[i]);
-    ASSERT_TRUE(errors.has_value()) << c.scenarios[i].name;
     EXPECT_EQ(c.scenarios[i].tx_policy, TxPolicy::careful);
     const ScenarioResult a = run_scenario(c, static_cast<int>(i), catalogue(), RunOptions{}).result;
-    if (errors->any()) {
+    if (errors.any()) {
       ++with_errors;
-      judge(a, rta_of({}, *errors), faults);
+      judge(a, rta_of({}, errors), faults);
       continue;
     }
     ++error_free;
@@ -463,6 +462,50 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   EXPECT_EQ(order_wc.over, 0);
   EXPECT_GT(order_ideal.over, 0);  // must fail the bound that assumes no inversion
   EXPECT_EQ(faults.over, 0);
+}
+
+// response_within_rta both ways on the same run: the paper's nominal drive with 2 % of
+// all frames corrupted from 1 s on (CRC errors, error frames, retransmissions) passes
+// against the bound whose E(t) covers the corruption (injected_error_model), and fails
+// against the error-free bound, which the retransmissions exceed; a bus_off scenario passes
+// with its 32 errors per node.
+TEST(Runner, ResponsesUnderInjectedErrorsStayWithinTheErrorAwareBound) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const int i = index_of(c, "nominal");
+  Scenario& sc = c.scenarios[static_cast<std::size_t>(i)];
+  Fault f;
+  f.kind = Fault::Kind::frame_corruption;
+  f.at_ns = 1'000'000'000;
+  f.rate = 0.02;
+  sc.faults.push_back(f);
+  sc.duration_ns = 12'000'000'000;
+  sc.criteria.response_within_rta = Criteria::RtaBound{};
+  const ScenarioRun aware = run_scenario(c, i, catalogue(), RunOptions{});
+  const CriterionResult* a = find(aware.result, "response_within_rta");
+  ASSERT_NE(a, nullptr);
+  std::printf("2 %% corruption, error-aware bound: %s %.4g %s (%s)\n", std::string(hil::verdict_name(a->verdict)).c_str(), a->measured,
+              a->unit.c_str(), a->evidence.c_str());
+  EXPECT_EQ(a->verdict, hil::Verdict::pass) << a->evidence;
+  EXPECT_NE(a->evidence.find("E(t): a burst of"), std::string::npos) << a->evidence;
+
+  sc.criteria.response_within_rta->errors = false;
+  const ScenarioRun plain = run_scenario(c, i, catalogue(), RunOptions{});
+  const CriterionResult* b = find(plain.result, "response_within_rta");
+  ASSERT_NE(b, nullptr);
+  std::printf("2 %% corruption, error-free bound: %s %.4g %s (%s)\n", std::string(hil::verdict_name(b->verdict)).c_str(), b->measured,
+              b->unit.c_str(), b->evidence.c_str());
+  EXPECT_EQ(aware.candump, plain.candump);  // the same run, judged two ways
+  EXPECT_EQ(b->verdict, hil::Verdict::fail) << b->evidence;
+  EXPECT_NE(b->evidence.find("over the bound: "), std::string::npos) << b->evidence;
+  EXPECT_GT(b->measured, 100.0);
+
+  const int w = index_of(c, "wheels-2-3-down");
+  c.scenarios[static_cast<std::size_t>(w)].criteria.response_within_rta = Criteria::RtaBound{};
+  const ScenarioRun off = run_scenario(c, w, catalogue(), RunOptions{});
+  const CriterionResult* o = find(off.result, "response_within_rta");
+  ASSERT_NE(o, nullptr);
+  EXPECT_EQ(o->verdict, hil::Verdict::pass) << o->evidence;
+  EXPECT_NE(o->evidence.find("a burst of 64 errors"), std::string::npos) << o->evidence;
 }
 
 // The rough-floor criteria both ways: the paper's scenario passes every one; the same

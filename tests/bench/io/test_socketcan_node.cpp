@@ -107,19 +107,45 @@ class SocketCanNodeTest : public ::testing::Test {
 
   SocketCanNode make(ExternalInterface spec) {
     SocketCanNode::Hooks hooks;
-    hooks.to_virtual_bus = [this](const can::Frame& f) { to_bus.push_back(f); };
-    hooks.motor_voltage = [this](double v) { volts.push_back(v); };
+    hooks.to_virtual_bus = [this](int n, const can::Frame& f) {
+      to_bus.push_back(f);
+      from.push_back(n);
+    };
+    hooks.motor_voltage = [this](int n, double v) {
+      volts.push_back(v);
+      volt_nodes.push_back(n);
+    };
     return SocketCanNode(2, std::move(spec), std::move(hooks), calls);
+  }
+
+  // Nodes 2 and 3 on can0, their plant I/O both on vcan0; whose a frame is: 0x0n2/0x0n3 by
+  // the low nibble (a stand-in for the catalogue's senders, bench/campaign/senders.hpp).
+  SocketCanNode make_two() {
+    SocketCanNode::Hooks hooks;
+    hooks.to_virtual_bus = [this](int n, const can::Frame& f) {
+      to_bus.push_back(f);
+      from.push_back(n);
+    };
+    hooks.motor_voltage = [this](int n, double v) {
+      volts.push_back(v);
+      volt_nodes.push_back(n);
+    };
+    hooks.sender = [](const can::Frame& f) {
+      const int n = static_cast<int>(f.id & 0xF);
+      return n == 2 || n == 3 ? n : 0;
+    };
+    return SocketCanNode({{2, {"can0", "vcan0", 0, "", ""}}, {3, {"can0", "vcan0", 0, "", ""}}}, std::move(hooks), calls);
   }
 
   FakeKernel k;
   can::SocketCanSyscalls calls = fake_calls();
   std::vector<can::Frame> to_bus;
   std::vector<double> volts;
+  std::vector<int> from, volt_nodes;
 };
 
 TEST_F(SocketCanNodeTest, NodeFramesGoToTheVirtualBusAndItsMotorVoltageToThePlant) {
-  SocketCanNode node = make({"can0", "vcan0", 0});
+  SocketCanNode node = make({"can0", "vcan0", 0, "", ""});
   const int bus = k.fd_of.at("can0"), io = k.fd_of.at("vcan0");
   ASSERT_NE(bus, io);
   EXPECT_EQ(node.spec().io_period_ns, 1'000'000);  // an I/O interface of its own: 1 ms
@@ -149,7 +175,7 @@ TEST_F(SocketCanNodeTest, NodeFramesGoToTheVirtualBusAndItsMotorVoltageToThePlan
 }
 
 TEST_F(SocketCanNodeTest, IoSharingTheBusIsSeparatedByIdentifier) {
-  SocketCanNode node = make({"can0", "can0", 0});
+  SocketCanNode node = make({"can0", "can0", 0, "", ""});
   EXPECT_TRUE(node.io_shares_bus());
   EXPECT_EQ(node.spec().io_period_ns, 10'000'000);  // on the bus itself: 10 ms
   const int bus = k.fd_of.at("can0");
@@ -167,7 +193,7 @@ TEST_F(SocketCanNodeTest, IoSharingTheBusIsSeparatedByIdentifier) {
 }
 
 TEST_F(SocketCanNodeTest, AFullInterfaceQueueDelaysWritesInOrderAndDropsBeyondItsLimit) {
-  SocketCanNode node = make({"can0", "", 0});
+  SocketCanNode node = make({"can0", "", 0, "", ""});
   const int bus = k.fd_of.at("can0");
   k.full_writes = 1;  // the first write meets ENOBUFS; later ones would pass
   for (std::uint32_t id = 0x10; id < 0x13; ++id) node.forward(can::Frame::make_data(id, std::array<std::uint8_t, 0>{}));
@@ -187,7 +213,7 @@ TEST_F(SocketCanNodeTest, AFullInterfaceQueueDelaysWritesInOrderAndDropsBeyondIt
 }
 
 TEST_F(SocketCanNodeTest, AFailedInterfaceThrowsWithItsNameAndErrno) {
-  SocketCanNode node = make({"can0", "", 0});
+  SocketCanNode node = make({"can0", "", 0, "", ""});
   k.write_errno = ENETDOWN;
   try {
     node.forward(can::Frame::make_data(0x20, std::array<std::uint8_t, 0>{}));
@@ -196,6 +222,64 @@ TEST_F(SocketCanNodeTest, AFailedInterfaceThrowsWithItsNameAndErrno) {
     EXPECT_EQ(e.code().value(), ENETDOWN);
     EXPECT_NE(std::string(e.what()).find("can0"), std::string::npos) << e.what();
   }
+}
+
+TEST_F(SocketCanNodeTest, OneRealNodeTakesEveryFrameAndCountsThoseNotItsOwn) {
+  SocketCanNode::Hooks hooks;
+  hooks.to_virtual_bus = [this](int n, const can::Frame& f) {
+    to_bus.push_back(f);
+    from.push_back(n);
+  };
+  hooks.sender = [](const can::Frame& f) { return f.id == 0x062 ? 2 : 0; };
+  SocketCanNode node(2, {"can0", "", 0, "", ""}, std::move(hooks), calls);
+  const int bus = k.fd_of.at("can0");
+  k.incoming[bus].push_back({raw(0x062, {1}), false});
+  k.incoming[bus].push_back({raw(0x3AB, {2}), false});  // not in its messages: still its own
+  node.poll(0);
+  ASSERT_EQ(from, (std::vector<int>{2, 2}));
+  EXPECT_EQ(node.stats().from_node, 2U);
+  EXPECT_EQ(node.stats().unmatched, 1U);
+}
+
+TEST_F(SocketCanNodeTest, TwoRealNodesOnOneInterfaceEachGetTheirFramesAndTheirPlantIo) {
+  SocketCanNode gw = make_two();
+  ASSERT_EQ(k.fd_of.size(), 2U);  // can0 and vcan0, each opened once
+  const int bus = k.fd_of.at("can0"), io = k.fd_of.at("vcan0");
+  EXPECT_EQ(gw.spec(2).io_period_ns, 1'000'000);
+  EXPECT_EQ(gw.spec(3).io_period_ns, 1'000'000);
+  EXPECT_THROW(gw.spec(4), std::out_of_range);
+  k.incoming[bus].push_back({raw(0x062, {1}), false});  // node 2's
+  k.incoming[bus].push_back({raw(0x103, {2}), false});  // node 3's
+  k.incoming[bus].push_back({raw(0x061, {3}), false});  // no real node's: counted, not sent
+  k.incoming[bus].push_back({raw(0x513, {0xE8, 0x03}), false});  // I/O on the bus: not ours here
+  k.incoming[io].push_back({raw(0x512, {0xB8, 0x0B}), false});   // HIL_MOTOR_2: 3 V
+  k.incoming[io].push_back({raw(0x513, {0xD0, 0x07}), false});   // HIL_MOTOR_3: 2 V
+  k.incoming[io].push_back({raw(0x514, {0xD0, 0x07}), false});   // node 4 is not here
+  gw.poll(0);
+  ASSERT_EQ(to_bus.size(), 2U);
+  EXPECT_EQ(to_bus[0].id, 0x062U);
+  EXPECT_EQ(to_bus[1].id, 0x103U);
+  EXPECT_EQ(from, (std::vector<int>{2, 3}));
+  EXPECT_EQ(volt_nodes, (std::vector<int>{2, 3}));
+  EXPECT_EQ(volts, (std::vector<double>{3.0, 2.0}));
+  EXPECT_EQ(gw.stats().unmatched, 1U);
+  EXPECT_EQ(gw.stats().from_each[2], 1U);
+  EXPECT_EQ(gw.stats().from_each[3], 1U);
+  EXPECT_EQ(gw.stats().io_in_each[3], 1U);
+
+  // The virtual bus's frames go out, except what the real nodes here sent themselves
+  // (node 3's frame reaches node 2's controller on the virtual bus).
+  gw.forward(can::Frame::make_data(0x020, std::array<std::uint8_t, 1>{0x11}));
+  gw.forward(can::Frame::make_data(0x103, std::array<std::uint8_t, 1>{2}));
+  ASSERT_EQ(k.written[bus].size(), 1U);
+  EXPECT_EQ(k.written[bus][0].can_id, 0x020U);
+  EXPECT_EQ(gw.stats().to_node, 1U);
+  // Each wheel's encoder on its I/O interface.
+  gw.send_io(3, can::Frame::make_data(0x503, std::array<std::uint8_t, 8>{}));
+  gw.send_io(2, can::Frame::make_data(0x502, std::array<std::uint8_t, 8>{}));
+  ASSERT_EQ(k.written[io].size(), 2U);
+  EXPECT_EQ(k.written[io][0].can_id, 0x503U);
+  EXPECT_EQ(gw.stats().io_out_each[3], 1U);
 }
 
 }  // namespace

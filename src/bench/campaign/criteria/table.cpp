@@ -21,6 +21,7 @@ extern const Criterion external_node_running;
 extern const Criterion cycle_time;
 extern const Criterion heartbeats_present;
 extern const Criterion single_supervisor;
+extern const Criterion response_within_rta;
 extern const Criterion normal_wheels_on_rough;
 extern const Criterion rough_switch;
 extern const Criterion no_lateral_on_normal_wheels;
@@ -44,6 +45,7 @@ const std::vector<const Criterion*>& table() {
       &cycle_time,
       &heartbeats_present,
       &single_supervisor,
+      &response_within_rta,
       &normal_wheels_on_rough,
       &rough_switch,
       &no_lateral_on_normal_wheels,

@@ -76,50 +76,83 @@ void Run::send_encoder(External& e) {
     e.bridge->broadcast("io0", {sched_.now(), f});
     return;
   }
-  if (!e.real || e.real->spec().io.empty() || sched_.now() < e.next_io_ns) return;
-  e.next_io_ns = sched_.now() + e.real->spec().io_period_ns;
+  if (!e.real || e.real->spec(e.node).io.empty() || sched_.now() < e.next_io_ns) return;
+  e.next_io_ns = sched_.now() + e.real->spec(e.node).io_period_ns;
   try {
-    e.real->send_io(f);
+    e.real->send_io(e.node, f);
   } catch (const can::SocketCanError& x) {
-    fail_external(e, x.what());
+    fail_gateway(*e.real, x.what());
   }
 }
 
-void Run::build_real_node(int n, Mcp2515& mcp) {
-  auto e = std::make_unique<External>();
-  External* ep = e.get();
-  e->node = n;
-  links_.push_back(std::make_unique<CanPortLink>(mcp, sc_.tx_policy));
-  e->link = links_.back().get();
-  const int w = n - 1;
-  SocketCanNode::Hooks hooks;
-  hooks.to_virtual_bus = [ep](const can::Frame& f) {
-    if (ep->failed) return;
-    ep->submit(f);
-  };
-  if (n <= 4) hooks.motor_voltage = [this, w](double v) { plant_->set_motor_voltage(w, v); };
-  try {
-    e->real = std::make_unique<SocketCanNode>(n, *sc_.interfaces[static_cast<std::size_t>(n - 1)], std::move(hooks));
-  } catch (const can::SocketCanError& x) {
-    throw std::runtime_error(fmt::format("{}: node {} (external on SocketCAN): {}", sc_.name, n, x.what()));
+Run::External* Run::external_of(int node) {
+  for (auto& e : externals_) {
+    if (e->node == node) return e.get();
   }
-  e->argv = {"socketcan:" + e->real->spec().bus};
-  e->link->on_receive([this, ep](const can::Frame& f, TimeNs) {
-    if (ep->failed) return;
-    try {
-      ep->real->forward(f);
-    } catch (const can::SocketCanError& x) {
-      fail_external(*ep, x.what());
+  return nullptr;
+}
+
+void Run::build_real_nodes(const std::string& interface) {
+  const std::vector<int> nodes = real_nodes_on(sc_, interface);
+  senders_.push_back(std::make_unique<RealSenders>(cat_, nodes));
+  const RealSenders& senders = *senders_.back();
+  if (!senders.ambiguities().empty()) {  // hilbench refuses these before the run
+    throw std::runtime_error(fmt::format("{}: real nodes on {}: {}", sc_.name, interface, senders.ambiguities().front()));
+  }
+  SocketCanNode::Hooks hooks;
+  hooks.to_virtual_bus = [this](int n, const can::Frame& f) {
+    External* e = external_of(n);
+    if (e && !e->failed) e->submit(f);
+  };
+  hooks.motor_voltage = [this](int n, double v) {
+    if (n >= 1 && n <= 4) plant_->set_motor_voltage(n - 1, v);
+  };
+  hooks.sender = [&senders](const can::Frame& f) { return senders.sender(f); };
+  std::vector<SocketCanNode::Member> members;
+  for (const int n : nodes) members.push_back({n, *sc_.interfaces[static_cast<std::size_t>(n - 1)]});
+  std::shared_ptr<SocketCanNode> gateway;
+  try {
+    gateway = std::make_shared<SocketCanNode>(std::move(members), std::move(hooks));
+  } catch (const can::SocketCanError& x) {
+    throw std::runtime_error(fmt::format("{}: node {} (external on SocketCAN): {}", sc_.name, nodes.front(), x.what()));
+  }
+  for (const int n : nodes) {
+    auto e = std::make_unique<External>();
+    External* ep = e.get();
+    e->node = n;
+    e->real = gateway;
+    e->polls = n == nodes.front();
+    Mcp2515& mcp = bus_.controller(ctrl_[static_cast<std::size_t>(n - 1)]);
+    links_.push_back(std::make_unique<CanPortLink>(mcp, sc_.tx_policy));
+    e->link = links_.back().get();
+    e->argv = {"socketcan:" + interface};
+    if (e->polls) {
+      // The first real node's controller hears every other node of the virtual bus; the
+      // gateway leaves out what its other real nodes sent (it came from the interface).
+      e->link->on_receive([this, ep](const can::Frame& f, TimeNs) {
+        if (ep->failed) return;
+        try {
+          ep->real->forward(f);
+        } catch (const can::SocketCanError& x) {
+          fail_gateway(*ep->real, x.what());
+        }
+      });
     }
-  });
-  e->link->on_tx_free([ep] { ep->drain(); });
-  if (n <= 4) plant_->set_motor_powered(w, true);
-  const SocketCanNode& r = *e->real;
-  fault_events_.push_back(fmt::format("{:9.3f} s  node {} external on {}{}", 0.0, n, r.spec().bus,
-                                      r.spec().io.empty() ? std::string()
-                                      : fmt::format(", plant I/O on {} every {:.1f} ms", r.spec().io,
-                                                    static_cast<double>(r.spec().io_period_ns) / 1e6)));
-  externals_.push_back(std::move(e));
+    e->link->on_tx_free([ep] { ep->drain(); });
+    if (n <= 4) plant_->set_motor_powered(n - 1, true);
+    const ExternalInterface& spec = gateway->spec(n);
+    fault_events_.push_back(fmt::format("{:9.3f} s  node {} external on {}{}", 0.0, n, spec.bus,
+                                        spec.io.empty() ? std::string()
+                                        : fmt::format(", plant I/O on {} every {:.1f} ms", spec.io,
+                                                      static_cast<double>(spec.io_period_ns) / 1e6)));
+    externals_.push_back(std::move(e));
+  }
+}
+
+void Run::fail_gateway(const SocketCanNode& gateway, const std::string& summary) {
+  for (auto& e : externals_) {
+    if (e->real.get() == &gateway) fail_external(*e, summary);
+  }
 }
 
 void Run::fail_external(External& e, const std::string& summary, const std::string& detail) {
@@ -143,14 +176,14 @@ void Run::start_externals() {
 void Run::serve_externals(int timeout_ms) {
   for (auto& e : externals_) {
     if (e->real) {
-      if (!e->failed) {
+      if (e->polls && !e->failed) {
         try {
           e->real->poll(timeout_ms);
         } catch (const can::SocketCanError& x) {
-          fail_external(*e, x.what());
+          fail_gateway(*e->real, x.what());
         }
+        timeout_ms = 0;
       }
-      timeout_ms = 0;
       continue;
     }
     e->bridge->poll(timeout_ms);

@@ -123,7 +123,9 @@ ScenarioRun Run::run() {
   for (auto& e : externals_) e->spec.restart = false;
   if (!externals_.empty()) serve_externals(0);
   for (auto& e : externals_) {
-    if (e->real) recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} link {}", to_s(end_ns_), e->node, e->real->describe_link()));
+    if (e->real && e->polls) {
+      recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} link {}", to_s(end_ns_), e->node, e->real->describe_link()));
+    }
     if (e->process && !e->failed) e->process->stop();
   }
   r.sim_s = to_s(end_ns_);
@@ -258,10 +260,16 @@ void Run::evaluate(ScenarioResult& r) {
     o.failure = e->failure;
     if (e->real) {
       const SocketCanNode::Stats& st = e->real->stats();
-      o.report = fmt::format("on {} to the end: {} frames from the node, {} to it, {} I/O out, {} I/O in, {} error frames, "
-                             "{} writes dropped, {} kernel timestamps",
-                             e->real->spec().bus, st.from_node, st.to_node, st.io_out, st.io_in, st.error_frames,
-                             st.dropped, can::to_string(st.stamps));
+      const auto n = static_cast<std::size_t>(e->node);
+      std::string others;
+      for (const auto& member : e->real->members()) {
+        if (member.node != e->node) others += fmt::format("{}{}", others.empty() ? "" : ", ", member.node);
+      }
+      o.report = fmt::format("on {} to the end{}: {} frames from the node, {} to the interface, {} I/O out, {} I/O in, "
+                             "{} error frames, {} writes dropped, {} frames from {} matched no real node, {} kernel timestamps",
+                             e->real->spec(e->node).bus, others.empty() ? "" : " beside node " + others,
+                             st.from_each[n], st.to_node, st.io_out_each[n], st.io_in_each[n], st.error_frames, st.dropped,
+                             st.unmatched, e->real->spec(e->node).bus, can::to_string(st.stamps));
     } else {
       o.report = fmt::format("{} ran to the end ({} restarts)", e->argv.front(), e->restarts);
     }

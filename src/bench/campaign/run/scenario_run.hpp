@@ -24,6 +24,7 @@
 #include "bench/campaign/run/port_link.hpp"
 #include "bench/campaign/run/recorder.hpp"
 #include "bench/campaign/runner.hpp"
+#include "bench/campaign/senders.hpp"
 #include "bench/io/bridge_server.hpp"
 #include "bench/io/firmware_process.hpp"
 #include "bench/io/realtime.hpp"
@@ -104,7 +105,8 @@ class Run {
     std::vector<std::string> argv;  // placeholders substituted
     std::unique_ptr<BridgeServer> bridge;
     std::unique_ptr<FirmwareProcess> process;
-    std::unique_ptr<SocketCanNode> real;
+    std::shared_ptr<SocketCanNode> real;  // the gateway of its interface, shared by its real nodes
+    bool polls = false;                    // this node's entry polls the gateway (its first node)
     TimeNs next_io_ns = 0;  // a real wheel node's next HIL_ENCODER_N
     CanPortLink* link = nullptr;
     std::deque<can::Frame> txq;  // frames from the process waiting for a TX buffer
@@ -126,14 +128,20 @@ class Run {
     }
   };
   void build_external(int node, Mcp2515& mcp);
-  void build_real_node(int node, Mcp2515& mcp);
+  /// The gateway of one interface for every real node on it (bench/campaign/senders.hpp
+  /// tells whose each frame is).
+  void build_real_nodes(const std::string& interface);
+  External* external_of(int node);
   /// Marks an external node failed: its controller goes silent; `summary` goes into the
   /// events, `detail` (default "at T s: summary") into its verdict's evidence.
   void fail_external(External& e, const std::string& summary, const std::string& detail = {});
+  /// Fails every real node behind `gateway` (their interface failed).
+  void fail_gateway(const SocketCanNode& gateway, const std::string& summary);
   void start_externals();
   void serve_externals(int timeout_ms);
   void send_encoder(External& e);
   std::vector<std::unique_ptr<External>> externals_;
+  std::vector<std::unique_ptr<RealSenders>> senders_;  // one per interface with real nodes
   std::unique_ptr<RealtimePacer> pacer_;
 };
 

@@ -151,7 +151,7 @@ void Run::build() {
     const auto i = static_cast<std::size_t>(n - 1);
     if (sc_.nodes[i] != NodeMode::external) continue;
     if (sc_.interfaces[i]) {
-      build_real_node(n, bus_.controller(ctrl_[i]));
+      if (real_nodes_on(sc_, sc_.interfaces[i]->bus).front() == n) build_real_nodes(sc_.interfaces[i]->bus);
       continue;
     }
     if (!sc_.processes[i]) continue;
