@@ -26,6 +26,23 @@ set -e
 grep -q "bad.yaml:7:.*faults\[0\].node" "$tmp/err" || { echo "no located error:"; cat "$tmp/err"; exit 1; }
 [ ! -e "$tmp/bad-out" ] || { echo "a bad campaign left output"; ls -R "$tmp/bad-out"; exit 1; }
 
+# 1b. Two real nodes on one interface that the catalogue cannot tell apart: refused when
+# the campaign is read (run and check), at the second node's entry, nothing written; with
+# agv.dbc (IssuingNode tells TASK apart) the same campaign checks.
+set +e
+"$hilbench" run "$fixtures/campaigns/socketcan-two-wheels.yaml" --dbc "$fixtures/dbc/shared-status.dbc" \
+  --out "$tmp/amb-out" 2> "$tmp/err"
+rc=$?
+"$hilbench" check "$fixtures/campaigns/socketcan-two-wheels.yaml" --dbc "$fixtures/dbc/shared-status.dbc" 2> "$tmp/err2"
+rc2=$?
+set -e
+want="socketcan-two-wheels.yaml:21:10: error: defaults.nodes.external.3: nodes 2 and 3 are real nodes on can0: 0x062 WHEEL_STATUS may be sent by nodes 2 and 3 and carries no IssuingNode signal to tell which"
+[ "$rc" -eq 1 ] && [ "$rc2" -eq 1 ] || { echo "ambiguous senders: exit $rc / $rc2, expected 1"; cat "$tmp/err" "$tmp/err2"; exit 1; }
+grep -qF "$want" "$tmp/err" && grep -qF "$want" "$tmp/err2" || { echo "ambiguous senders: expected '$want'"; cat "$tmp/err" "$tmp/err2"; exit 1; }
+[ ! -e "$tmp/amb-out" ] || { echo "a refused campaign left output"; exit 1; }
+"$hilbench" check "$fixtures/campaigns/socketcan-two-wheels.yaml" --dbc "$fixtures/agv.dbc" > /dev/null \
+  || { echo "two real nodes with agv.dbc: check failed"; exit 1; }
+
 # 2. Misuse: exit 1.
 set +e
 "$hilbench" run > /dev/null 2>&1; rc=$?
