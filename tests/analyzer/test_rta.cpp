@@ -508,10 +508,14 @@ TEST(Rta, CanFdMessagesTakePartWithTheirFrameTimes) {
   r = analyse({fast, slow}, o);
   EXPECT_EQ(*r.find(0x100)->response_ns, 507'500);
   EXPECT_EQ(*r.find(0x200)->response_ns, 507'500);
-  // The error term's retransmission is the longest frame: the FD frame.
+  // One error (E = 31 bits + the longest frame that can be hit, at the nominal bitrate):
+  // for FAST its own FD frame, R = 270,000 + (62,000 + 237,500) + 237,500 = 807,000 ns;
+  // for SLOW the longer of the two, its own classical frame: R = 237,500 + (62,000 +
+  // 270,000) + 270,000 = 839,500 ns.
   o.errors.burst = 1;
   r = analyse({fast, slow}, o);
-  EXPECT_EQ(*r.find(0x200)->response_ns, 507'500 + 31 * 2'000 + 237'500);
+  EXPECT_EQ(*r.find(0x100)->response_ns, 807'000);
+  EXPECT_EQ(*r.find(0x200)->response_ns, 839'500);
 }
 
 TEST(Rta, CanFdMessageSetsAreChecked) {
