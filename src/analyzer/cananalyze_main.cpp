@@ -262,8 +262,8 @@ int run_analysis(const Options& o) {
   }
   if (buses.empty()) {  // no frame at all: one empty bus, reported as such
     buses.emplace_back();
-    MetricsEngine empty(config);
-    metrics.push_back(empty.finish());
+    MetricsEngine nothing(config);
+    metrics.push_back(nothing.finish());
   }
 
   std::vector<std::optional<RtaReport>> rtas(buses.size());

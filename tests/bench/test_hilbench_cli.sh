@@ -36,7 +36,7 @@ rc=$?
 "$hilbench" check "$fixtures/campaigns/socketcan-two-wheels.yaml" --dbc "$fixtures/dbc/shared-status.dbc" 2> "$tmp/err2"
 rc2=$?
 set -e
-want="socketcan-two-wheels.yaml:21:10: error: defaults.nodes.external.3: nodes 2 and 3 are real nodes on can0: 0x062 WHEEL_STATUS may be sent by nodes 2 and 3 and carries no IssuingNode signal to tell which"
+want="socketcan-two-wheels.yaml:21:10: error: scenarios[drive].nodes.external.3: nodes 2 and 3 are real nodes on can0: 0x062 WHEEL_STATUS may be sent by nodes 2 and 3 and carries no IssuingNode signal to tell which"
 [ "$rc" -eq 1 ] && [ "$rc2" -eq 1 ] || { echo "ambiguous senders: exit $rc / $rc2, expected 1"; cat "$tmp/err" "$tmp/err2"; exit 1; }
 grep -qF "$want" "$tmp/err" && grep -qF "$want" "$tmp/err2" || { echo "ambiguous senders: expected '$want'"; cat "$tmp/err" "$tmp/err2"; exit 1; }
 [ ! -e "$tmp/amb-out" ] || { echo "a refused campaign left output"; exit 1; }
