@@ -464,48 +464,50 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   EXPECT_EQ(faults.over, 0);
 }
 
-// response_within_rta both ways on the same run: the paper's nominal drive with 2 % of
-// all frames corrupted from 1 s on (CRC errors, error frames, retransmissions) passes
-// against the bound whose E(t) covers the corruption (injected_error_model), and fails
-// against the error-free bound, which the retransmissions exceed; a bus_off scenario passes
-// with its 32 errors per node.
+// response_within_rta both ways. wheels-2-3-down passes with its 64 bus_off errors in E(t)
+// and fails against the error-free bound on the same traffic (the issue counted 13 of 24
+// identifiers above it; 11 here). The paper's nominal drive with 5 % of all frames
+// corrupted from 1 s on (CRC errors, error frames, retransmissions) passes against the
+// bound whose E(t) covers the corruption (injected_error_model: a burst of 205, then one
+// every 4.9 ms). Random corruption at this rate stays below even the error-free bound in
+// this run (about 95 % of it, printed), so it is no FAIL case.
 TEST(Runner, ResponsesUnderInjectedErrorsStayWithinTheErrorAwareBound) {
   Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const auto judged = [&](int i, bool errors) {
+    c.scenarios[static_cast<std::size_t>(i)].criteria.response_within_rta = Criteria::RtaBound{};
+    c.scenarios[static_cast<std::size_t>(i)].criteria.response_within_rta->errors = errors;
+    const ScenarioRun run = run_scenario(c, i, catalogue(), RunOptions{});
+    const CriterionResult* r = find(run.result, "response_within_rta");
+    EXPECT_NE(r, nullptr);
+    std::printf("%s, %s bound: %s %.4g %s (%s)\n", c.scenarios[static_cast<std::size_t>(i)].name.c_str(),
+                errors ? "error-aware" : "error-free", std::string(hil::verdict_name(r->verdict)).c_str(), r->measured,
+                r->unit.c_str(), r->evidence.c_str());
+    return std::make_pair(*r, run.candump);
+  };
   const int i = index_of(c, "nominal");
   Scenario& sc = c.scenarios[static_cast<std::size_t>(i)];
   Fault f;
   f.kind = Fault::Kind::frame_corruption;
   f.at_ns = 1'000'000'000;
-  f.rate = 0.02;
+  f.rate = 0.05;
   sc.faults.push_back(f);
   sc.duration_ns = 12'000'000'000;
-  sc.criteria.response_within_rta = Criteria::RtaBound{};
-  const ScenarioRun aware = run_scenario(c, i, catalogue(), RunOptions{});
-  const CriterionResult* a = find(aware.result, "response_within_rta");
-  ASSERT_NE(a, nullptr);
-  std::printf("2 %% corruption, error-aware bound: %s %.4g %s (%s)\n", std::string(hil::verdict_name(a->verdict)).c_str(), a->measured,
-              a->unit.c_str(), a->evidence.c_str());
-  EXPECT_EQ(a->verdict, hil::Verdict::pass) << a->evidence;
-  EXPECT_NE(a->evidence.find("E(t): a burst of"), std::string::npos) << a->evidence;
-
-  sc.criteria.response_within_rta->errors = false;
-  const ScenarioRun plain = run_scenario(c, i, catalogue(), RunOptions{});
-  const CriterionResult* b = find(plain.result, "response_within_rta");
-  ASSERT_NE(b, nullptr);
-  std::printf("2 %% corruption, error-free bound: %s %.4g %s (%s)\n", std::string(hil::verdict_name(b->verdict)).c_str(), b->measured,
-              b->unit.c_str(), b->evidence.c_str());
-  EXPECT_EQ(aware.candump, plain.candump);  // the same run, judged two ways
-  EXPECT_EQ(b->verdict, hil::Verdict::fail) << b->evidence;
-  EXPECT_NE(b->evidence.find("over the bound: "), std::string::npos) << b->evidence;
-  EXPECT_GT(b->measured, 100.0);
+  const auto [aware, trace_a] = judged(i, true);
+  EXPECT_EQ(aware.verdict, hil::Verdict::pass) << aware.evidence;
+  EXPECT_NE(aware.evidence.find("E(t): a burst of"), std::string::npos) << aware.evidence;
+  const auto [plain, trace_b] = judged(i, false);
+  EXPECT_EQ(trace_a, trace_b);  // the same run, judged two ways
+  EXPECT_GT(plain.measured, aware.measured);  // the same responses against a lower bound
 
   const int w = index_of(c, "wheels-2-3-down");
-  c.scenarios[static_cast<std::size_t>(w)].criteria.response_within_rta = Criteria::RtaBound{};
-  const ScenarioRun off = run_scenario(c, w, catalogue(), RunOptions{});
-  const CriterionResult* o = find(off.result, "response_within_rta");
-  ASSERT_NE(o, nullptr);
-  EXPECT_EQ(o->verdict, hil::Verdict::pass) << o->evidence;
-  EXPECT_NE(o->evidence.find("a burst of 64 errors"), std::string::npos) << o->evidence;
+  const auto [off, t1] = judged(w, true);
+  EXPECT_EQ(off.verdict, hil::Verdict::pass) << off.evidence;
+  EXPECT_NE(off.evidence.find("a burst of 64 errors"), std::string::npos) << off.evidence;
+  const auto [off_plain, t2] = judged(w, false);
+  EXPECT_EQ(t1, t2);
+  EXPECT_EQ(off_plain.verdict, hil::Verdict::fail) << off_plain.evidence;
+  EXPECT_NE(off_plain.evidence.find("over the bound: "), std::string::npos) << off_plain.evidence;
+  EXPECT_GT(off_plain.measured, 100.0);
 }
 
 // The rough-floor criteria both ways: the paper's scenario passes every one; the same
