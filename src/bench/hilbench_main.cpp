@@ -362,7 +362,12 @@ int main(int argc, char** argv) {
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
       const Campaign c = load_campaign(check_path);
-      check_senders(c, Catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc));
+      // The catalogue is needed only where real nodes share an interface.
+      bool shared = false;
+      for (const auto& s : c.scenarios)
+        for (const auto& i : s.interfaces)
+          if (i && real_nodes_on(s, i->bus).size() > 1) shared = true;
+      if (shared || !check_dbc.empty()) check_senders(c, Catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);
