@@ -32,6 +32,7 @@
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
 #include "bench/campaign/senders.hpp"
+#include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
 namespace fs = std::filesystem;
@@ -57,6 +58,22 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
 void check_senders(const Campaign& campaign, const Catalogue& catalogue) {
   std::vector<std::string> errors = check_real_nodes(campaign, catalogue);
   if (!errors.empty()) throw CampaignError(std::move(errors));
+}
+
+// The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
+// a scenario that fails. The campaign's real nodes are checked against it first.
+Catalogue load_bench_catalogue(const std::string& dbc, const Campaign& campaign) {
+  const std::string path = dbc.empty() ? default_dbc_path() : dbc;
+  Catalogue catalogue(path);
+  check_senders(campaign, catalogue);
+  if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
+  std::string missing;
+  for (const std::string& name : agv_names::required_messages())
+    if (catalogue.db().find(name) == nullptr) missing += (missing.empty() ? "" : ", ") + name;
+  if (!missing.empty()) {
+    throw std::invalid_argument(path + ": error: the catalogue lacks messages the bench's nodes send: " + missing);
+  }
+  return catalogue;
 }
 
 int exit_status(hil::Verdict v) {
@@ -86,8 +103,7 @@ void install_interrupt_handler() {
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
-  check_senders(campaign, catalogue);
+  const Catalogue catalogue = load_bench_catalogue(dbc, campaign);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -134,6 +150,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
     shards.push_back(campaign_from_json(j, p.string()));
   }
   const CampaignResult merged = merge_results(shards, allow_partial);
+  const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
   fs::create_directories(fs::path(out) / "scenarios");
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     for (const auto& s : shards[i].scenarios) {
@@ -220,8 +237,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
-  check_senders(campaign, catalogue);
+  const Catalogue catalogue = load_bench_catalogue(dbc, campaign);
   RunOptions opt;
   opt.out_dir = out;
   opt.version = PROJECT_VERSION_TEXT;
@@ -265,13 +281,13 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     fmt::print(stderr, "hilbench certify: still inconclusive after {} attempts ({})\n", attempt,
                inconclusive_names(result));
   }
-  write_campaign_outputs(result, out);
   nlohmann::json cert = certificate_json({firmware, exe, node, campaign_path, PROJECT_VERSION_TEXT,
                                           dbc.empty() ? default_dbc_path() : dbc},
                                          result);
   cert["attempts"] = attempt_log;
   cert["attempt_count"] = attempt;
-  write_certificate(cert, (fs::path(out) / "certificate.json").string());
+  // The certificate is one member of the report set: never beside another run's junit.xml.
+  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}});
   for (const auto& s : result.scenarios) {
     for (const auto& c : s.criteria) {
       fmt::print("{} {:<28} {:<12}  measured {}  {}\n", s.name, c.name, hil::verdict_label(c.verdict),
@@ -376,6 +392,17 @@ int main(int argc, char** argv) {
     }
   } catch (const CampaignError& e) {
     std::cerr << e.what() << "\n";
+    return 1;
+  } catch (const hil::can::AtomicFileSetError& e) {
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text() << "\n";
+    return 1;
+  } catch (const OutputError& e) {
+    // A scenario's files could not be written: the campaign's set was not touched.
+    const std::string dir = *run ? out : *merge ? merge_out : cert_out;
+    std::error_code ec;
+    const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; the folder holds "
+              << (previous ? "the previous report set" : "no report set") << "\n";
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "hilbench: " << e.what() << "\n";

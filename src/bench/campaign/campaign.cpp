@@ -7,12 +7,14 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <vector>
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include "bench/campaign/criteria/table.hpp"
+#include "can/file_io.hpp"
 #include "yaml_input/boundary.hpp"
 #include "yaml_input/duplicate_keys.hpp"
 
@@ -636,6 +638,12 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
   sc.line = r.line(s);
   r.map(s, path, kScenarioKeys);
   sc.name = r.string(s, "name", path, true).value_or("");
+  if (s.IsMap() && s["name"] && s["name"].IsScalar()) {
+    if (const std::string why = scenario_name_problem(sc.name); !why.empty()) {
+      r.error(s["name"], path + ".name", why);
+      sc.name.clear();  // no path or message is built from it
+    }
+  }
   sc.description = r.string(s, "description", path).value_or("");
   const std::string p = sc.name.empty() ? path : fmt::format("scenarios[{}]", sc.name);
 
@@ -713,6 +721,24 @@ Scenario read_scenario(Reader& r, const YAML::Node& s, const YAML::Node& default
 
 }  // namespace
 
+std::string scenario_name_problem(std::string_view name) {
+  if (name.empty()) return "a scenario name may not be empty";
+  if (name.size() > kMaxScenarioNameChars) {
+    return fmt::format("a scenario name has at most {} characters, this one {}", kMaxScenarioNameChars, name.size());
+  }
+  const auto alnum = [](char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); };
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    if (alnum(c) || (i > 0 && (c == '.' || c == '_' || c == '-'))) continue;
+    const auto byte = static_cast<unsigned char>(c);
+    const std::string shown = byte < 0x20 || byte >= 0x7f ? fmt::format("byte 0x{:02x}", byte) : fmt::format("'{}'", c);
+    return fmt::format("{} at character {} is not allowed in a scenario name (it names a folder: letters, digits, "
+                       "'.', '_' and '-', the first a letter or digit)",
+                       shown, i + 1);
+  }
+  return {};
+}
+
 CampaignError::CampaignError(std::vector<std::string> errors)
     : std::runtime_error(join_errors(errors)), errors_(std::move(errors)) {}
 
@@ -754,12 +780,15 @@ Campaign parse_campaign(const std::string& text, const std::string& filename) {
 }
 
 Campaign load_campaign(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open campaign file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(fmt::format("{}: read error", path));
-  return parse_campaign(ss.str(), path);
+  std::string text;
+  try {
+    text = can::read_text_file(path);  // bounded: /dev/zero is an error at line 1, not all memory
+  } catch (const can::TextLimitError& e) {
+    throw CampaignError({fmt::format("{}:{}:{}: error: {}", path, e.line(), e.column(), e.what())});
+  } catch (const std::system_error& e) {
+    throw std::runtime_error(fmt::format("{}: error: cannot read the campaign file: {}", path, e.what()));
+  }
+  return parse_campaign(text, path);
 }
 
 std::int64_t corrupted_frames_bound(std::int64_t frames, double p, double exceedance) {
