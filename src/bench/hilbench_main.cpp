@@ -31,6 +31,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/runner.hpp"
+#include "bench/campaign/senders.hpp"
 #include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
@@ -52,11 +53,19 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
   return hil::can::FolderLock(out);
 }
 
+// Real nodes sharing an interface must be told apart by the catalogue's senders
+// (bench/campaign/senders.hpp): refused like any other error of the campaign file.
+void check_senders(const Campaign& campaign, const Catalogue& catalogue) {
+  std::vector<std::string> errors = check_real_nodes(campaign, catalogue);
+  if (!errors.empty()) throw CampaignError(std::move(errors));
+}
+
 // The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
-// a scenario that fails.
-Catalogue load_bench_catalogue(const std::string& dbc) {
+// a scenario that fails. The campaign's real nodes are checked against it first.
+Catalogue load_bench_catalogue(const std::string& dbc, const Campaign& campaign) {
   const std::string path = dbc.empty() ? default_dbc_path() : dbc;
   Catalogue catalogue(path);
+  check_senders(campaign, catalogue);
   if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
   std::string missing;
   for (const std::string& name : agv_names::required_messages())
@@ -94,7 +103,7 @@ void install_interrupt_handler() {
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
             const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
-  const Catalogue catalogue = load_bench_catalogue(dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc, campaign);
   // Before the output folder is made: a bad campaign leaves nothing.
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
@@ -230,7 +239,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  const Catalogue catalogue = load_bench_catalogue(dbc);
+  const Catalogue catalogue = load_bench_catalogue(dbc, campaign);
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
@@ -347,6 +356,9 @@ int main(int argc, char** argv) {
   std::string check_path;
   auto* check = app.add_subcommand("check", "Check a campaign file and list its scenarios; runs nothing");
   check->add_option("campaign", check_path, "Campaign file (YAML)")->required()->check(CLI::ExistingFile);
+  std::string check_dbc;
+  check->add_option("--dbc", check_dbc, "Message catalogue whose senders tell real nodes on one interface apart "
+                                        "(default: fixtures/agv.dbc of the source tree)");
   std::string firmware, cert_campaign, cert_out, cert_dbc;
   int cert_node = 0;
   bool restart = false;
@@ -390,9 +402,11 @@ int main(int argc, char** argv) {
     if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
     if (*check) {
       const Campaign c = load_campaign(check_path);
+      const Catalogue check_catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc);
       // What a run refuses too: signals to plot that the catalogue lacks.
-      if (auto errors = check_plot_signals(c, Catalogue(default_dbc_path()).db()); !errors.empty())
-        throw CampaignError(std::move(errors));
+      if (auto errors = check_plot_signals(c, check_catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
+      // Real nodes sharing an interface must be told apart by the catalogue.
+      check_senders(c, check_catalogue);
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);

@@ -434,12 +434,11 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   int error_free = 0, with_errors = 0;
   for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
     const auto errors = injected_error_model(c.scenarios[i]);
-    ASSERT_TRUE(errors.has_value()) << c.scenarios[i].name;
     EXPECT_EQ(c.scenarios[i].tx_policy, TxPolicy::careful);
     const ScenarioResult a = run_scenario(c, static_cast<int>(i), catalogue(), RunOptions{}).result;
-    if (errors->any()) {
+    if (errors.any()) {
       ++with_errors;
-      judge(a, rta_of({}, *errors), faults);
+      judge(a, rta_of({}, errors), faults);
       continue;
     }
     ++error_free;
@@ -463,6 +462,52 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   EXPECT_EQ(order_wc.over, 0);
   EXPECT_GT(order_ideal.over, 0);  // must fail the bound that assumes no inversion
   EXPECT_EQ(faults.over, 0);
+}
+
+// response_within_rta both ways. wheels-2-3-down passes with its 64 bus_off errors in E(t)
+// and fails against the error-free bound on the same traffic (the issue counted 13 of 24
+// identifiers above it; 11 here). The paper's nominal drive with 5 % of all frames
+// corrupted from 1 s on (CRC errors, error frames, retransmissions) passes against the
+// bound whose E(t) covers the corruption (injected_error_model: a burst of 205, then one
+// every 4.9 ms). Random corruption at this rate stays below even the error-free bound in
+// this run (about 95 % of it, printed), so it is no FAIL case.
+TEST(Runner, ResponsesUnderInjectedErrorsStayWithinTheErrorAwareBound) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const auto judged = [&](int i, bool errors) {
+    c.scenarios[static_cast<std::size_t>(i)].criteria.response_within_rta = Criteria::RtaBound{};
+    c.scenarios[static_cast<std::size_t>(i)].criteria.response_within_rta->errors = errors;
+    const ScenarioRun run = run_scenario(c, i, catalogue(), RunOptions{});
+    const CriterionResult* r = find(run.result, "response_within_rta");
+    EXPECT_NE(r, nullptr);
+    std::printf("%s, %s bound: %s %.4g %s (%s)\n", c.scenarios[static_cast<std::size_t>(i)].name.c_str(),
+                errors ? "error-aware" : "error-free", std::string(hil::verdict_name(r->verdict)).c_str(), r->measured,
+                r->unit.c_str(), r->evidence.c_str());
+    return std::make_pair(*r, run.candump);
+  };
+  const int i = index_of(c, "nominal");
+  Scenario& sc = c.scenarios[static_cast<std::size_t>(i)];
+  Fault f;
+  f.kind = Fault::Kind::frame_corruption;
+  f.at_ns = 1'000'000'000;
+  f.rate = 0.05;
+  sc.faults.push_back(f);
+  sc.duration_ns = 12'000'000'000;
+  const auto [aware, trace_a] = judged(i, true);
+  EXPECT_EQ(aware.verdict, hil::Verdict::pass) << aware.evidence;
+  EXPECT_NE(aware.evidence.find("E(t): a burst of"), std::string::npos) << aware.evidence;
+  const auto [plain, trace_b] = judged(i, false);
+  EXPECT_EQ(trace_a, trace_b);  // the same run, judged two ways
+  EXPECT_GT(plain.measured, aware.measured);  // the same responses against a lower bound
+
+  const int w = index_of(c, "wheels-2-3-down");
+  const auto [off, t1] = judged(w, true);
+  EXPECT_EQ(off.verdict, hil::Verdict::pass) << off.evidence;
+  EXPECT_NE(off.evidence.find("a burst of 64 errors"), std::string::npos) << off.evidence;
+  const auto [off_plain, t2] = judged(w, false);
+  EXPECT_EQ(t1, t2);
+  EXPECT_EQ(off_plain.verdict, hil::Verdict::fail) << off_plain.evidence;
+  EXPECT_NE(off_plain.evidence.find("over the bound: "), std::string::npos) << off_plain.evidence;
+  EXPECT_GT(off_plain.measured, 100.0);
 }
 
 // The rough-floor criteria both ways: the paper's scenario passes every one; the same
