@@ -403,10 +403,10 @@ int main(int argc, char** argv) {
     if (*check) {
       const Campaign c = load_campaign(check_path);
       const Catalogue check_catalogue(check_dbc.empty() ? default_dbc_path() : check_dbc);
-      // What a run refuses too: signals to plot that the catalogue lacks.
-      if (auto errors = check_plot_signals(c, check_catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
-      // Real nodes sharing an interface must be told apart by the catalogue.
+      // What a run refuses too, in the run's order: real nodes sharing an interface the
+      // catalogue cannot tell apart, then signals to plot that the catalogue lacks.
       check_senders(c, check_catalogue);
+      if (auto errors = check_plot_signals(c, check_catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
                    static_cast<double>(s.duration_ns) * 1e-9, s.seed);

@@ -3,7 +3,7 @@
 # and open file descriptors are sampled from /proc (with the number of scenarios finished
 # at each sample, from the progress lines). Bounds:
 #   - open descriptors never above 64 (each scenario's files are closed when it ends);
-#   - while the scenarios run, after warm-up (the first quarter), the resident set grows by
+#   - while the scenarios run, after warm-up (from the first finished scenario to a quarter), the resident set grows by
 #     at most 16 KiB per scenario (what the campaign keeps of each for its reports:
 #     verdicts, events, path, load series) plus 8 MiB; with the reports of the whole
 #     campaign rendered at the end it never exceeds 256 MiB;
@@ -35,7 +35,7 @@ while kill -0 "$pid" 2>/dev/null; do
   fds=$(ls "/proc/$pid/fd" 2>/dev/null | wc -l)
   done_n=$(grep -c '^\[' "$work/progress" 2>/dev/null)
   [ -n "$rss" ] && echo "$done_n $rss $fds" >>"$work/samples"
-  sleep 0.2
+  sleep 0.05
 done
 wait "$pid"
 status=$?
@@ -54,7 +54,9 @@ for s in summary["scenarios"]:
         assert os.path.getsize(f"{out}/scenarios/{s['name']}/{f}") > 0, (s["name"], f)
 stray = [f for _, _, fs in os.walk(out) for f in fs if ".tmp." in f or ".old." in f]
 assert not stray, stray[:5]
-warm = [kb for d, kb, _ in samples if d < n // 4] or [samples[0][1]]
+# Warm-up starts once a scenario has finished: a sample taken while the process is still
+# loading its libraries is no base to measure growth from.
+warm = [kb for d, kb, _ in samples if 1 <= d < n // 4] or [next((kb for d, kb, _ in samples if d >= 1), samples[-1][1])]
 running = [kb for d, kb, _ in samples if n // 4 <= d < n]  # while scenarios run
 base = max(warm)
 top_running = max(running or [base])
