@@ -1,6 +1,7 @@
 // hilbench: runs campaigns of the HIL bench and joins sharded results.
 //
-//   hilbench run CAMPAIGN.yaml --out DIR [--jobs N] [--shard K/N] [--dbc FILE]
+//   hilbench run CAMPAIGN.yaml --out DIR [--jobs N] [--shard K/N] [--dbc FILE] [--pace X]
+//                [--lcm-url URL] [--sched fifo|rr|other] [--cpus LIST] ...
 //   hilbench merge SHARD_DIR... --out DIR
 //   hilbench check CAMPAIGN.yaml
 //   hilbench certify --firmware CMD --node N --campaign FILE --out DIR
@@ -75,8 +76,58 @@ void install_interrupt_handler() {
   }
 }
 
+// The real-time scheduling options of `run` and `certify` (io/rt_scheduling.hpp).
+struct RtOptions {
+  std::string policy = "fifo";
+  int priority = 10;
+  bool no_mlockall = false;
+  std::string cpus, firmware_cpus;
+
+  void add_to(CLI::App& command) {
+    command.add_option("--sched", policy,
+                       "Real-time runs: the bench's and the firmware's scheduling policy, fifo, rr or other "
+                       "(where the kernel refuses it, the run goes on without and says why)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"fifo", "rr", "other"}));
+    command.add_option("--sched-priority", priority, "Priority of --sched fifo or rr")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 99));
+    command.add_flag("--no-mlockall", no_mlockall, "Real-time runs: do not lock the bench's memory (mlockall)");
+    command.add_option("--cpus", cpus, "Real-time runs: the CPUs the bench runs on, e.g. 1 or 0,2-3 (default: all)");
+    command.add_option("--firmware-cpus", firmware_cpus,
+                       "Real-time runs: the CPUs a firmware process runs on (default: the bench's)");
+  }
+  RtRequest request() const {
+    RtRequest r;
+    r.policy = parse_rt_policy(policy);
+    r.priority = priority;
+    r.lock_memory = !no_mlockall;
+    if (!cpus.empty()) r.cpus = parse_cpu_list(cpus);
+    if (!firmware_cpus.empty()) r.firmware_cpus = parse_cpu_list(firmware_cpus);
+    return r;
+  }
+};
+
+/// Asks the kernel for the real-time scheduling of a paced run (before any scenario thread
+/// starts, so they inherit it) and says on stderr what it got and what it refused.
+void apply_rt(RunOptions& opt, const RtOptions& rt, bool quiet) {
+  opt.rt_request = rt.request();
+  const std::string got = apply_rt_scheduling(opt);
+  if (quiet) return;
+  fmt::print(stderr, "hilbench: real-time scheduling: asked for {}; got {}\n", opt.rt_outcome.requested, got);
+  for (const auto& r : opt.rt_outcome.refused) fmt::print(stderr, "hilbench: refused: {}\n", r);
+}
+
+bool plays_outside(const Campaign& c) {
+  for (const Scenario& s : c.scenarios)
+    for (std::size_t i = 0; i < s.nodes.size(); ++i)
+      if (s.played_outside(i)) return true;
+  return false;
+}
+
 int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, const std::string& shard,
-            const std::string& dbc, const std::string& lcm_url, double max_lateness_ms, bool quiet) {
+            const std::string& dbc, const std::string& lcm_url, double pace, double max_lateness_ms,
+            const RtOptions& rt, bool quiet) {
   const Campaign campaign = load_campaign(campaign_path);
   const Catalogue catalogue(dbc.empty() ? default_dbc_path() : dbc);
   RunOptions opt;
@@ -85,14 +136,18 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
   opt.jobs = jobs > 0 ? jobs : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   if (!shard.empty()) std::tie(opt.shard_index, opt.shard_count) = parse_shard(shard);
   opt.lcm_url = lcm_url;
+  // Published telemetry is for watching: real time unless --pace says otherwise.
+  opt.pace = pace >= 0 ? pace : lcm_url.empty() ? 0.0 : 1.0;
   opt.max_lateness_ms = max_lateness_ms;
   opt.stop = &g_interrupted;
   install_interrupt_handler();
   const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
   if (!quiet) {
-    fmt::print(stderr, "hilbench: campaign {} ({} scenarios{}), {} job(s), output in {}\n", campaign.name,
-               campaign.scenarios.size(), shard.empty() ? "" : ", shard " + shard, opt.jobs, out);
+    fmt::print(stderr, "hilbench: campaign {} ({} scenarios{}), {} job(s), output in {}{}\n", campaign.name,
+               campaign.scenarios.size(), shard.empty() ? "" : ", shard " + shard, opt.jobs, out,
+               opt.pace > 0 ? fmt::format(", {} x real time", format_number(opt.pace)) : std::string());
   }
+  if (opt.pace > 0 || plays_outside(campaign)) apply_rt(opt, rt, quiet);
   const CampaignResult result = run_campaign(campaign, catalogue, opt, [&](const ScenarioResult& r, int done, int total) {
     if (quiet) return;
     fmt::print(stderr, "[{}/{}] {:<22} {}  {:.1f} s simulated in {:.2f} s{}\n", done, total, r.name,
@@ -185,7 +240,8 @@ std::string resolve_executable(const std::string& command) {
 }
 
 int cmd_certify(const std::string& firmware, int node, const std::string& campaign_path, const std::string& out,
-                const std::string& dbc, bool restart, double max_lateness_ms, int attempts, bool quiet) {
+                const std::string& dbc, bool restart, double max_lateness_ms, int attempts, const RtOptions& rt,
+                bool quiet) {
   const std::string exe = resolve_executable(firmware);
   Campaign campaign = load_campaign(campaign_path);
   // Node `node` of every scenario is the firmware under test. The campaign's process
@@ -225,6 +281,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     fmt::print(stderr, "hilbench certify: {} as node {} (sha256 {}), campaign {} ({} scenarios, real time)\n", exe,
                node, sha256_file(exe), campaign.name, campaign.scenarios.size());
   }
+  apply_rt(opt, rt, quiet);
   // An attempt whose verdict is inconclusive (the host's delays straddle a limit, or the
   // bench fell behind real time) says nothing certain about the firmware's timing: it is
   // run again, up to `attempts` times in all; every attempt is kept in the certificate.
@@ -288,7 +345,16 @@ int main(int argc, char** argv) {
   run->add_option("-j,--jobs", jobs, "Scenarios run side by side (default: all cores)")->check(CLI::NonNegativeNumber);
   run->add_option("--shard", shard, "Run slice K of N (1-based), e.g. 2/4, for job arrays");
   run->add_option("--dbc", dbc, "Message catalogue (default: fixtures/agv.dbc of the source tree)");
-  run->add_option("--lcm-url", lcm_url, "Also publish telemetry on this LCM provider");
+  run->add_option("--lcm-url", lcm_url,
+                  "Also publish telemetry on this LCM provider, e.g. udpm://239.255.76.67:7667?ttl=0 (implies --pace 1 "
+                  "unless --pace is given)");
+  double pace = -1;
+  run->add_option("--pace", pace,
+                  "Run simulated time at X times real time (1 = as it happens, to watch; 0 = as fast as the machine "
+                  "goes, the default without --lcm-url); scenarios with external nodes run at 1 only")
+      ->check(CLI::NonNegativeNumber);
+  RtOptions run_rt;
+  run_rt.add_to(*run);
   double run_max_lateness_ms = 0;
   run->add_option("--max-lateness-ms", run_max_lateness_ms,
                   "Scenarios in real time (with external nodes) get the verdict realtime_kept: no event later "
@@ -326,12 +392,15 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10));
   certify->add_flag("--restart", restart, "Restart the firmware when it ends (default: the node is failed)");
+  RtOptions cert_rt;
+  cert_rt.add_to(*certify);
   certify->add_flag("-q,--quiet", quiet, "No progress lines");
   app.footer(
       "Examples:\n"
       "  hilbench run fixtures/campaigns/paper.yaml --out out/paper\n"
       "  hilbench run paper.yaml --out out/s1 --shard 1/2 && hilbench run paper.yaml --out out/s2 --shard 2/2\n"
       "  hilbench merge out/s1 out/s2 --out out/paper\n"
+      "  hilbench run paper.yaml --out out/watch --pace 1 --lcm-url 'udpm://239.255.76.67:7667?ttl=0' -j 2\n"
       "  hilbench certify --firmware build/fixtures/firmware/wheel_node --node 2 \\\n"
       "      --campaign fixtures/campaigns/certify-wheel.yaml --out out/cert\n"
       "Exit status: 0 all scenarios pass, 2 some fail, 3 none fails but some are inconclusive (a timing\n"
@@ -344,9 +413,12 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 1;
   }
   try {
-    if (*run) return cmd_run(campaign, out, jobs, shard, dbc, lcm_url, run_max_lateness_ms, quiet);
+    if (*run) return cmd_run(campaign, out, jobs, shard, dbc, lcm_url, pace, run_max_lateness_ms, run_rt, quiet);
     if (*merge) return cmd_merge(shard_dirs, merge_out, allow_partial);
-    if (*certify) return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts, quiet);
+    if (*certify) {
+      return cmd_certify(firmware, cert_node, cert_campaign, cert_out, cert_dbc, restart, max_lateness_ms, attempts,
+                         cert_rt, quiet);
+    }
     if (*check) {
       const Campaign c = load_campaign(check_path);
       for (const auto& s : c.scenarios) {

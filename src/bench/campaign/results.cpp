@@ -32,7 +32,12 @@ json host_timing_json(const HostTiming& h) {
           {"firmware_run_queue_wait_slice_max_ms", h.fw_wait_slice_max_ms},
           {"bench_lateness_slice_max_ms", h.bench_late_slice_max_ms},
           {"bench_scheduling", h.bench_scheduling},
-          {"firmware_scheduling", h.fw_scheduling}};
+          {"firmware_scheduling", h.fw_scheduling},
+          {"scheduling_requested", h.scheduling_requested},
+          {"scheduling_refused", h.scheduling_refused},
+          {"socket_to_stamp_max_ms", h.stamp_delay_max_ms},
+          {"frames_kernel_stamped", h.frames_kernel_stamped},
+          {"frames_without_kernel_stamp", h.frames_unstamped}};
 }
 
 std::string format_number(double v) {
@@ -205,6 +210,11 @@ ScenarioResult scenario_from(const json& j) {
     s.host.bench_late_slice_max_ms = ht->value("bench_lateness_slice_max_ms", 0.0);
     s.host.bench_scheduling = ht->value("bench_scheduling", "");
     s.host.fw_scheduling = ht->value("firmware_scheduling", "");
+    s.host.scheduling_requested = ht->value("scheduling_requested", "");
+    s.host.scheduling_refused = ht->value("scheduling_refused", std::vector<std::string>{});
+    s.host.stamp_delay_max_ms = ht->value("socket_to_stamp_max_ms", 0.0);
+    s.host.frames_kernel_stamped = ht->value("frames_kernel_stamped", std::uint64_t{0});
+    s.host.frames_unstamped = ht->value("frames_without_kernel_stamp", std::uint64_t{0});
   }
   const auto& st = j.at("start");
   s.start = {st.at(0).get<double>(), st.at(1).get<double>(), st.at(2).get<double>()};

@@ -61,6 +61,13 @@ struct HostTiming {
   double bench_late_slice_max_ms = 0;
   std::string bench_scheduling;   // what the kernel gave the bench (io/schedstat.hpp)
   std::string fw_scheduling;      // and the firmware process
+  std::string scheduling_requested;             // io/rt_scheduling.hpp; "" = nothing asked
+  std::vector<std::string> scheduling_refused;  // what the kernel refused, and why
+  // Frames of firmware processes: from the kernel's receive stamp (SO_TIMESTAMPNS) to the
+  // bench's stamp, the largest; and how many frames had a kernel stamp or had none.
+  double stamp_delay_max_ms = 0;
+  std::uint64_t frames_kernel_stamped = 0;
+  std::uint64_t frames_unstamped = 0;
 };
 
 /// A change of wheel set the supervisor commanded (WHEEL_MODE_CMD on the bus), where the

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
@@ -16,6 +17,7 @@
 #include "bench/campaign/certificate.hpp"
 #include "bench/campaign/run/common.hpp"
 #include "bench/campaign/run/scenario_run.hpp"
+#include "bench/io/schedstat.hpp"
 #include "can/atomic_file.hpp"
 #include "can/candump.hpp"
 #include "can/pcapng.hpp"
@@ -49,8 +51,34 @@ std::pair<int, int> parse_shard(const std::string& text) {
   return {k, n};
 }
 
+std::string apply_rt_scheduling(RunOptions& options) {
+  options.rt_outcome = apply_realtime(options.rt_request);
+  return scheduling_of(0);
+}
+
+std::string telemetry_channel_suffix(const Campaign& campaign, int index) {
+  if (campaign.scenarios.size() <= 1) return {};
+  return "/" + campaign.scenarios.at(static_cast<std::size_t>(index)).name;
+}
+
 CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue, const RunOptions& options,
                             const ProgressFn& progress) {
+  if (options.pace < 0 || !std::isfinite(options.pace)) {
+    throw std::invalid_argument(fmt::format("--pace {}: expected a positive number (or 0: not paced)", options.pace));
+  }
+  if (options.pace > 0 && options.pace != 1.0) {
+    // A firmware process or a real node keeps its own (real) time: its scenario cannot
+    // run faster or slower than the wall clock.
+    for (const Scenario& s : campaign.scenarios) {
+      for (std::size_t i = 0; i < s.nodes.size(); ++i) {
+        if (s.played_outside(i)) {
+          throw std::invalid_argument(fmt::format(
+              "--pace {}: scenario '{}' plays node {} outside the bench, which runs in real time: only --pace 1",
+              format_number(options.pace), s.name, i + 1));
+        }
+      }
+    }
+  }
   const auto wall0 = std::chrono::steady_clock::now();
   CampaignResult result;
   result.campaign = campaign.name;
@@ -125,6 +153,8 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     joined_path = joined_temp.path;
     lcm::LogFile joined(joined_path, "w");
     if (!joined.good()) throw std::runtime_error(fmt::format("{}: cannot create LCM log", joined_path));
+    std::int64_t telemetry_end_us = -1;  // log time of the joined log's last message
+    std::int64_t telemetry_events = 0;
     for (const auto& s : result.scenarios) {
       const fs::path sdir = out / "scenarios" / s.name;
       const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
@@ -138,12 +168,16 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
         }
       }
       if (fs::exists(sdir / "telemetry.lcmlog")) {
+        // Back to back: this scenario's log time 0 is the gap after the previous one's end.
+        const std::int64_t start_us = telemetry_end_us < 0 ? 0 : telemetry_end_us + kJoinedTelemetryGapNs / 1000;
         lcm::LogFile in((sdir / "telemetry.lcmlog").string(), "r");
         while (const lcm::LogEvent* ev = in.readNextEvent()) {
           lcm::LogEvent copy = *ev;
-          copy.timestamp += offset / 1000;
+          copy.eventnum = telemetry_events++;
+          copy.timestamp += start_us;
           copy.channel = ev->channel + "/" + s.name;
           if (joined.writeEvent(&copy) != 0) throw std::runtime_error("telemetry.lcmlog: write failed");
+          telemetry_end_us = std::max(telemetry_end_us, copy.timestamp);
         }
       }
     }

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "bench/campaign/campaign.hpp"
+#include "bench/io/rt_scheduling.hpp"
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 
@@ -25,8 +26,17 @@ struct RunOptions {
   int shard_count = 1;        // N
   TimeNs plant_step_ns = 1'000'000;  // Bullet's fixed step
   bool stop_when_done = true; // end a scenario 2 s after its mission is done
-  std::string lcm_url;        // publish telemetry there too (real-time runs)
+  std::string lcm_url;        // publish telemetry there too
   bool realtime = false;      // pace to CLOCK_MONOTONIC (always, when a node is a process)
+  /// Simulated seconds per second of CLOCK_MONOTONIC (`--pace`); 0 = not paced, as fast as
+  /// the machine goes, unless `realtime` or a node is played outside (then 1). A scenario
+  /// with external nodes runs at 1 only: run_campaign refuses any other pace.
+  double pace = 0;
+  /// Real-time scheduling asked for (io/rt_scheduling.hpp) and what the bench got: the
+  /// caller applies it to the bench before run_campaign; each firmware process gets the
+  /// request's policy and CPUs when it starts. Reported in each scenario's host_timing.
+  RtRequest rt_request;
+  RtOutcome rt_outcome;
   /// Real-time runs: a verdict `realtime_kept` fails when an event ran later than this
   /// (the run does not show the firmware's timing then); 0 = no such verdict.
   double max_lateness_ms = 0;
@@ -47,6 +57,12 @@ struct ScenarioRun {
 ScenarioRun run_scenario(const Campaign& campaign, int index, const Catalogue& catalogue,
                          const RunOptions& options);
 
+/// Asks the kernel for options.rt_request for the calling thread (the scenario threads
+/// run_campaign starts afterwards inherit it) and the process, keeps the outcome in
+/// options.rt_outcome, and returns what the kernel gave ("SCHED_FIFO priority 10, CPUs
+/// 0,1 (2), memory locked (75312 KiB)").
+std::string apply_rt_scheduling(RunOptions& options);
+
 /// Called after each scenario completes (from the thread that ran it, serialised).
 using ProgressFn = std::function<void(const ScenarioResult&, int done, int total)>;
 
@@ -58,12 +74,21 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
 /// Writes OUT/summary.json, junit.xml, report.html and the joined trace.log,
 /// trace.pcapng and telemetry.lcmlog of the scenarios in `result` (from their
 /// scenarios/NAME/ files). Scenario k's times are offset by k x 1000 s in the joined
-/// files so their clocks do not overlap.
+/// traces so their clocks do not overlap. The joined telemetry plays the scenarios back
+/// to back (lcm-logplayer replays it without idle stretches): each one's log times start
+/// kJoinedTelemetryGapNs after the previous one's last message, on channels that carry
+/// its name ("AGV_POSE/nominal"); the messages' own utime stays the scenario's time.
 void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir);
 
 /// Parses "K/N" (1 <= K <= N); throws std::invalid_argument.
 std::pair<int, int> parse_shard(const std::string& text);
 
 inline constexpr TimeNs kJoinedScenarioOffsetNs = 1000LL * 1'000'000'000LL;
+inline constexpr TimeNs kJoinedTelemetryGapNs = 1'000'000'000LL;
+
+/// The suffix of a scenario's published telemetry channels: "/NAME" when the campaign
+/// has more than one scenario (so channels of scenarios run side by side do not mix),
+/// else "" (AGV_POSE).
+std::string telemetry_channel_suffix(const Campaign& campaign, int index);
 
 }  // namespace hil::bench

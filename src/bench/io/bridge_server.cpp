@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstring>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -99,6 +100,8 @@ void BridgeServer::accept_clients() {
     }
     const int on = 1;
     ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &on, sizeof on);  // latency, not required
+    // Receive timestamps: without them frames are still taken, counted as unstamped.
+    ::setsockopt(fd.get(), SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
     ++stats_.accepted;
     Client client;
     client.fd = std::move(fd);
@@ -111,8 +114,15 @@ void BridgeServer::accept_clients() {
 
 void BridgeServer::read_from(Client& client) {
   char buffer[4096];
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
   for (;;) {
-    const ssize_t got = ::recv(client.fd.get(), buffer, sizeof buffer, 0);
+    iovec iov{buffer, sizeof buffer};
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+    const ssize_t got = ::recvmsg(client.fd.get(), &msg, 0);
     if (got == 0) {
       client.closing = true;
       client.output.clear();
@@ -124,6 +134,14 @@ void BridgeServer::read_from(Client& client) {
       client.closing = true;  // ECONNRESET and friends: the peer is gone
       client.output.clear();
       return;
+    }
+    arrival_realtime_ns_ = -1;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        arrival_realtime_ns_ = static_cast<can::TimeNs>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+      }
     }
     client.input.append(buffer, static_cast<std::size_t>(got));
     const bool within_limit = socketcand::take_elements(client.input, [&](std::string_view element) {
@@ -185,6 +203,7 @@ void BridgeServer::handle(Client& client, std::string_view element) {
         return;
       }
       ++stats_.frames_in;
+      if (arrival_realtime_ns_ < 0) ++stats_.frames_unstamped;
       on_send_(client.channel, command.frame);
       return;
     case Kind::unknown:

@@ -9,6 +9,12 @@
 // client whose replies (to `< echo >`, to bad elements) pile up beyond max_output_bytes
 // because it never reads them is disconnected, with the reason given to on_event(). So no
 // client can make the server's memory grow or stall the others.
+//
+// Every client socket asks the kernel for receive timestamps (SO_TIMESTAMPNS): while the
+// send handler runs, arrival_realtime_ns() tells when the kernel received the bytes that
+// completed the frame, so the bench can stamp the frame at its arrival and measure how
+// much later it read it (docs/verdicts.md). TCP gives one stamp per read: that of the
+// latest segment the read took.
 
 #include <cstdint>
 #include <functional>
@@ -37,6 +43,7 @@ struct BridgeStats {
   std::uint64_t protocol_errors = 0;
   std::uint64_t disconnected_for_flooding = 0;
   std::uint64_t disconnected_for_backlog = 0;  // replies unread beyond max_output_bytes
+  std::uint64_t frames_unstamped = 0;  // `send` commands read without a kernel timestamp
 };
 
 class BridgeServer {
@@ -54,6 +61,10 @@ class BridgeServer {
   void poll(int timeout_ms);
   /// Queues a bus frame to every client in raw mode on `channel`.
   void broadcast(const std::string& channel, const can::TimedFrame& frame);
+
+  /// During a SendHandler call: CLOCK_REALTIME ns at which the kernel received the bytes
+  /// that completed the frame (SO_TIMESTAMPNS), or -1 when it gave no timestamp.
+  can::TimeNs arrival_realtime_ns() const { return arrival_realtime_ns_; }
 
   std::size_t client_count() const { return clients_.size(); }
   const BridgeStats& stats() const { return stats_; }
@@ -81,6 +92,7 @@ class BridgeServer {
   std::uint16_t port_ = 0;
   std::vector<Client> clients_;
   BridgeStats stats_;
+  can::TimeNs arrival_realtime_ns_ = -1;  // of the read being handled
 };
 
 }  // namespace hil::bench

@@ -4,19 +4,25 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <stdexcept>
 #include <system_error>
 
 namespace hil::bench {
 
 namespace {
 
-TimeNs monotonic_ns() {
+constexpr TimeNs kMsNs = 1'000'000;
+
+TimeNs clock_ns(clockid_t clock, const char* name) {
   timespec ts{};
-  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
-    throw std::system_error(errno, std::generic_category(), "clock_gettime(CLOCK_MONOTONIC)");
+  if (clock_gettime(clock, &ts) != 0) {
+    throw std::system_error(errno, std::generic_category(), std::string("clock_gettime(") + name + ")");
   }
   return static_cast<TimeNs>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
+
+TimeNs monotonic_ns() { return clock_ns(CLOCK_MONOTONIC, "CLOCK_MONOTONIC"); }
 
 void sleep_until_monotonic(TimeNs at_ns) {
   timespec ts{};
@@ -31,37 +37,66 @@ void sleep_until_monotonic(TimeNs at_ns) {
 
 }  // namespace
 
+RealtimePacer::RealtimePacer(Scheduler& scheduler, double pace) : sched_(scheduler), pace_(pace) {
+  if (!(pace > 0.0) || !std::isfinite(pace)) {
+    throw std::invalid_argument("pace: scheduler time per wall time must be a positive number");
+  }
+}
+
+// Deadlines round up and the wall clock rounds down, so no event runs early at any pace.
+TimeNs RealtimePacer::to_wall(TimeNs scheduler_ns) const {
+  if (pace_ == 1.0) return scheduler_ns;
+  return static_cast<TimeNs>(std::ceil(static_cast<long double>(scheduler_ns) / pace_));
+}
+
+TimeNs RealtimePacer::to_scheduler(TimeNs wall_ns) const {
+  if (pace_ == 1.0) return wall_ns;
+  return static_cast<TimeNs>(std::floor(static_cast<long double>(wall_ns) * pace_));
+}
+
 void RealtimePacer::start() {
-  origin_ns_ = monotonic_ns() - sched_.now();
+  origin_ns_ = monotonic_ns() - to_wall(sched_.now());
   started_ = true;
 }
 
-TimeNs RealtimePacer::wall_now() const { return monotonic_ns() - origin_ns_; }
+TimeNs RealtimePacer::wall_now() const { return to_scheduler(monotonic_ns() - origin_ns_); }
+
+TimeNs RealtimePacer::scheduler_time_of_realtime(TimeNs realtime_ns) const {
+  const TimeNs rt0 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
+  const TimeNs mono = monotonic_ns();
+  const TimeNs rt1 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
+  const TimeNs realtime_minus_mono = rt0 + (rt1 - rt0) / 2 - mono;
+  return to_scheduler(realtime_ns - realtime_minus_mono - origin_ns_);
+}
 
 void RealtimePacer::wait_until(TimeNs t_ns, const Idle& idle) {
+  const TimeNs deadline = origin_ns_ + to_wall(t_ns);  // CLOCK_MONOTONIC
   for (;;) {
-    const TimeNs wall = wall_now();
+    const TimeNs mono = monotonic_ns();
+    const TimeNs wall = to_scheduler(mono - origin_ns_);
     if (wall >= t_ns) {
       // Behind the wall clock, events run back to back; outside input is still served
       // every millisecond, or a socket's receive queue would overflow while we catch up.
-      if (idle && wall - last_idle_ns_ >= 1'000'000) {
-        last_idle_ns_ = wall;
+      if (idle && mono - last_idle_ns_ >= kMsNs) {
+        last_idle_ns_ = mono;
         idle(0);
       }
       return;
     }
     // Nothing is due before t_ns: bring now() up to the wall clock for outside input.
     if (wall > sched_.now()) sched_.run_until(wall);
-    const TimeNs remaining = t_ns - wall;
-    const int timeout_ms = static_cast<int>(std::min<TimeNs>(remaining / 1'000'000, 100));
+    // The idle handler blocks (poll) only while more than a millisecond is left: a
+    // poll's timeout is coarse (whole ms, timer slack), the last millisecond is slept to
+    // the deadline with clock_nanosleep.
+    const TimeNs remaining = deadline - mono;
+    const int timeout_ms = static_cast<int>(std::clamp<TimeNs>(remaining / kMsNs - 1, 0, 100));
     if (idle) {
-      last_idle_ns_ = wall;
+      last_idle_ns_ = mono;
       idle(timeout_ms);
     }
     if (timeout_ms == 0 || !idle) {
-      // Less than a millisecond to go (or nothing to serve): sleep to the deadline, or
-      // at most 1 ms so the idle handler is served again.
-      sleep_until_monotonic(origin_ns_ + std::min(t_ns, wall_now() + 1'000'000));
+      // Sleep to the deadline, or at most 1 ms so the idle handler is served again.
+      sleep_until_monotonic(std::min(deadline, monotonic_ns() + kMsNs));
     }
     // Input handled at the wall clock may have scheduled an event before t_ns.
     if (sched_.next_event_time() < t_ns) return;
@@ -76,7 +111,7 @@ std::uint64_t RealtimePacer::run_until(TimeNs end_ns, const Idle& idle) {
     if (next > end_ns) break;
     wait_until(next, idle);
     if (sched_.next_event_time() < next) continue;  // idle input scheduled an earlier one
-    const TimeNs late = std::max<TimeNs>(0, wall_now() - next);
+    const TimeNs late = std::max<TimeNs>(0, monotonic_ns() - (origin_ns_ + to_wall(next)));
     sched_.step();
     ++n;
     ++stats_.events;
@@ -84,7 +119,8 @@ std::uint64_t RealtimePacer::run_until(TimeNs end_ns, const Idle& idle) {
     stats_.mean_ns = static_cast<double>(sum_ns_ / static_cast<long double>(stats_.events));
     stats_.max_ns = std::max(stats_.max_ns, late);
     stats_.window_max_ns = std::max(stats_.window_max_ns, late);
-    if (late > 1'000'000) ++stats_.late_1ms;
+    if (late > kMsNs) ++stats_.late_1ms;
+    if (observer_) observer_(late);
   }
   wait_until(end_ns, idle);
   if (sched_.next_event_time() <= end_ns) return n + run_until(end_ns, idle);

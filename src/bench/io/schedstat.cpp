@@ -83,6 +83,21 @@ std::string scheduling_of(pid_t pid) {
     if (CPU_ISSET(c, &set)) cpus += fmt::format("{}{}", cpus.empty() ? "" : ",", c);
   }
   o += fmt::format(", CPUs {} ({})", cpus, CPU_COUNT(&set));
+  // Locked memory (mlockall): VmLck of /proc/PID/status, when the kernel shows it.
+  const std::string status_path = pid == 0 ? std::string("/proc/self/status") : fmt::format("/proc/{}/status", pid);
+  can::UniqueFd fd(::open(status_path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (fd.valid()) {
+    std::string text;
+    char buf[4096];
+    ssize_t n = 0;
+    while ((n = ::read(fd.get(), buf, sizeof buf)) > 0 || (n < 0 && errno == EINTR)) {
+      if (n > 0) text.append(buf, static_cast<std::size_t>(n));
+    }
+    if (const auto at = text.find("\nVmLck:"); at != std::string::npos) {
+      const unsigned long long kib = std::strtoull(text.c_str() + at + 8, nullptr, 10);
+      o += kib > 0 ? fmt::format(", memory locked ({} KiB)", kib) : std::string(", memory not locked");
+    }
+  }
   return o;
 }
 

@@ -31,9 +31,10 @@ std::optional<SchedStat> read_schedstat(pid_t pid);
 
 namespace hil::bench {
 
-/// What the kernel gives `pid` (0: this process): its scheduling policy and priority or
-/// nice value, the CPUs it may run on, and for this process whether its memory is locked;
-/// e.g. "SCHED_OTHER nice 0, CPUs 0-1 (2)". Throws std::system_error with errno.
+/// What the kernel gives `pid` (0: the calling thread): its scheduling policy and priority
+/// or nice value, the CPUs it may run on, and whether the process's memory is locked
+/// (VmLck of /proc/PID/status); e.g. "SCHED_OTHER nice 0, CPUs 0,1 (2), memory not
+/// locked". Throws std::system_error with errno.
 std::string scheduling_of(pid_t pid);
 
 }  // namespace hil::bench

@@ -40,7 +40,8 @@ TelemetryLog::~TelemetryLog() {
 TelemetryLog::TelemetryLog(TelemetryLog&&) noexcept = default;
 TelemetryLog& TelemetryLog::operator=(TelemetryLog&&) noexcept = default;
 
-void TelemetryLog::publish_to(const std::string& lcm_url) {
+void TelemetryLog::publish_to(const std::string& lcm_url, std::string channel_suffix) {
+  channel_suffix_ = std::move(channel_suffix);
   lcm_ = std::make_unique<lcm::LCM>(lcm_url);
   if (!lcm_->good()) {
     lcm_.reset();
@@ -62,7 +63,11 @@ void TelemetryLog::write_raw(const std::string& channel, can::TimeNs t_ns,
                                          std::strerror(errno)));
   }
   ++events_;
-  if (lcm_) lcm_->publish(channel, bytes.data(), static_cast<unsigned>(bytes.size()));
+  // A message the provider refuses (a full socket buffer) is counted, not fatal: the log
+  // keeps it, and the run reports the count.
+  if (lcm_ && lcm_->publish(channel + channel_suffix_, bytes.data(), static_cast<unsigned>(bytes.size())) != 0) {
+    ++publish_failures_;
+  }
 }
 
 void TelemetryLog::commit() {

@@ -35,10 +35,14 @@ void Run::build_external(int n, Mcp2515& mcp) {
   e->bridge = std::make_unique<BridgeServer>(bo, [this, ep, w](const std::string& channel, const can::Frame& f) {
     if (ep->failed) return;
     if (channel == "can0") {
-      ep->submit(f);
+      at_arrival(*ep, [ep, f] {
+        if (!ep->failed) ep->submit(f);
+      });
     } else if (channel == "io0" && f.kind == can::FrameKind::data && f.id == kHilMotorId + static_cast<std::uint32_t>(ep->node) && f.dlc >= 2) {
       const auto raw = static_cast<std::int16_t>(f.data[0] | (f.data[1] << 8));
-      plant_->set_motor_voltage(w, raw * 0.001);
+      at_arrival(*ep, [this, ep, w, raw] {
+        if (!ep->failed) plant_->set_motor_voltage(w, raw * 0.001);
+      });
     }
   });
   // A client dropped for replies it never reads is an event of the run, with the reason.
@@ -131,10 +135,43 @@ void Run::fail_external(External& e, const std::string& summary, const std::stri
   e.link->set_silent(true);
 }
 
+void Run::at_arrival(External& e, std::function<void()> deliver) {
+  const TimeNs arrival_rt = e.bridge->arrival_realtime_ns();
+  const TimeNs now = sched_.now();
+  if (arrival_rt < 0 || !pacer_) {
+    deliver();
+    return;
+  }
+  ++frames_kernel_stamped_;
+  const TimeNs arrival = pacer_->scheduler_time_of_realtime(arrival_rt);
+  if (arrival > now) {
+    // Read while the scheduler stood before its arrival (the pacer was waiting): the
+    // frame enters the bus at the moment it arrived.
+    sched_.schedule_at(arrival, std::move(deliver));
+    return;
+  }
+  const TimeNs delay = now - arrival;
+  stamp_delay_slice_max_ns_ = std::max(stamp_delay_slice_max_ns_, delay);
+  stamp_delay_max_ns_ = std::max(stamp_delay_max_ns_, delay);
+  deliver();
+}
+
+void Run::start_process(External& e) {
+  e.process = std::make_unique<FirmwareProcess>(e.argv);
+  for (std::string& refusal : apply_realtime_to(e.process->pid(), opt_.rt_request)) {
+    // The same refusal for every restart says nothing new: the first is kept.
+    const std::string what = refusal.substr(refusal.find("): ") + 3);
+    if (std::none_of(rt_refused_.begin(), rt_refused_.end(),
+                     [&](const std::string& r) { return r.ends_with(what); })) {
+      rt_refused_.push_back(std::move(refusal));
+    }
+  }
+}
+
 void Run::start_externals() {
   for (auto& e : externals_) {
     if (e->real) continue;  // a real node is already running
-    e->process = std::make_unique<FirmwareProcess>(e->argv);
+    start_process(*e);
     fault_events_.push_back(fmt::format("{:9.3f} s  node {} external: started {} (pid {})", 0.0, e->node,
                                         e->argv.front(), e->process->pid()));
   }
@@ -163,7 +200,7 @@ void Run::serve_externals(int timeout_ms) {
       ++e->restarts;
       recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} firmware ended ({}); restarted", t, e->node, exit->describe()));
       e->txq.clear();
-      e->process = std::make_unique<FirmwareProcess>(e->argv);
+      start_process(*e);
     } else {
       std::string out = e->process->last_output();
       while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <filesystem>
 #include <functional>
+#include <utility>
 
 #include <fmt/format.h>
 
 #include "agvlcm/agv_verdict_t.hpp"
 #include "bench/io/schedstat.hpp"
 #include "bench/campaign/criteria/criterion.hpp"
+#include "bench/campaign/criteria/uncertainty.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench::run {
@@ -50,7 +52,7 @@ ScenarioRun Run::run() {
     dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
     fs::create_directories(dir_);
     telemetry_ = std::make_unique<TelemetryLog>((fs::path(dir_) / "telemetry.lcmlog").string());
-    if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url);
+    if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url, telemetry_channel_suffix(campaign_, index_));
   }
   build();
   r.patches = patches_;
@@ -85,13 +87,15 @@ ScenarioRun Run::run() {
     for (auto& e : externals_) send_encoder(*e);
     sched_.schedule_at(at + kMs, [&, next = at + kMs] { encoders(next); });
   };
+  // Paced: in real time when a node is played outside (run_campaign refuses any other
+  // pace then), else at --pace, or in real time when asked.
   if (!externals_.empty()) {
     sched_.schedule_at(0, [&] { encoders(0); });
-    pacer_ = std::make_unique<RealtimePacer>(sched_);
+    pacer_ = std::make_unique<RealtimePacer>(sched_, 1.0);
     start_externals();
     pacer_->start();
-  } else if (opt_.realtime) {
-    pacer_ = std::make_unique<RealtimePacer>(sched_);
+  } else if (opt_.pace > 0 || opt_.realtime) {
+    pacer_ = std::make_unique<RealtimePacer>(sched_, opt_.pace > 0 ? opt_.pace : 1.0);
     pacer_->start();
   }
 
@@ -146,6 +150,18 @@ ScenarioRun Run::run() {
     h.bench_late_slice_max_ms = bench_late_slice_max_ms_;
     h.bench_scheduling = scheduling_of(0);
     h.fw_scheduling = fw_scheduling_;
+    h.scheduling_requested = opt_.rt_outcome.requested;
+    h.scheduling_refused = opt_.rt_outcome.refused;
+    h.scheduling_refused.insert(h.scheduling_refused.end(), rt_refused_.begin(), rt_refused_.end());
+    h.stamp_delay_max_ms = static_cast<double>(stamp_delay_max_ns_) / 1e6;
+    h.frames_kernel_stamped = frames_kernel_stamped_;
+    for (const auto& e : externals_) {
+      if (e->bridge) h.frames_unstamped += e->bridge->stats().frames_unstamped;
+    }
+  }
+  if (telemetry_ && telemetry_->publish_failures() > 0) {
+    recorder_.events_.push_back(fmt::format("{:9.3f} s  telemetry: {} messages not published on {} (kept in the log)",
+                                            to_s(end_ns_), telemetry_->publish_failures(), opt_.lcm_url));
   }
   evaluate(r);
   r.verdict = Verdict::pass;
@@ -214,10 +230,11 @@ void Run::sample_host_timing() {
     e->stat_wait_ns = st->wait_ns;
   }
   const double late_ms = static_cast<double>(pacer_->take_window_max()) / 1e6;
+  const double stamp_ms = static_cast<double>(std::exchange(stamp_delay_slice_max_ns_, 0)) / 1e6;
   fw_wait_ms_ += wait_ms;
   fw_wait_slice_max_ms_ = std::max(fw_wait_slice_max_ms_, wait_ms);
   bench_late_slice_max_ms_ = std::max(bench_late_slice_max_ms_, late_ms);
-  host_delay_ms_.push_back(wait_ms + late_ms);
+  host_delay_ms_.push_back(criteria::uncertainty::slice_delay_ms(wait_ms, late_ms, stamp_ms));
 }
 
 void Run::evaluate(ScenarioResult& r) {

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -91,9 +92,13 @@ class Run {
   std::vector<std::string> fault_events_;
   // The host's timing error, per 100 ms slice of a real-time run (docs/verdicts.md).
   void sample_host_timing();
-  std::vector<double> host_delay_ms_;  // per slice: firmware run-queue wait + bench lateness
+  std::vector<double> host_delay_ms_;  // per slice: criteria::uncertainty::slice_delay_ms
   double fw_wait_ms_ = 0, fw_wait_slice_max_ms_ = 0, bench_late_slice_max_ms_ = 0;
   std::string fw_scheduling_;
+  std::vector<std::string> rt_refused_;  // the firmware processes' (once each)
+  // A firmware process's frame: from its kernel arrival stamp to the bench's stamp (ns).
+  TimeNs stamp_delay_slice_max_ns_ = 0, stamp_delay_max_ns_ = 0;
+  std::uint64_t frames_kernel_stamped_ = 0;
 
   // External nodes: played by firmware processes, each behind a bridge of its own (so a
   // frame a client sends is known to come from that node's controller), or real nodes on
@@ -125,6 +130,12 @@ class Run {
       while (!txq.empty() && link->try_send(txq.front())) txq.pop_front();
     }
   };
+  /// Hands a frame that bridge `e` just read to `deliver` at the frame's arrival time on
+  /// the scheduler's clock (an event, when that is still ahead of now()), or at once when
+  /// the bench has moved past it; records the delay between arrival and stamp.
+  void at_arrival(External& e, std::function<void()> deliver);
+  /// Starts the process of external node `e` with the requested real-time scheduling.
+  void start_process(External& e);
   void build_external(int node, Mcp2515& mcp);
   void build_real_node(int node, Mcp2515& mcp);
   /// Marks an external node failed: its controller goes silent; `summary` goes into the
