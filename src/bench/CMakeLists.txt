@@ -28,6 +28,49 @@ add_custom_command(
   VERBATIM)
 add_custom_target(agv_lcm_gen DEPENDS ${agv_lcm_headers})
 
+# The same types for Python, always (scripts and tests decode logs with them), and for
+# Java in build/src/bench/agvlcm.jar when a JDK and LCM's jar (Debian: liblcm-java) are
+# present: lcm-spy finds the types on its class path (docs/telemetry.md).
+set(agv_lcm_python ${agv_lcm_out}/python)
+set(agv_lcm_py_files ${agv_lcm_python}/agvlcm/__init__.py)
+set(agv_lcm_java_files)
+foreach(type_file ${agv_lcm_types})
+  get_filename_component(type_name ${type_file} NAME_WE)
+  list(APPEND agv_lcm_py_files ${agv_lcm_python}/agvlcm/${type_name}.py)
+  list(APPEND agv_lcm_java_files ${agv_lcm_out}/java/agvlcm/${type_name}.java)
+endforeach()
+add_custom_command(
+  OUTPUT ${agv_lcm_py_files}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${agv_lcm_python}
+  COMMAND ${LCM_GEN} -p --ppath ${agv_lcm_python} ${agv_lcm_types}
+  DEPENDS ${agv_lcm_types}
+  COMMENT "lcm-gen: telemetry types for Python"
+  VERBATIM)
+add_custom_target(agv_lcm_python ALL DEPENDS ${agv_lcm_py_files})
+set(AGV_LCM_PYTHON_DIR ${agv_lcm_python} CACHE INTERNAL "Python telemetry types (lcm-gen -p)")
+
+find_package(Java COMPONENTS Development QUIET)
+find_file(AGV_LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java NO_DEFAULT_PATH)
+set(AGV_LCM_TYPES_JAR "" CACHE INTERNAL "Java telemetry types (lcm-gen -j), when built")
+if(Java_JAVAC_EXECUTABLE AND Java_JAR_EXECUTABLE AND AGV_LCM_JAR)
+  set(agv_lcm_jar ${CMAKE_CURRENT_BINARY_DIR}/agvlcm.jar)
+  add_custom_command(
+    OUTPUT ${agv_lcm_jar}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${agv_lcm_out}/java ${agv_lcm_out}/classes
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${agv_lcm_out}/java ${agv_lcm_out}/classes
+    COMMAND ${LCM_GEN} -j --jpath ${agv_lcm_out}/java ${agv_lcm_types}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -cp ${AGV_LCM_JAR} -d ${agv_lcm_out}/classes ${agv_lcm_java_files}
+    COMMAND ${Java_JAR_EXECUTABLE} cf ${agv_lcm_jar} -C ${agv_lcm_out}/classes .
+    DEPENDS ${agv_lcm_types}
+    COMMENT "lcm-gen, javac, jar: telemetry types for lcm-spy (agvlcm.jar)"
+    VERBATIM)
+  add_custom_target(agv_lcm_java ALL DEPENDS ${agv_lcm_jar})
+  set(AGV_LCM_TYPES_JAR ${agv_lcm_jar} CACHE INTERNAL "Java telemetry types (lcm-gen -j), when built")
+  message(STATUS "LCM Java types: ${agv_lcm_jar} (with ${AGV_LCM_JAR})")
+else()
+  message(STATUS "LCM Java types: not built (needs javac, jar and lcm.jar: apt-get install default-jdk-headless liblcm-java)")
+endif()
+
 # agv_bench_folder(NAME FOLDER) : a static library of FOLDER/*.cpp.
 function(agv_bench_folder name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp
