@@ -3,12 +3,16 @@
 #include "bench/campaign/criteria/single_supervisor.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <map>
+#include <thread>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
@@ -316,6 +320,99 @@ TEST(Runner, WritesReadableTelemetryAndTraces) {
   EXPECT_NEAR(last_x, 4.5, 0.35);  // the pose ends at the goal
   EXPECT_EQ(verdicts, static_cast<int>(r.scenarios[0].criteria.size()));
   fs::remove_all(out);
+}
+
+// Telemetry published while two scenarios run side by side (-j 2), paced: a subscriber on
+// LCM's UDP multicast, confined to this host (ttl=0), receives every message of each
+// scenario's log, on channels with the scenario's name, in the log's order. The port is
+// this process's own, so runs of the test side by side do not hear each other.
+TEST(Runner, PublishedTelemetryOfTwoScenariosArrivesWholeAndInOrderPerChannel) {
+  const fs::path out = fs::temp_directory_path() / ("agv_runner_lcm_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  for (auto& s : c.scenarios) s.duration_ns = 3'000'000'000;
+  const std::string url = fmt::format("udpm://239.255.76.67:{}?ttl=0&recv_buf_size=4194304", 20000 + ::getpid() % 20000);
+  lcm::LCM sub(url);
+  ASSERT_TRUE(sub.good()) << url;
+  std::map<std::string, std::vector<std::string>> got;  // channel -> messages in arrival order
+  struct Handler {
+    std::map<std::string, std::vector<std::string>>* got;
+    void on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
+      (*got)[channel].emplace_back(static_cast<const char*>(rb->data), rb->data_size);
+    }
+  } handler{&got};
+  sub.subscribe(".*", &Handler::on, &handler);
+  std::atomic<bool> done{false};
+  std::thread listener([&] {
+    // Until the run is over and nothing more arrives for a second.
+    while (sub.handleTimeout(1000) > 0 || !done.load()) {
+    }
+  });
+  RunOptions opt;
+  opt.out_dir = out.string();
+  opt.jobs = 2;
+  opt.pace = 4;
+  opt.lcm_url = url;
+  const CampaignResult r = run_campaign(c, catalogue(), opt);
+  done.store(true);
+  listener.join();
+  ASSERT_EQ(r.scenarios.size(), 2U);
+  std::size_t expected_total = 0;
+  for (const auto& s : r.scenarios) {
+    ASSERT_TRUE(s.error.empty()) << s.error;
+    std::map<std::string, std::vector<std::string>> logged;
+    lcm::LogFile log((out / "scenarios" / s.name / "telemetry.lcmlog").string(), "r");
+    ASSERT_TRUE(log.good());
+    while (const lcm::LogEvent* ev = log.readNextEvent()) {
+      logged[ev->channel + "/" + s.name].emplace_back(static_cast<const char*>(ev->data), ev->datalen);
+      ++expected_total;
+    }
+    ASSERT_EQ(logged.size(), 6U) << s.name;  // pose, wheels, IMU, laser, bus, verdicts
+    for (const auto& [channel, messages] : logged) {
+      ASSERT_TRUE(got.count(channel)) << "nothing received on " << channel;
+      EXPECT_EQ(got[channel].size(), messages.size()) << channel;
+      EXPECT_TRUE(got[channel] == messages) << channel << ": messages lost or out of order";
+    }
+  }
+  std::size_t received_total = 0;
+  for (const auto& [channel, messages] : got) {
+    EXPECT_NE(channel.find('/'), std::string::npos) << channel << " carries no scenario name";
+    received_total += messages.size();
+  }
+  EXPECT_EQ(received_total, expected_total);
+  fs::remove_all(out);
+}
+
+// A firmware process runs in real time: a campaign with one cannot run at another pace.
+TEST(Runner, RefusesAPaceOtherThanOneForNodesPlayedOutside) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  c.scenarios[1].nodes[1] = NodeMode::external;
+  c.scenarios[1].processes[1] = ExternalProcess{{"true"}, false};
+  RunOptions opt;
+  opt.pace = 2;
+  try {
+    run_campaign(c, catalogue(), opt);
+    FAIL() << "ran at pace 2";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--pace 2: scenario 'supervisor-crash' plays node 2 outside the bench, which runs in real "
+                           "time: only --pace 1");
+  }
+}
+
+// Paced or not, a run gives the same trace: the pacer only chooses when events run.
+TEST(Runner, APacedRunGivesTheTraceOfTheVirtualTimeRun) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  c.scenarios[0].duration_ns = 2'000'000'000;
+  RunOptions fast, paced;
+  fast.stop_when_done = paced.stop_when_done = false;
+  paced.pace = 10;
+  const ScenarioRun a = run_scenario(c, 0, catalogue(), fast);
+  const ScenarioRun b = run_scenario(c, 0, catalogue(), paced);
+  EXPECT_FALSE(a.result.realtime);
+  EXPECT_TRUE(b.result.realtime);
+  EXPECT_GT(b.result.paced_events, 0U);
+  ASSERT_GT(a.candump.size(), 1000U);
+  EXPECT_TRUE(a.candump == b.candump) << "the paced run's trace differs";
 }
 
 TEST(Runner, ShardsSplitTheCampaignAndMergeBack) {
