@@ -62,10 +62,18 @@ void RealtimePacer::start() {
 TimeNs RealtimePacer::wall_now() const { return to_scheduler(monotonic_ns() - origin_ns_); }
 
 TimeNs RealtimePacer::scheduler_time_of_realtime(TimeNs realtime_ns) const {
-  const TimeNs rt0 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
-  const TimeNs mono = monotonic_ns();
-  const TimeNs rt1 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
-  const TimeNs realtime_minus_mono = rt0 + (rt1 - rt0) / 2 - mono;
+  // The offset between the clocks from the tightest of three bracketed readings, so a
+  // preemption between two readings does not move it.
+  TimeNs realtime_minus_mono = 0, window = -1;
+  for (int i = 0; i < 3; ++i) {
+    const TimeNs rt0 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
+    const TimeNs mono = monotonic_ns();
+    const TimeNs rt1 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
+    if (window < 0 || rt1 - rt0 < window) {
+      window = rt1 - rt0;
+      realtime_minus_mono = rt0 + (rt1 - rt0) / 2 - mono;
+    }
+  }
   return to_scheduler(realtime_ns - realtime_minus_mono - origin_ns_);
 }
 

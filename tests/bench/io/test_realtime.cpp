@@ -4,6 +4,8 @@
 
 #include <time.h>
 
+#include <algorithm>
+#include <stdexcept>
 #include <vector>
 
 namespace hil::bench {
@@ -76,6 +78,60 @@ TEST(RealtimePacer, IdleInputSeesWallClockTimeAndItsEventsRunFirst) {
   EXPECT_GE(stamped, 5'000'000);
   EXPECT_LT(stamped, 20'000'000);  // the idle handler ran before the planned event
   EXPECT_EQ(order, (std::vector<int>{1, 2}));
+}
+
+// At pace 5 the scheduler's 50 ms pass in no less than 10 ms of the wall clock, every
+// event no earlier than its time / 5, and the observer is told each event's lateness.
+TEST(RealtimePacer, APaceRunsSchedulerTimeFasterThanTheWallClockAndNeverEarly) {
+  Scheduler s;
+  RealtimePacer pacer(s, 5.0);
+  std::vector<TimeNs> event_ns, wall_ns, observed;
+  for (TimeNs t = 5'000'000; t <= 50'000'000; t += 5'000'000) {
+    s.schedule_at(t, [&, t] {
+      event_ns.push_back(t);
+      wall_ns.push_back(mono_ns());
+    });
+  }
+  pacer.observe([&](TimeNs late) { observed.push_back(late); });
+  const TimeNs origin = mono_ns();
+  pacer.start();
+  EXPECT_EQ(pacer.run_until(50'000'000), 10U);
+  ASSERT_EQ(event_ns.size(), 10U);
+  for (std::size_t i = 0; i < event_ns.size(); ++i) {
+    EXPECT_GE(5 * (wall_ns[i] - origin), event_ns[i]) << i;  // wall >= scheduler time / pace
+  }
+  ASSERT_EQ(observed.size(), 10U);
+  TimeNs max_late = 0;
+  for (std::size_t i = 0; i < observed.size(); ++i) {
+    EXPECT_GE(observed[i], 0);
+    EXPECT_LE(observed[i], wall_ns[i] - origin) << i;  // no more than the time since the start
+    max_late = std::max(max_late, observed[i]);
+  }
+  EXPECT_EQ(pacer.stats().max_ns, max_late);
+  EXPECT_DOUBLE_EQ(pacer.pace(), 5.0);
+}
+
+TEST(RealtimePacer, RefusesAPaceThatIsNotPositive) {
+  Scheduler s;
+  EXPECT_THROW(RealtimePacer(s, 0.0), std::invalid_argument);
+  EXPECT_THROW(RealtimePacer(s, -1.0), std::invalid_argument);
+}
+
+// A kernel stamp (CLOCK_REALTIME) maps onto the scheduler's clock: a reading taken now
+// lands between the scheduler times the wall clock stood at just before and after.
+TEST(RealtimePacer, MapsARealtimeStampOntoTheSchedulersClock) {
+  Scheduler s;
+  RealtimePacer pacer(s);
+  pacer.start();
+  const TimeNs before = pacer.wall_now();
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  const TimeNs after = pacer.wall_now();
+  const TimeNs mapped = pacer.scheduler_time_of_realtime(static_cast<TimeNs>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec);
+  // The mapping reads both clocks side by side (the tightest of three): at most a
+  // millisecond of slack for a preemption between two of its readings.
+  EXPECT_GE(mapped, before - 1'000'000);
+  EXPECT_LE(mapped, after + 1'000'000);
 }
 
 }  // namespace
