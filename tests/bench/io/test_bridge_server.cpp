@@ -6,6 +6,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <time.h>
+
 #include <cstdio>
 #include <random>
 
@@ -59,9 +61,13 @@ class Client {
 
 struct BridgeServerTest : ::testing::Test {
   std::vector<std::pair<std::string, can::Frame>> received;
+  std::vector<can::TimeNs> arrivals;  // the kernel's receive stamp of each, CLOCK_REALTIME
   BridgeServer server{BridgeOptions{.address = "127.0.0.1", .port = 0, .channels = {"can0"},
                                     .max_clients = 4, .max_output_bytes = 4096},
-                      [this](const std::string& ch, const can::Frame& f) { received.emplace_back(ch, f); }};
+                      [this](const std::string& ch, const can::Frame& f) {
+                        received.emplace_back(ch, f);
+                        arrivals.push_back(server.arrival_realtime_ns());
+                      }};
   void spin(int rounds = 5) {
     for (int i = 0; i < rounds; ++i) server.poll(5);
   }
@@ -91,6 +97,35 @@ TEST_F(BridgeServerTest, HandshakeThenFramesBothWays) {
   server.broadcast("can0", {2'500'000, can::Frame::make_data(0x456, bytes)});
   spin();
   EXPECT_EQ(c.drain(), "< frame 456 0.002500 DEAD >");
+}
+
+can::TimeNs realtime_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<can::TimeNs>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// Each frame carries the kernel's receive stamp: taken when the bytes reached the socket
+// (on loopback, before the client's send returned), not when the bench read them later.
+TEST_F(BridgeServerTest, FramesCarryTheKernelsArrivalStampNotTheReadTime) {
+  Client c(server.port());
+  handshake(c);
+  const can::TimeNs before = realtime_now();
+  c.send("< send 123 1 01 >");
+  const can::TimeNs sent = realtime_now();
+  const timespec pause{0, 20'000'000};
+  nanosleep(&pause, nullptr);  // the bench is busy elsewhere: the frame waits in the socket
+  const can::TimeNs read_after = realtime_now();
+  spin();
+  ASSERT_EQ(arrivals.size(), 1U);
+  EXPECT_GE(arrivals[0], before);
+  EXPECT_LE(arrivals[0], sent);
+  EXPECT_LT(arrivals[0], read_after);  // so the bench can tell it waited
+  c.send("< send 124 1 02 >");
+  spin();
+  ASSERT_EQ(arrivals.size(), 2U);
+  EXPECT_GE(arrivals[1], read_after);
+  EXPECT_EQ(server.stats().frames_unstamped, 0U);
 }
 
 TEST_F(BridgeServerTest, MalformedInputGetsAnErrorAndTheConnectionLives) {
