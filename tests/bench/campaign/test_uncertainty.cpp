@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include "analyzer/verdict.hpp"
 
 namespace hil::bench {
@@ -62,6 +66,33 @@ TEST(Uncertainty, CycleTimeIsInconclusiveWhenAFewPeriodsMeetALongDelay) {
 TEST(Uncertainty, NotMeasuredMeansNoUncertainty) {
   EXPECT_EQ(u::jitter_ms(HostTiming{}), 0.0);
   EXPECT_EQ(u::cycle_pct(HostTiming{}, 600, 25.0), 0.0);
+}
+
+// A slice's host delay D_j: the firmware's run-queue wait plus the larger of the bench's
+// lateness and the socket-arrival-to-stamp delay of the frames it read (bridge,
+// SO_TIMESTAMPNS). A stamp delay the lateness does not show still widens U: the same
+// jitter that passes with frames read on time is inconclusive when they waited.
+HostTiming host_of_slices(const std::vector<double>& d_ms) {
+  HostTiming h;
+  h.slices = static_cast<int>(d_ms.size());
+  double sq = 0;
+  for (const double d : d_ms) {
+    sq += d * d;
+    h.delay_max_ms = std::max(h.delay_max_ms, d);
+  }
+  h.delay_rms_ms = std::sqrt(sq / h.slices);
+  return h;
+}
+
+TEST(Uncertainty, SliceDelayTakesTheLargerOfLatenessAndArrivalToStampDelay) {
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.5, 0.1), 2.5);
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.5, 7.0), 9.0);
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(0.0, 0.0, 0.0), 0.0);
+  const std::vector<double> read_on_time(150, u::slice_delay_ms(0.05, 0.05, 0.02));
+  const std::vector<double> waited_in_socket(150, u::slice_delay_ms(0.05, 0.05, 6.0));
+  EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(read_on_time)), 8.0), Verdict::pass);
+  EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(waited_in_socket)), 8.0), Verdict::inconclusive);
+  EXPECT_EQ(hil::decide_at_most(9.0, u::jitter_ms(host_of_slices(read_on_time)), 8.0), Verdict::fail);
 }
 
 }  // namespace
