@@ -13,6 +13,12 @@ add_test(NAME bench.hilbench_cli
                  ${PROJECT_SOURCE_DIR}/fixtures)
 set_tests_properties(bench.hilbench_cli PROPERTIES TIMEOUT 120)
 
+# hilbench's real-time scheduling, obtained and refused (summary.json, stderr).
+add_test(NAME bench.hilbench_realtime
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_hilbench_realtime.sh $<TARGET_FILE:hilbench>
+                 ${PROJECT_SOURCE_DIR}/fixtures)
+set_tests_properties(bench.hilbench_realtime PROPERTIES TIMEOUT 120)
+
 # Every #include in src/bench keeps the rule of docs/architecture.md ("Inside the bench").
 add_test(NAME bench.layout
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_layout.sh ${PROJECT_SOURCE_DIR}/src/bench)

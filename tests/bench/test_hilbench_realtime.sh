@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# hilbench run --pace with real-time scheduling, end to end: what was asked for, got and
+# refused is in summary.json (host_timing) and on stderr. Obtained as root (or with
+# RLIMIT_RTPRIO >= 10); refused when run as an unprivileged user with RLIMIT_RTPRIO 0
+# (setpriv and prlimit, util-linux), where the run still passes and says why.
+# Usage: test_hilbench_realtime.sh HILBENCH FIXTURES
+set -euo pipefail
+hilbench=$1 fixtures=$2
+tmp=$(mktemp -d)
+chmod 0777 "$tmp"
+trap 'rm -rf "$tmp"' EXIT
+field() {  # field SUMMARY KEY: host_timing.KEY of the first scenario, as JSON
+  python3 -c 'import json,sys; print(json.dumps(json.load(open(sys.argv[1]))["scenarios"][0]["host_timing"][sys.argv[2]]))' "$1" "$2"
+}
+
+# --pace 20: the smoke campaign's two scenarios in about a second, paced.
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/got" --pace 20 -j 2 --sched fifo 2>"$tmp/got.err" >/dev/null
+grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10, mlockall, timer slack 1 ns; got " "$tmp/got.err" \
+  || { echo "FAIL: no scheduling line on stderr:"; cat "$tmp/got.err"; exit 1; }
+[ "$(field "$tmp/got/summary.json" scheduling_requested)" = '"SCHED_FIFO priority 10, mlockall, timer slack 1 ns"' ] \
+  || { echo "FAIL: scheduling_requested"; exit 1; }
+if [ "$(id -u)" = 0 ]; then
+  case "$(field "$tmp/got/summary.json" bench_scheduling)" in
+    '"SCHED_FIFO priority 10, CPUs '*) ;;
+    *) echo "FAIL: root did not get SCHED_FIFO: $(field "$tmp/got/summary.json" bench_scheduling)"; exit 1 ;;
+  esac
+  [ "$(field "$tmp/got/summary.json" scheduling_refused)" = '[]' ] || { echo "FAIL: refusals as root"; exit 1; }
+fi
+
+# Refused: an unprivileged user with RLIMIT_RTPRIO 0. The run goes on under SCHED_OTHER.
+if ! command -v setpriv >/dev/null || ! command -v prlimit >/dev/null || [ "$(id -u)" != 0 ]; then
+  echo "refusal by an unprivileged user: needs root with setpriv and prlimit; covered by test_bench_io RtScheduling"
+  exit 0
+fi
+rc=0
+prlimit --rtprio=0 setpriv --reuid=65534 --regid=65534 --clear-groups \
+  "$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/refused" --pace 20 -j 2 --no-mlockall \
+  2>"$tmp/refused.err" >/dev/null || rc=$?
+[ $rc = 0 ] || { echo "FAIL: refused run exited $rc"; cat "$tmp/refused.err"; exit 1; }
+expect='hilbench: refused: SCHED_FIFO priority 10: sched_setscheduler: Operation not permitted (RLIMIT_RTPRIO is 0, priority 10 needs at least 10, and the process lacks CAP_SYS_NICE)'
+grep -qxF "$expect" "$tmp/refused.err" || { echo "FAIL: expected '$expect' in:"; cat "$tmp/refused.err"; exit 1; }
+case "$(field "$tmp/refused/summary.json" bench_scheduling)" in
+  '"SCHED_OTHER nice 0, CPUs '*) ;;
+  *) echo "FAIL: refused run: $(field "$tmp/refused/summary.json" bench_scheduling)"; exit 1 ;;
+esac
+field "$tmp/refused/summary.json" scheduling_refused | grep -qF 'RLIMIT_RTPRIO is 0' \
+  || { echo "FAIL: summary.json does not carry the refusal"; exit 1; }
+echo "real-time scheduling: obtained as root, refused with its cause for an unprivileged user"
