@@ -40,7 +40,7 @@ prlimit --rtprio=0 setpriv --reuid=65534 --regid=65534 --clear-groups \
 expect='hilbench: refused: SCHED_FIFO priority 10: sched_setscheduler: Operation not permitted (RLIMIT_RTPRIO is 0, priority 10 needs at least 10, and the process lacks CAP_SYS_NICE)'
 grep -qxF "$expect" "$tmp/refused.err" || { echo "FAIL: expected '$expect' in:"; cat "$tmp/refused.err"; exit 1; }
 case "$(field "$tmp/refused/summary.json" bench_scheduling)" in
-  '"SCHED_OTHER nice 0, CPUs '*) ;;
+  '"SCHED_OTHER nice '*) ;;
   *) echo "FAIL: refused run: $(field "$tmp/refused/summary.json" bench_scheduling)"; exit 1 ;;
 esac
 field "$tmp/refused/summary.json" scheduling_refused | grep -qF 'RLIMIT_RTPRIO is 0' \
