@@ -1,6 +1,8 @@
 // The reader of /proc/PID/schedstat (io/schedstat.hpp).
 #include "bench/io/schedstat.hpp"
 
+#include <time.h>
+
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -25,6 +27,10 @@ TEST(SchedStat, RefusesAnythingElse) {
 }
 
 TEST(SchedStat, ReadsThisProcessAndNotAGoneOne) {
+  // The kernel adds a task's time on CPU up when it is switched out: a process that has
+  // run since it started without being switched out reads 0. Sleep once first.
+  const timespec pause{0, 1'000'000};
+  ::nanosleep(&pause, nullptr);
   const auto self = read_schedstat(::getpid());
   if (!self) GTEST_SKIP() << "kernel without schedstat";
   EXPECT_GT(self->cpu_ns, 0U);
