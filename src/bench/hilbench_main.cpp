@@ -77,16 +77,20 @@ void install_interrupt_handler() {
 }
 
 // The real-time scheduling options of `run` and `certify` (io/rt_scheduling.hpp).
+// Default policy: fifo for certify (a certificate is why U must be small); other for run,
+// whose real-time runs share the host with what watches them (captures, loggers, lcm-spy),
+// which a bench behind real time at SCHED_FIFO would keep from the CPU.
 struct RtOptions {
-  std::string policy = "fifo";
+  std::string policy;
   int priority = 10;
   bool no_mlockall = false;
   std::string cpus, firmware_cpus;
 
+  explicit RtOptions(std::string default_policy) : policy(std::move(default_policy)) {}
   void add_to(CLI::App& command) {
     command.add_option("--sched", policy,
-                       "Real-time runs: the bench's and the firmware's scheduling policy, fifo, rr or other "
-                       "(where the kernel refuses it, the run goes on without and says why)")
+                       "Real-time runs: the bench's scheduling policy, fifo, rr or other; a firmware process gets it "
+                       "one priority higher (where the kernel refuses, the run goes on without and says why)")
         ->capture_default_str()
         ->check(CLI::IsMember({"fifo", "rr", "other"}));
     command.add_option("--sched-priority", priority, "Priority of --sched fifo or rr")
@@ -353,7 +357,7 @@ int main(int argc, char** argv) {
                   "Run simulated time at X times real time (1 = as it happens, to watch; 0 = as fast as the machine "
                   "goes, the default without --lcm-url); scenarios with external nodes run at 1 only")
       ->check(CLI::NonNegativeNumber);
-  RtOptions run_rt;
+  RtOptions run_rt("other");
   run_rt.add_to(*run);
   double run_max_lateness_ms = 0;
   run->add_option("--max-lateness-ms", run_max_lateness_ms,
@@ -392,7 +396,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10));
   certify->add_flag("--restart", restart, "Restart the firmware when it ends (default: the node is failed)");
-  RtOptions cert_rt;
+  RtOptions cert_rt("fifo");
   cert_rt.add_to(*certify);
   certify->add_flag("-q,--quiet", quiet, "No progress lines");
   app.footer(

@@ -13,18 +13,24 @@ field() {  # field SUMMARY KEY: host_timing.KEY of the first scenario, as JSON
   python3 -c 'import json,sys; print(json.dumps(json.load(open(sys.argv[1]))["scenarios"][0]["host_timing"][sys.argv[2]]))' "$1" "$2"
 }
 
+# run asks for no real-time policy unless told: a paced run at the default policy.
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/default" --pace 20 -j 2 2>"$tmp/default.err" >/dev/null
+[ "$(field "$tmp/default/summary.json" scheduling_requested)" = '"mlockall, timer slack 1 ns"' ] \
+  || { echo "FAIL: run's default request: $(field "$tmp/default/summary.json" scheduling_requested)"; exit 1; }
+
 # --pace 20: the smoke campaign's two scenarios in about a second, paced.
 "$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/got" --pace 20 -j 2 --sched fifo 2>"$tmp/got.err" >/dev/null
-grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10, mlockall, timer slack 1 ns; got " "$tmp/got.err" \
+grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10 (firmware 11), mlockall, timer slack 1 ns; got " "$tmp/got.err" \
   || { echo "FAIL: no scheduling line on stderr:"; cat "$tmp/got.err"; exit 1; }
-[ "$(field "$tmp/got/summary.json" scheduling_requested)" = '"SCHED_FIFO priority 10, mlockall, timer slack 1 ns"' ] \
+[ "$(field "$tmp/got/summary.json" scheduling_requested)" = '"SCHED_FIFO priority 10 (firmware 11), mlockall, timer slack 1 ns"' ] \
   || { echo "FAIL: scheduling_requested"; exit 1; }
 if [ "$(id -u)" = 0 ]; then
   case "$(field "$tmp/got/summary.json" bench_scheduling)" in
     '"SCHED_FIFO priority 10, CPUs '*) ;;
     *) echo "FAIL: root did not get SCHED_FIFO: $(field "$tmp/got/summary.json" bench_scheduling)"; exit 1 ;;
   esac
-  [ "$(field "$tmp/got/summary.json" scheduling_refused)" = '[]' ] || { echo "FAIL: refusals as root"; exit 1; }
+  # (mlockall is refused under AddressSanitizer, and says so; the policy never is for root)
+  if field "$tmp/got/summary.json" scheduling_refused | grep -q SCHED_FIFO; then echo "FAIL: FIFO refused as root"; exit 1; fi
 fi
 
 # Refused: an unprivileged user with RLIMIT_RTPRIO 0. The run goes on under SCHED_OTHER.
@@ -34,7 +40,7 @@ if ! command -v setpriv >/dev/null || ! command -v prlimit >/dev/null || [ "$(id
 fi
 rc=0
 prlimit --rtprio=0 setpriv --reuid=65534 --regid=65534 --clear-groups \
-  "$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/refused" --pace 20 -j 2 --no-mlockall \
+  "$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/refused" --pace 20 -j 2 --sched fifo --no-mlockall \
   2>"$tmp/refused.err" >/dev/null || rc=$?
 [ $rc = 0 ] || { echo "FAIL: refused run exited $rc"; cat "$tmp/refused.err"; exit 1; }
 expect='hilbench: refused: SCHED_FIFO priority 10: sched_setscheduler: Operation not permitted (RLIMIT_RTPRIO is 0, priority 10 needs at least 10, and the process lacks CAP_SYS_NICE)'

@@ -66,14 +66,14 @@ std::string policy_refusal(int err, int priority) {
   return why;
 }
 
-std::string set_policy(pid_t pid, const RtRequest& request) {
+std::string set_policy(pid_t pid, RtPolicy policy_kind, int priority) {
   sched_param p{};
-  p.sched_priority = request.priority;
-  const int policy = request.policy == RtPolicy::fifo ? SCHED_FIFO : SCHED_RR;
+  p.sched_priority = priority;
+  const int policy = policy_kind == RtPolicy::fifo ? SCHED_FIFO : SCHED_RR;
   if (::sched_setscheduler(pid, policy, &p) == 0) return {};
   const int err = errno;
-  return fmt::format("{} priority {}: sched_setscheduler: {}", rt_policy_name(request.policy), request.priority,
-                     policy_refusal(err, request.priority));
+  return fmt::format("{} priority {}: sched_setscheduler: {}", rt_policy_name(policy_kind), priority,
+                     policy_refusal(err, priority));
 }
 
 std::string set_cpus(pid_t pid, const std::vector<int>& cpus) {
@@ -150,7 +150,9 @@ std::vector<int> parse_cpu_list(std::string_view text) {
 
 std::string RtRequest::describe() const {
   std::vector<std::string> parts;
-  if (policy != RtPolicy::other) parts.push_back(fmt::format("{} priority {}", rt_policy_name(policy), priority));
+  if (policy != RtPolicy::other) {
+    parts.push_back(fmt::format("{} priority {} (firmware {})", rt_policy_name(policy), priority, firmware_priority()));
+  }
   if (lock_memory) parts.push_back("mlockall");
   if (!cpus.empty()) parts.push_back("CPUs " + cpu_list_text(cpus));
   if (!firmware_cpus.empty()) parts.push_back("firmware CPUs " + cpu_list_text(firmware_cpus));
@@ -164,7 +166,7 @@ RtOutcome apply_realtime(const RtRequest& request) {
   RtOutcome o;
   o.requested = request.describe();
   if (request.policy != RtPolicy::other) {
-    if (std::string r = set_policy(0, request); !r.empty()) o.refused.push_back(std::move(r));
+    if (std::string r = set_policy(0, request.policy, request.priority); !r.empty()) o.refused.push_back(std::move(r));
   }
   if (!request.cpus.empty()) {
     if (std::string r = set_cpus(0, request.cpus); !r.empty()) o.refused.push_back(std::move(r));
@@ -183,7 +185,9 @@ RtOutcome apply_realtime(const RtRequest& request) {
 std::vector<std::string> apply_realtime_to(pid_t pid, const RtRequest& request) {
   std::vector<std::string> refused;
   if (request.policy != RtPolicy::other) {
-    if (std::string r = set_policy(pid, request); !r.empty()) refused.push_back(fmt::format("firmware (pid {}): {}", pid, r));
+    if (std::string r = set_policy(pid, request.policy, request.firmware_priority()); !r.empty()) {
+      refused.push_back(fmt::format("firmware (pid {}): {}", pid, r));
+    }
   }
   if (!request.firmware_cpus.empty()) {
     if (std::string r = set_cpus(pid, request.firmware_cpus); !r.empty()) {

@@ -29,7 +29,12 @@ struct RtRequest {
   std::vector<int> firmware_cpus;     // a firmware process's; empty: the bench's (inherited)
 
   bool any() const { return policy != RtPolicy::other || lock_memory || !cpus.empty() || !firmware_cpus.empty(); }
-  /// "SCHED_FIFO priority 10, mlockall, CPUs 1; firmware CPUs 0" ("none" when nothing).
+  /// A firmware process runs one priority above the bench: a bench that fell behind real
+  /// time runs its events back to back and would otherwise keep the firmware (whose
+  /// timing is judged) from its timers on a shared CPU.
+  int firmware_priority() const { return priority < 99 ? priority + 1 : 99; }
+  /// "SCHED_FIFO priority 10 (firmware 11), mlockall, CPUs 1, firmware CPUs 0, timer
+  /// slack 1 ns".
   std::string describe() const;
 };
 
@@ -45,8 +50,8 @@ struct RtOutcome {
 /// process (memory). Never throws for a refusal: it is returned.
 RtOutcome apply_realtime(const RtRequest& request);
 
-/// Gives process `pid` (a firmware just started) the request's policy and firmware CPUs;
-/// returns the refusals. Its memory is its own: mlockall is not inherited across exec.
+/// Gives process `pid` (a firmware just started) the request's policy at
+/// firmware_priority() and its firmware CPUs; returns the refusals. Its memory is its own: mlockall is not inherited across exec.
 std::vector<std::string> apply_realtime_to(pid_t pid, const RtRequest& request);
 
 /// "fifo", "rr" or "other"; throws std::invalid_argument naming the choices.

@@ -44,7 +44,9 @@ TEST(RtScheduling, ParsesPoliciesAndDescribesARequest) {
   r.lock_memory = true;
   r.cpus = {1};
   r.firmware_cpus = {0, 1};
-  EXPECT_EQ(r.describe(), "SCHED_RR priority 20, mlockall, CPUs 1, firmware CPUs 0,1, timer slack 1 ns");
+  EXPECT_EQ(r.describe(), "SCHED_RR priority 20 (firmware 21), mlockall, CPUs 1, firmware CPUs 0,1, timer slack 1 ns");
+  r.priority = 99;
+  EXPECT_EQ(r.firmware_priority(), 99);
   EXPECT_EQ(RtRequest{}.describe(), "timer slack 1 ns");
 }
 
@@ -131,8 +133,8 @@ TEST(RtScheduling, ReportsARefusalWithItsCauseAndGoesOn) {
 #endif
 }
 
-// A firmware process gets the policy and its own CPUs; a process that is gone is a
-// refusal naming it, not an exception.
+// A firmware process gets the policy, one priority above the bench, and its own CPUs; a
+// process that is gone is a refusal naming it, not an exception.
 TEST(RtScheduling, GivesAFirmwareProcessItsPolicyAndCpus) {
   RtRequest req = fifo_on_cpu0();
   req.cpus.clear();
@@ -144,7 +146,8 @@ TEST(RtScheduling, GivesAFirmwareProcessItsPolicyAndCpus) {
   const std::vector<std::string> refused = apply_realtime_to(p.pid(), req);
   if (granted) {
     EXPECT_TRUE(refused.empty()) << refused.front();
-    EXPECT_EQ(scheduling_of(p.pid()).rfind("SCHED_FIFO priority 10, CPUs 0 (1)", 0), 0U) << scheduling_of(p.pid());
+    // One above the bench's 10, so a bench behind real time cannot keep it waiting.
+    EXPECT_EQ(scheduling_of(p.pid()).rfind("SCHED_FIFO priority 11, CPUs 0 (1)", 0), 0U) << scheduling_of(p.pid());
   } else {
     ASSERT_FALSE(refused.empty());
   }
@@ -152,7 +155,7 @@ TEST(RtScheduling, GivesAFirmwareProcessItsPolicyAndCpus) {
   const std::vector<std::string> gone = apply_realtime_to(p.pid(), req);
   ASSERT_EQ(gone.size(), 2U);
   EXPECT_EQ(gone[0], "firmware (pid " + std::to_string(p.pid()) +
-                         "): SCHED_FIFO priority 10: sched_setscheduler: No such process");
+                         "): SCHED_FIFO priority 11: sched_setscheduler: No such process");
 }
 
 }  // namespace
