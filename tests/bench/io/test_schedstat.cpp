@@ -1,9 +1,9 @@
 // The reader of /proc/PID/schedstat (io/schedstat.hpp).
 #include "bench/io/schedstat.hpp"
 
-#include <time.h>
-
 #include <unistd.h>
+
+#include <cstdint>
 
 #include <gtest/gtest.h>
 
@@ -27,10 +27,11 @@ TEST(SchedStat, RefusesAnythingElse) {
 }
 
 TEST(SchedStat, ReadsThisProcessAndNotAGoneOne) {
-  // The kernel adds a task's time on CPU up when it is switched out: a process that has
-  // run since it started without being switched out reads 0. Sleep once first.
-  const timespec pause{0, 1'000'000};
-  ::nanosleep(&pause, nullptr);
+  // The kernel folds a task's run time into its schedstat when the task leaves the CPU, so
+  // a process younger than one scheduler tick may still read 0: work a little, then sleep.
+  volatile std::uint64_t sink = 0;
+  for (std::uint64_t i = 0; i < 2'000'000; ++i) sink = sink + i;
+  ::usleep(2000);
   const auto self = read_schedstat(::getpid());
   if (!self) GTEST_SKIP() << "kernel without schedstat";
   EXPECT_GT(self->cpu_ns, 0U);
