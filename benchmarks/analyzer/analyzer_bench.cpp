@@ -28,6 +28,7 @@
 #include <linux/can/error.h>
 
 #include "analyzer/inputs.hpp"
+#include "common/bench_stats.hpp"
 #include "analyzer/metrics.hpp"
 #include "can/candump.hpp"
 #include "can/error_frame.hpp"
@@ -36,14 +37,6 @@
 namespace {
 
 using hil::can::TimeNs;
-
-// CPU time of this thread: the figure "on one core", independent of what else the machine
-// runs (wall time is printed beside it).
-double thread_cpu_s() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) throw std::runtime_error("clock_gettime failed");
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
 
 struct Stream {
   std::uint32_t id;
@@ -108,29 +101,30 @@ int generate(const std::string& out, std::uint64_t frames, std::uint64_t seed) {
   return 0;
 }
 
-int run(const std::string& path, int repeat) {
-  double best_parse = 1e30, best_all = 1e30, best_all_cpu = 1e30;
+int run(const std::string& path, int runs) {
+  using hil::bench::describe;
+  std::vector<double> parse_cpu, all_cpu, all_wall, metrics_cpu;
   std::uint64_t frames = 0;
-  for (int r = 0; r < repeat; ++r) {
+  for (int r = 0; r < runs; ++r) {
     {  // parse only (reference)
-      const double a = thread_cpu_s();
+      const double a = hil::bench::thread_cpu_s();
       hil::analyzer::CandumpSource source(path);
       hil::analyzer::Record rec;
       std::uint64_t n = 0;
       while (source.next(rec)) ++n;
-      best_parse = std::min(best_parse, thread_cpu_s() - a);
+      parse_cpu.push_back(hil::bench::thread_cpu_s() - a);
       frames = n;
     }
     {  // parse + every metric, finished figures included
-      const auto a = std::chrono::steady_clock::now();
-      const double cpu = thread_cpu_s();
+      const double wall = hil::bench::wall_s();
+      const double cpu = hil::bench::thread_cpu_s();
       hil::analyzer::MetricsEngine engine;
       for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
       hil::analyzer::CandumpSource source(path);
       engine.add_source(source);
       const hil::analyzer::Metrics m = engine.finish();
-      best_all_cpu = std::min(best_all_cpu, thread_cpu_s() - cpu);
-      best_all = std::min(best_all, std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+      all_cpu.push_back(hil::bench::thread_cpu_s() - cpu);
+      all_wall.push_back(hil::bench::wall_s() - wall);
       if (r == 0)
         std::printf("checked: %llu frames, %llu error frames, %zu identifiers, mean load %.1f %%\n",
                     static_cast<unsigned long long>(m.bus.frames), static_cast<unsigned long long>(m.bus.error_frames),
@@ -144,23 +138,23 @@ int run(const std::string& path, int repeat) {
     hil::analyzer::Record rec;
     while (records.size() < 2'000'000 && source.next(rec)) records.push_back(rec);
   }
-  double best_metrics = 1e30;
-  for (int r = 0; r < repeat; ++r) {
-    const double cpu = thread_cpu_s();
+  for (int r = 0; r < runs; ++r) {
+    const double cpu = hil::bench::thread_cpu_s();
     hil::analyzer::MetricsEngine engine;
     for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
     for (const auto& rec : records) engine.add(rec);
     const hil::analyzer::Metrics m = engine.finish();
-    best_metrics = std::min(best_metrics, thread_cpu_s() - cpu);
+    metrics_cpu.push_back(hil::bench::thread_cpu_s() - cpu);
     if (m.bus.frames == 0) std::printf("no frames\n");
   }
-  std::printf("parse only, CPU: %.2f Mframes/s\n", static_cast<double>(frames) / best_parse / 1e6);
-  std::printf("metrics only, CPU (%zu records in memory): %.2f Mframes/s\n", records.size(),
-              static_cast<double>(records.size()) / best_metrics / 1e6);
-  std::printf("parse + metrics: %llu frames in %.3f s CPU, %.3f s wall (best of %d)\n",
-              static_cast<unsigned long long>(frames), best_all_cpu, best_all, repeat);
-  std::printf("wall rate: %.3f Mframes/s\n", static_cast<double>(frames) / best_all / 1e6);
-  std::printf("analyzer rate: %.3f Mframes/s\n", static_cast<double>(frames) / best_all_cpu / 1e6);
+  const auto n = static_cast<double>(frames);
+  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(parse_cpu, n / 1e6), "%.2f").c_str());
+  std::printf("metrics only (%zu records in memory), Mframes/CPU s: %s\n", records.size(),
+              describe(hil::bench::rates_of(metrics_cpu, static_cast<double>(records.size()) / 1e6), "%.2f").c_str());
+  std::printf("parse + metrics, Mframes/wall s: %s\n", describe(hil::bench::rates_of(all_wall, n / 1e6), "%.2f").c_str());
+  const hil::bench::Stats all = hil::bench::rates_of(all_cpu, n / 1e6);
+  std::printf("parse + metrics, Mframes/CPU s: %s\n", describe(all, "%.2f").c_str());
+  std::printf("analyzer rate: %.3f Mframes/s\n", all.median);
   return 0;
 }
 
@@ -171,14 +165,16 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::string out, file;
   std::uint64_t frames = 10'000'000, seed = 1;
-  int repeat = 3;
+  int runs = hil::bench::kMinRuns;
   auto* gen = app.add_subcommand("generate", "write a seeded candump log");
   gen->add_option("--out", out, "log file")->required();
   gen->add_option("--frames", frames, "number of frames")->capture_default_str();
   gen->add_option("--seed", seed, "random seed")->capture_default_str();
   auto* runc = app.add_subcommand("run", "time the analyzer over a log");
   runc->add_option("file", file, "candump log")->required()->check(CLI::ExistingFile);
-  runc->add_option("--repeat", repeat, "runs; the best is reported")->capture_default_str()->check(CLI::PositiveNumber);
+  runc->add_option("--runs", runs, "timed runs (median, min and max reported)")
+      ->capture_default_str()
+      ->check(CLI::Range(hil::bench::kMinRuns, 100));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -189,7 +185,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (gen->parsed()) return generate(out, frames, seed);
-    return run(file, repeat);
+    return run(file, runs);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "analyzer_bench: %s\n", e.what());
     return 1;

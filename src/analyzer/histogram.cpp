@@ -41,7 +41,7 @@ void DurationHistogram::add(std::int64_t value_ns) {
     max_ = std::max(max_, value_ns);
   }
   ++count_;
-  sum_ += static_cast<double>(value_ns);
+  sum_ += value_ns;
 }
 
 void DurationHistogram::merge(const DurationHistogram& other) {

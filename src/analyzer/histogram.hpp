@@ -13,6 +13,10 @@
 
 namespace hil::analyzer {
 
+/// Exact wide sums (sums of durations, of squared periods): GCC's and Clang's 128-bit integer.
+__extension__ typedef __int128 Int128;
+__extension__ typedef unsigned __int128 UInt128;
+
 class DurationHistogram {
  public:
   static constexpr int kSubBits = 6;
@@ -27,7 +31,7 @@ class DurationHistogram {
   std::uint64_t count() const { return count_; }
   std::int64_t min() const { return min_; }
   std::int64_t max() const { return max_; }
-  double mean() const { return count_ ? sum_ / static_cast<double>(count_) : 0.0; }
+  double mean() const { return count_ ? static_cast<double>(sum_) / static_cast<double>(count_) : 0.0; }
   /// The p-quantile (0 <= p <= 1) by the nearest-rank rule, as the midpoint of its bucket
   /// clamped to [min, max]; 0 when empty.
   std::int64_t quantile(double p) const;
@@ -46,7 +50,7 @@ class DurationHistogram {
   static constexpr int kChunks = kBuckets / kSub;
   std::array<std::vector<std::uint64_t>, kChunks> chunks_{};
   std::uint64_t count_ = 0;
-  double sum_ = 0.0;
+  Int128 sum_ = 0;  // exact: histograms merged in any order give the same mean
   std::int64_t min_ = 0;
   std::int64_t max_ = 0;
 };

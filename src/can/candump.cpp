@@ -6,6 +6,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+
 #include <bit>
 #include <cerrno>
 #include <cstring>
@@ -68,7 +70,16 @@ CandumpReader::CandumpReader(const std::string& path, CandumpReadOptions options
   } else {
     fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd_ < 0) throw_errno("cannot open candump log '" + path + "'");
+    if (options_.begin_offset > 0 &&
+        ::lseek(fd_, static_cast<off_t>(options_.begin_offset), SEEK_SET) == static_cast<off_t>(-1)) {
+      const int e = errno;
+      ::close(fd_);
+      fd_ = -1;
+      errno = e;
+      throw_errno("cannot seek in candump log '" + path + "'");
+    }
   }
+  if (options_.end_offset > options_.begin_offset) remaining_ = options_.end_offset - options_.begin_offset;
   capacity_ = options_.buffer_bytes;
   buffer_.reset(new char[capacity_ + 1]);  // + 1: a '\n' after a last line that lacks one
 }
@@ -100,6 +111,7 @@ CandumpReader::CandumpReader(CandumpReader&& other) noexcept
       size_(other.size_),
       complete_(other.complete_),
       eof_(other.eof_),
+      remaining_(other.remaining_),
       line_(other.line_),
       frames_(other.frames_),
       skipped_(other.skipped_),
@@ -125,6 +137,7 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
     size_ = other.size_;
     complete_ = other.complete_;
     eof_ = other.eof_;
+    remaining_ = other.remaining_;
     line_ = other.line_;
     frames_ = other.frames_;
     skipped_ = other.skipped_;
@@ -159,10 +172,12 @@ bool CandumpReader::fill() {
                             fmt::format("line longer than {} bytes", capacity_));
     }
     ssize_t n;
+    const std::size_t want = static_cast<std::size_t>(std::min<std::uint64_t>(capacity_ - size_, remaining_));
     do {
-      n = ::read(fd_, buffer_.get() + size_, capacity_ - size_);
+      n = want == 0 ? 0 : ::read(fd_, buffer_.get() + size_, want);
     } while (n < 0 && errno == EINTR);
     if (n < 0) throw_errno("cannot read candump log '" + path_ + "'");
+    remaining_ -= static_cast<std::uint64_t>(n);
     if (n == 0) {
       eof_ = true;
       if (size_ == 0) return false;

@@ -39,6 +39,11 @@ struct CandumpReadOptions {
   bool skip_fd = false;
   /// Size of the read buffer; also the longest line accepted.
   std::size_t buffer_bytes = std::size_t{1} << 20;
+  /// Reads only bytes [begin_offset, end_offset) of a regular file (end_offset 0: to its
+  /// end), for a chunk of a file analysed in parallel; begin_offset must be the start of a
+  /// line. Line numbers in errors count from the chunk's first line.
+  std::uint64_t begin_offset = 0;
+  std::uint64_t end_offset = 0;
 };
 
 /// Streams the frames of a candump log file. Move-only; owns its file descriptor.
@@ -103,6 +108,7 @@ class CandumpReader {
   std::size_t size_ = 0;      // end of the valid data
   std::size_t complete_ = 0;  // one past the last '\n' in the buffer: lines before it are whole
   bool eof_ = false;
+  std::uint64_t remaining_ = ~std::uint64_t{0};  // bytes left to read (a chunk's end)
   std::uint64_t line_ = 0;
   std::uint64_t frames_ = 0;
   std::uint64_t skipped_ = 0;
