@@ -75,13 +75,52 @@ void BusSet::add(const std::string& bus, const Record& record) {
     ++skipped_;
     return;
   }
+  create(bus);
+  if (continuation_) {
+    const auto it = origins_.find(bus);
+    buses_.back().engine->begin_continuation(it == origins_.end() ? std::vector<TimeNs>{} : it->second);
+  }
+  last_ = buses_.size() - 1;
+  buses_[last_].engine->add(record);
+}
+
+BusSet::Bus& BusSet::create(const std::string& bus) {
   MetricsConfig config = base_;
   config.bitrate_bps = bitrates_.for_bus(bus);
   Bus b{bus, std::make_unique<MetricsEngine>(config)};
   if (setup_) setup_(bus, *b.engine);
   buses_.push_back(std::move(b));
-  last_ = buses_.size() - 1;
-  buses_[last_].engine->add(record);
+  return buses_.back();
+}
+
+void BusSet::begin_continuation(std::map<std::string, std::vector<TimeNs>> origins) {
+  continuation_ = true;
+  origins_ = std::move(origins);
+}
+
+std::map<std::string, std::vector<TimeNs>> BusSet::window_origins() const {
+  std::map<std::string, std::vector<TimeNs>> out;
+  for (const Bus& b : buses_) {
+    std::vector<TimeNs> o = b.engine->window_origins();
+    if (!o.empty()) out.emplace(b.name, std::move(o));
+  }
+  return out;
+}
+
+bool BusSet::merge(BusSet& next) {
+  for (Bus& theirs : next.buses_) {
+    Bus* mine = nullptr;
+    for (Bus& b : buses_)
+      if (b.name == theirs.name) mine = &b;
+    if (!mine) mine = &create(theirs.name);
+    if (!mine->engine->merge(*theirs.engine)) return false;
+  }
+  for (const std::string& name : next.skipped_names_)
+    if (std::find(skipped_names_.begin(), skipped_names_.end(), name) == skipped_names_.end())
+      skipped_names_.push_back(name);
+  skipped_ += next.skipped_;
+  last_ = 0;
+  return true;
 }
 
 std::vector<std::string> BusSet::names() const {

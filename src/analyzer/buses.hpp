@@ -70,6 +70,15 @@ class BusSet {
   std::int64_t bitrate(const std::string& bus) const { return bitrates_.for_bus(bus); }
   std::uint64_t skipped_records() const { return skipped_; }
 
+  // Parallel analysis (MetricsEngine::merge): this set reads a chunk after the first;
+  // `origins` are the window grids of the buses the trace's first chunk begins
+  // (window_origins() of a set that read its first records).
+  void begin_continuation(std::map<std::string, std::vector<TimeNs>> origins);
+  std::map<std::string, std::vector<TimeNs>> window_origins() const;
+  /// Appends the set of the chunk that follows; false if the result would not be exactly
+  /// that of one pass (this set is then unusable: read the trace again in one pass).
+  bool merge(BusSet& next);
+
  private:
   struct Bus {
     std::string name;
@@ -83,6 +92,9 @@ class BusSet {
   std::vector<std::string> skipped_names_;
   std::size_t last_ = 0;
   std::uint64_t skipped_ = 0;
+  bool continuation_ = false;
+  std::map<std::string, std::vector<TimeNs>> origins_;
+  Bus& create(const std::string& bus);
 };
 
 /// One bus's name and its one-bus report context.

@@ -29,6 +29,7 @@
 #include "analyzer/buses.hpp"
 #include "analyzer/catalogue.hpp"
 #include "analyzer/inputs.hpp"
+#include "analyzer/parallel.hpp"
 #include "analyzer/metrics.hpp"
 #include "analyzer/report.hpp"
 #include "analyzer/requirements.hpp"
@@ -57,6 +58,7 @@ struct Options {
   std::vector<std::string> buses;            // --bus: analyse only these
   std::int64_t data_bitrate = 0;  // CAN FD data phase; 0: the bitrate
   std::string fd_format = "iso";
+  int jobs = 1;                   // -j: threads for one candump log file
   std::string mode = "exact";
   std::vector<double> windows_ms = {10, 100, 1000};
   double late_tolerance = 0.10;
@@ -175,7 +177,8 @@ int run_analysis(const Options& o) {
     for (const Requirements& r : reqs)
       if (applies(r, bus)) apply_cycle_times(r, engine);
   };
-  BusSet set(config, rates, o.buses, setup);
+  const auto make_set = [&] { return std::make_unique<BusSet>(config, rates, o.buses, setup); };
+  std::unique_ptr<BusSet> set_owner = make_set();
 
   const bool show_progress = o.progress || ::isatty(STDERR_FILENO) == 1;
   const auto started = std::chrono::steady_clock::now();
@@ -184,6 +187,24 @@ int run_analysis(const Options& o) {
   std::vector<std::string> names = o.traces;
   if (!o.interface.empty()) names.push_back(o.interface);
   for (const std::string& path : names) {
+    if (o.jobs > 1 && names.size() == 1 && o.interface.empty()) {
+      // One candump log file: its chunks in parallel, merged exactly; anything else (or
+      // a merge that would not be exact) is read in one pass below.
+      ParallelResult parallel = analyse_candump_parallel(path, o.jobs, make_set);
+      if (parallel.set && parallel.frames > 0) {
+        set_owner = std::move(parallel.set);
+        total += parallel.frames;
+        if (show_progress) {
+          const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+          std::fprintf(stderr, "%s: %llu frames (%.2f Mframes/s, %d chunks)\n", path.c_str(),
+                       static_cast<unsigned long long>(total), s > 0 ? static_cast<double>(total) / s / 1e6 : 0.0,
+                       parallel.chunks);
+        }
+        continue;
+      }
+      if (show_progress) std::fprintf(stderr, "%s: one pass (%s)\n", path.c_str(), parallel.why_not.c_str());
+    }
+    BusSet& set = *set_owner;
     std::unique_ptr<FrameSource> source;
     if (!o.interface.empty() && &path == &names.back()) {
       struct sigaction sa {};
@@ -231,6 +252,7 @@ int run_analysis(const Options& o) {
     return 1;
   }
 
+  BusSet& set = *set_owner;
   std::vector<std::string> buses = set.names();
   std::vector<Metrics> metrics = set.finish();
   std::string present;
@@ -253,8 +275,8 @@ int run_analysis(const Options& o) {
   }
   if (buses.empty()) {  // no frame at all: one empty bus, reported as such
     buses.emplace_back();
-    MetricsEngine empty(config);
-    metrics.push_back(empty.finish());
+    MetricsEngine nothing(config);
+    metrics.push_back(nothing.finish());
   }
 
   std::vector<std::optional<RtaReport>> rtas(buses.size());
@@ -328,6 +350,12 @@ int main(int argc, char** argv) {
   app.add_option("--default-jitter-us", o.default_jitter_us, "queuing jitter of every message for the RTA")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--deadline-ms", o.deadline_ms, "deadline of one message for the RTA, ID=MS (default: its cycle)");
+  app.add_option("--jobs,-j", o.jobs,
+                 "threads for one candump log file: its chunks are analysed in parallel and merged into the "
+                 "same report as one thread; other inputs (other formats, several traces, standard input, "
+                 "--interface) are read by one thread")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
   app.add_flag("--progress", o.progress, "show progress on stderr (default: only when stderr is a terminal)");
   app.add_flag("--quiet,-q", o.quiet, "no summary on stdout");
   app.add_flag("--allow-empty", o.allow_empty, "analyse inputs that hold no CAN frame (otherwise an error, exit 1)");

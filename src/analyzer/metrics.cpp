@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -63,7 +64,10 @@ struct MetricsEngine::IdState {
   // Period sums shifted by the first period (no division per frame, and the squares stay
   // small: deviations from the first period, not absolute periods).
   TimeNs shift = 0;
-  double sum_d = 0, sum_d2 = 0;
+  Int128 sum_d = 0;            // exact, so that merged chunks give the sums of one pass
+  UInt128 sum_d2 = 0;
+  bool sum_overflow = false;   // sum_d2 beyond 128 bits (periods of centuries): the doubles count
+  double sum_d_f = 0, sum_d2_f = 0;
   TimeNs cycle = 0;              // 0: unknown
   TimeNs offset_min = 0, offset_max = 0;
   TimeNs prev_busy_end = kNoTime;
@@ -94,8 +98,13 @@ struct MetricsEngine::NodeState {
 struct MetricsEngine::LoadSummary {
   static constexpr int kBins = 1 << 16;
   std::int64_t next = 0;            // windows [0, next) are summarised
+  std::int64_t first = 0;           // the first window this summary may count (a chunk's first)
   std::uint64_t counted = 0;
-  double sum = 0;
+  // Sum of the loads: exact in fixed point (2^-64) for loads below 2^20, which every load
+  // of a real trace is (a nonzero float load is at least 2^-32: 1 ns of a 4 s window),
+  // so that merged chunks give the very sum of one pass; larger loads in a double.
+  UInt128 sum_fixed = 0;
+  double sum_large = 0;
   float peak = 0;
   std::int64_t peak_index = -1;
   std::vector<std::uint64_t> bins = std::vector<std::uint64_t>(kBins + 1, 0);
@@ -132,7 +141,53 @@ struct MetricsEngine::LoadSummary {
       peak_index = index;
     }
     counted += n;
-    sum += static_cast<double>(load) * static_cast<double>(n);
+    if (load < 1048576.0F) {
+      sum_fixed += static_cast<UInt128>(std::ldexp(static_cast<double>(load), 64)) * n;
+    } else {
+      sum_large += static_cast<double>(load) * static_cast<double>(n);
+    }
+  }
+
+  double sum() const { return std::ldexp(static_cast<double>(sum_fixed), -64) + sum_large; }
+
+  // The plot points at group `g` (>= group, a power of two).
+  std::vector<float> points_at(std::int64_t g) const {
+    std::vector<float> p = points;
+    for (std::int64_t k = group; k < g; k *= 2) {
+      const std::size_t n = (p.size() + 1) / 2;
+      for (std::size_t i = 0; i < n; ++i) p[i] = std::max(p[2 * i], 2 * i + 1 < p.size() ? p[2 * i + 1] : 0.0F);
+      p.resize(n);
+    }
+    return p;
+  }
+
+  // Appends `b`, the summary of windows [b.first, b.next), all after this one's.
+  void absorb(const LoadSummary& b) {
+    idle_until(b.first);
+    for (std::size_t i = 0; i < bins.size(); ++i) {
+      bins[i] += b.bins[i];
+      bin_max[i] = std::max(bin_max[i], b.bin_max[i]);
+    }
+    if (b.counted > 0 && (counted == 0 || b.peak > peak)) {
+      peak = b.peak;
+      peak_index = b.peak_index;
+    }
+    counted += b.counted;
+    sum_fixed += b.sum_fixed;
+    sum_large += b.sum_large;
+    if (b.best_cover > best_cover) {
+      best_cover = b.best_cover;
+      best_load = b.best_load;
+      best_index = b.best_index;
+    }
+    const std::int64_t g = std::max(group, b.group);
+    std::vector<float> mine = points_at(g);
+    const std::vector<float> theirs = b.points_at(g);
+    if (mine.size() < theirs.size()) mine.resize(theirs.size(), 0.0F);
+    for (std::size_t i = 0; i < theirs.size(); ++i) mine[i] = std::max(mine[i], theirs[i]);
+    points = std::move(mine);
+    group = g;
+    next = std::max(next, b.next);
   }
 
   // Windows [next, index) were idle and are wholly inside the trace.
@@ -181,6 +236,18 @@ struct MetricsEngine::WindowAcc {
   std::deque<std::pair<std::int64_t, TimeNs>> recent;
   LoadSummary summary;
   std::uint64_t late_records = 0;             // busy time for windows already summarised
+  bool has_current = true;                    // false: a chunk's engine before its first window
+  // A chunk's engine (MetricsEngine::begin_continuation): segments of windows up to
+  // `prelude_last` (which the previous chunk may share) are kept in order, with the number
+  // of later windows entered before each, and replayed by merge().
+  struct Held {
+    std::int64_t index;
+    TimeNs busy;
+    std::uint64_t entered;
+  };
+  std::vector<Held> prelude;
+  std::int64_t prelude_last = 0;
+  std::uint64_t entered = 0;                  // windows entered after the prelude ones
 
   // Covered part of window `index` in a trace from start to end.
   TimeNs covered(std::int64_t index, TimeNs start, TimeNs end) const {
@@ -196,6 +263,7 @@ struct MetricsEngine::WindowAcc {
     if (index == current) {
       current_busy += busy;
     } else if (index > current) {
+      ++entered;
       recent.emplace_back(current, current_busy);
       current = index;
       current_busy = busy;
@@ -207,6 +275,7 @@ struct MetricsEngine::WindowAcc {
       if (it != recent.end() && it->first == index) {
         it->second += busy;
       } else {
+        ++entered;
         recent.insert(it, {index, busy});
       }
     } else {
@@ -295,13 +364,20 @@ MetricsEngine::NodeState& MetricsEngine::node_state(int node) {
 }
 
 void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
-  for (WindowAcc& w : windows_) {
+  if (cont_.on && cont_.first_busy_start == kNoTime) cont_.first_busy_start = start;
+  for (std::size_t i = 0; i < windows_.size(); ++i) {
+    WindowAcc& w = windows_[i];
     if (!windows_started_) {
-      w.origin = floor_div(start, w.size) * w.size;  // align the grid
+      // The grid: multiples of the window from time 0, from the first frame of the trace.
+      w.origin = cont_.origins.size() == windows_.size() ? cont_.origins[i] : floor_div(start, w.size) * w.size;
       w.current_start = w.origin;
       w.current_end = w.origin + w.size;
+      if (cont_.on) {
+        w.has_current = false;
+        w.prelude_last = floor_div(cont_.first_end + duration_ns(can::kIntermissionBits) - 1 - w.origin, w.size);
+      }
     }
-    if (start >= w.current_start && end <= w.current_end) {  // inside the open window
+    if (w.has_current && start >= w.current_start && end <= w.current_end) {  // inside the open window
       w.current_busy += end - start;
       continue;
     }
@@ -309,11 +385,35 @@ void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
     while (a < end) {
       const std::int64_t index = (a - w.origin) / w.size;
       const TimeNs seg_end = std::min(end, w.origin + (index + 1) * w.size);
-      w.add(index, seg_end - a, bus_.start_ns, std::max(bus_.end_ns, end));
+      add_segment(w, index, seg_end - a, std::max(bus_.end_ns, end));
       a = seg_end;
     }
   }
   windows_started_ = true;
+}
+
+void MetricsEngine::add_segment(WindowAcc& w, std::int64_t index, TimeNs busy, TimeNs end) {
+  if (cont_.on) {
+    if (index <= w.prelude_last) {  // a window the chunk before may share: settled by merge()
+      if (w.prelude.size() >= (std::size_t{1} << 20)) cont_.unmergeable = true;
+      w.prelude.push_back({index, busy, w.entered});
+      return;
+    }
+    if (!w.has_current) {
+      w.has_current = true;
+      w.current = index;
+      w.current_busy = busy;
+      w.current_start = w.origin + index * w.size;
+      w.current_end = w.current_start + w.size;
+      w.summary.next = index;
+      w.summary.first = index;
+      ++w.entered;
+      return;
+    }
+    if (index < w.summary.first) cont_.unmergeable = true;  // one pass might still have taken it
+  }
+  // A chunk after the first covers its windows wholly on the left (the trace began before).
+  w.add(index, busy, cont_.on ? kNoTime : bus_.start_ns, end);
 }
 
 void MetricsEngine::add_source(FrameSource& source) {
@@ -326,6 +426,14 @@ void MetricsEngine::add(const Record& record) {
   const can::Frame& f = record.frame.frame;
   const TimeNs end = record.frame.time_ns;
   if (any_ && end < last_time_) ++bus_.out_of_order;
+  if (cont_.on) {
+    if (!cont_.started) {
+      cont_.started = true;
+      cont_.first_end = end;
+      cont_.min_end = end;
+    }
+    cont_.min_end = std::min(cont_.min_end, end);
+  }
   if (f.is_error()) {
     add_error(record, end);
     last_time_ = std::max(last_time_, end);
@@ -383,10 +491,12 @@ void MetricsEngine::add(const Record& record) {
       f.is_remote() && f.dlc > 0 ? can::canbusload_frame_bits(f, can::LengthMode::exact) : bits_exact);
   bus_.bits_worst_case += static_cast<std::uint64_t>(worst.total());
   bus_.bits_no_stuffing += static_cast<std::uint64_t>(plain.total());
-  const double ratio = static_cast<double>(config_.bitrate_bps) / static_cast<double>(config_.data_bitrate_bps);
-  busy_bits_exact_ += exact.nominal + exact.data * ratio;
-  busy_bits_worst_ += worst.nominal + worst.data * ratio;
-  busy_bits_plain_ += plain.nominal + plain.data * ratio;
+  busy_nominal_[0] += static_cast<std::uint64_t>(exact.nominal);
+  busy_nominal_[1] += static_cast<std::uint64_t>(worst.nominal);
+  busy_nominal_[2] += static_cast<std::uint64_t>(plain.nominal);
+  busy_data_[0] += static_cast<std::uint64_t>(exact.data);
+  busy_data_[1] += static_cast<std::uint64_t>(worst.data);
+  busy_data_[2] += static_cast<std::uint64_t>(plain.data);
   if (bus_.frames == 1) {
     bus_.start_ns = sof;
     bus_.end_ns = busy_end;
@@ -398,7 +508,15 @@ void MetricsEngine::add(const Record& record) {
   const TimeNs busy_start =
       config_.mode == can::LengthMode::exact ? sof : busy_end - duration_ns(bits_mode);
   add_busy(busy_start, busy_end);
-  if (busy_end_ == kNoTime || sof - busy_end_ > tolerance_ns_) run_start_ = sof;
+  const bool run_break = busy_end_ == kNoTime || sof - busy_end_ > tolerance_ns_;
+  if (run_break) run_start_ = sof;
+  if (cont_.on) {
+    if (cont_.first_sof == kNoTime) {
+      cont_.first_sof = sof;  // whether it breaks the run of the chunk before is for merge()
+    } else if (run_break) {
+      cont_.prefix = false;
+    }
+  }
 
   // Per identifier: periods, schedule, latency.
   IdMetrics& m = s.m;
@@ -412,9 +530,13 @@ void MetricsEngine::add(const Record& record) {
     } else {
       ++m.periods;
       if (m.periods == 1) s.shift = p;
-      const double d = static_cast<double>(p - s.shift);
+      const TimeNs d = p - s.shift;  // both >= 0: no overflow
+      const double df = static_cast<double>(d);
+      s.sum_d_f += df;
+      s.sum_d2_f += df * df;
       s.sum_d += d;
-      s.sum_d2 += d * d;
+      const UInt128 ad = d < 0 ? static_cast<UInt128>(-static_cast<Int128>(d)) : static_cast<UInt128>(d);
+      if (__builtin_add_overflow(s.sum_d2, ad * ad, &s.sum_d2)) s.sum_overflow = true;
       if (m.periods == 1 || p < m.period_min_ns) m.period_min_ns = p;
       if (m.periods == 1 || p > m.period_max_ns) {
         m.period_max_ns = p;
@@ -443,6 +565,7 @@ void MetricsEngine::add(const Record& record) {
   m.bits_exact += static_cast<std::uint64_t>(bits_exact);
 
   if (record.queued_ns != kNoTime) {
+    if (cont_.on) cont_.unmergeable = true;  // the node histories span chunks
     if (!s.latency_exact) {
       s.latency_exact = std::make_unique<DurationHistogram>();
       s.response_exact = std::make_unique<DurationHistogram>();
@@ -475,6 +598,10 @@ void MetricsEngine::add(const Record& record) {
       h.id[at] = f.extended ? (f.id | 0x80000000U) : f.id;
       ++h.count;
     }
+  } else if (cont_.on && cont_.prefix) {
+    // The busy run may have begun in the chunk before: merge() settles it.
+    cont_.deferred.push_back({&s, sof, end, s.prev_busy_end});
+    any_estimated_ = true;
   } else {
     // Estimated from the busy period before SOF (see metrics.hpp).
     TimeNs pending_from = run_start_;
@@ -576,6 +703,296 @@ void MetricsEngine::add_error(const Record& record, TimeNs end) {
   set_node_state(n, to, end, tec, rec);
 }
 
+void MetricsEngine::begin_continuation(std::vector<TimeNs> window_origins) {
+  if (any_) throw std::logic_error("begin_continuation after the first record");
+  cont_ = Continuation{};
+  cont_.on = true;
+  cont_.origins = std::move(window_origins);
+}
+
+std::vector<TimeNs> MetricsEngine::window_origins() const {
+  std::vector<TimeNs> out;
+  if (!windows_started_) return out;
+  for (const WindowAcc& w : windows_) out.push_back(w.origin);
+  return out;
+}
+
+namespace {
+// k of the nominal schedule for a time `since` after the first instance (as add() rounds).
+TimeNs schedule_k(TimeNs since, TimeNs t) { return floor_div(since + t / 2, t); }
+}  // namespace
+
+bool MetricsEngine::merge(MetricsEngine& b) {
+  if (!b.cont_.on || b.cont_.unmergeable || any_exact_ || b.any_exact_) return false;
+  if (config_.bitrate_bps != b.config_.bitrate_bps || config_.data_bitrate_bps != b.config_.data_bitrate_bps ||
+      config_.mode != b.config_.mode || config_.windows_ns != b.config_.windows_ns)
+    return false;
+  if (!b.any_) return true;
+  // One pass would have seen every record of `b` in order after ours.
+  if (any_ && b.cont_.min_end < last_time_) return false;
+  if (bus_.frames > 0 && b.bus_.frames > 0 && b.bus_.start_ns < bus_.start_ns) return false;
+  for (const auto& np : nodes_)
+    if (np && np->e.state != can::ControllerState::error_active) return false;
+
+  // The bus.
+  const bool had_frames = bus_.frames > 0;
+  if (b.bus_.frames > 0) {
+    if (!had_frames) {
+      bus_.start_ns = b.bus_.start_ns;
+      bus_.end_ns = b.bus_.end_ns;
+    } else {
+      bus_.start_ns = std::min(bus_.start_ns, b.bus_.start_ns);
+      bus_.end_ns = std::max(bus_.end_ns, b.bus_.end_ns);
+    }
+  }
+  bus_.frames += b.bus_.frames;
+  bus_.fd_frames += b.bus_.fd_frames;
+  bus_.brs_frames += b.bus_.brs_frames;
+  bus_.remote_frames += b.bus_.remote_frames;
+  bus_.extended_frames += b.bus_.extended_frames;
+  bus_.error_frames += b.bus_.error_frames;
+  bus_.bits_exact += b.bus_.bits_exact;
+  bus_.bits_worst_case += b.bus_.bits_worst_case;
+  bus_.bits_no_stuffing += b.bus_.bits_no_stuffing;
+  bus_.bits_nominal += b.bus_.bits_nominal;
+  bus_.bits_data += b.bus_.bits_data;
+  bus_.bits_exact_canbusload += b.bus_.bits_exact_canbusload;
+  bus_.error_bits += b.bus_.error_bits;
+  bus_.out_of_order += b.bus_.out_of_order;
+  for (std::size_t m = 0; m < 3; ++m) {
+    busy_nominal_[m] += b.busy_nominal_[m];
+    busy_data_[m] += b.busy_data_[m];
+  }
+
+  // The windows: replay the segments `b` held back, then append its own windows.
+  if (b.windows_started_) {
+    for (std::size_t i = 0; i < windows_.size(); ++i) {
+      WindowAcc& w = windows_[i];
+      WindowAcc& o = b.windows_[i];
+      if (!windows_started_) {
+        // Our trace had no frame yet: the grid is the one of `b`'s first frame.
+        if (floor_div(b.cont_.first_busy_start, w.size) * w.size != o.origin) return false;
+        if (o.prelude.empty() || o.prelude.front().index != 0) return false;
+        w.origin = o.origin;
+        w.current = 0;
+        w.current_start = w.origin;
+        w.current_end = w.origin + w.size;
+      } else if (w.origin != o.origin || w.current > o.prelude_last) {
+        return false;
+      }
+      const TimeNs end_now = bus_.end_ns;
+      for (const WindowAcc::Held& h : o.prelude) {
+        // One pass would have entered h.entered later windows before this segment: it is
+        // the same segment only if those entries would not have summarised its window.
+        const std::size_t size = w.recent.size() + 1;  // + the open window
+        const std::size_t extra = size + h.entered > WindowAcc::kRecent + 1 ? size + h.entered - WindowAcc::kRecent - 1 : 0;
+        if (extra > 0) {
+          if (extra > w.recent.size()) return false;
+          if (h.index <= w.recent[extra - 1].first) return false;
+        }
+        w.add(h.index, h.busy, bus_.start_ns, end_now);
+      }
+      if (o.has_current) {
+        if (o.summary.first <= w.current) return false;
+        // Every window of ours is older than every window of `b`'s: summarise ours (wholly
+        // covered on the right, `b` has frames after them), then append `b`'s.
+        for (const auto& [index, busy] : w.recent)
+          w.summary.add(index, busy, w.covered(index, bus_.start_ns, std::numeric_limits<TimeNs>::max()), w.size);
+        w.recent.clear();
+        if (w.current >= w.summary.next)
+          w.summary.add(w.current, w.current_busy,
+                        w.covered(w.current, bus_.start_ns, std::numeric_limits<TimeNs>::max()), w.size);
+        w.summary.absorb(o.summary);
+        w.recent = std::move(o.recent);
+        w.current = o.current;
+        w.current_busy = o.current_busy;
+        w.current_start = o.current_start;
+        w.current_end = o.current_end;
+      }
+      w.late_records += o.late_records;
+    }
+    windows_started_ = true;
+  }
+
+  // The busy run the first frames of `b` belong to, for their deferred latencies.
+  const TimeNs run_start_b =
+      busy_end_ == kNoTime || b.cont_.first_sof - busy_end_ > tolerance_ns_ ? b.cont_.first_sof : run_start_;
+
+  // Per identifier.
+  for (auto& op : b.ids_) {
+    IdState& o = *op;
+    IdState* mine = nullptr;
+    {
+      const std::int32_t slot = o.m.extended ? (extended_index_.count(o.m.id) ? extended_index_[o.m.id] : 0)
+                                             : standard_index_[o.m.id];
+      if (slot > 0) mine = ids_[static_cast<std::size_t>(slot - 1)].get();
+    }
+    if (!mine) continue;  // new to us: moved below, after the deferred latencies
+    IdState& s = *mine;
+    IdMetrics& m = s.m;
+    const IdMetrics& n = o.m;
+    if (n.count > 0) {
+      const TimeNs p = n.first_ns - m.last_ns;  // >= 0: b's records are not earlier than ours
+      // The period across the cut, then b's periods (rebased on our first period).
+      const std::uint64_t periods_before = m.periods;
+      ++m.periods;
+      if (periods_before == 0) s.shift = p;
+      const auto add_period_sum = [&](TimeNs d) {
+        s.sum_d += d;
+        const UInt128 ad = d < 0 ? static_cast<UInt128>(-static_cast<Int128>(d)) : static_cast<UInt128>(d);
+        if (__builtin_add_overflow(s.sum_d2, ad * ad, &s.sum_d2)) s.sum_overflow = true;
+        s.sum_d_f += static_cast<double>(d);
+        s.sum_d2_f += static_cast<double>(d) * static_cast<double>(d);
+      };
+      add_period_sum(p - s.shift);
+      if (periods_before == 0 || p < m.period_min_ns) m.period_min_ns = p;
+      if (periods_before == 0 || p > m.period_max_ns) {
+        m.period_max_ns = p;
+        m.longest_gap_at_ns = n.first_ns;
+      }
+      if (s.cycle > 0) {
+        const TimeNs t = s.cycle;
+        if (2 * p >= 3 * t) {
+          m.missed += static_cast<std::uint64_t>((p + t / 2) / t - 1);
+        } else if (static_cast<double>(p) > static_cast<double>(t) * (1.0 + config_.late_tolerance)) {
+          ++m.late;
+        }
+        // b's offsets were taken against its own first instance: shift them by the
+        // distance D between the first instances, if no offset crosses a rounding edge.
+        const TimeNs D = n.first_ns - m.first_ns;
+        const TimeNs k_lo = schedule_k(o.offset_min + D, t), k_hi = schedule_k(o.offset_max + D, t);
+        if (k_lo != k_hi) return false;
+        s.offset_min = std::min(s.offset_min, o.offset_min + D - k_lo * t);
+        s.offset_max = std::max(s.offset_max, o.offset_max + D - k_lo * t);
+      }
+      if (n.periods > 0) {
+        if (o.sum_overflow) return false;
+        // sum (d_b + c) and sum (d_b + c)^2 with c = b's shift - ours, exactly.
+        const Int128 c = static_cast<Int128>(o.shift) - static_cast<Int128>(s.shift);
+        const Int128 np = static_cast<Int128>(n.periods);
+        s.sum_d += o.sum_d + np * c;
+        const Int128 cross = 2 * c * o.sum_d + np * c * c;  // may be negative
+        if (cross < 0 && static_cast<UInt128>(-cross) > o.sum_d2) return false;  // cannot happen exactly
+        const UInt128 add = cross >= 0 ? o.sum_d2 + static_cast<UInt128>(cross) : o.sum_d2 - static_cast<UInt128>(-cross);
+        if (__builtin_add_overflow(s.sum_d2, add, &s.sum_d2)) s.sum_overflow = true;
+        if (s.sum_overflow) return false;
+        m.periods += n.periods;
+        if (n.period_min_ns < m.period_min_ns) m.period_min_ns = n.period_min_ns;
+        if (n.period_max_ns > m.period_max_ns) {
+          m.period_max_ns = n.period_max_ns;
+          m.longest_gap_at_ns = n.longest_gap_at_ns;
+        }
+        m.missed += n.missed;
+        m.late += n.late;
+      }
+      m.last_ns = std::max(m.last_ns, n.last_ns);
+      m.count += n.count;
+      m.remote_count += n.remote_count;
+      m.dlc = n.dlc;
+      m.max_data_bytes = std::max(m.max_data_bytes, n.max_data_bytes);
+      m.bits_exact += n.bits_exact;
+      m.out_of_order += n.out_of_order;
+      m.fd = m.fd || n.fd;
+      m.brs = m.brs || n.brs;
+    }
+  }
+  // Deferred latencies (they read our per-identifier state before b's), then the
+  // identifiers' histograms and last instances.
+  for (const Deferred& d : b.cont_.deferred) {
+    TimeNs prev = d.prev_busy_end;
+    IdState* mine = nullptr;
+    {
+      const std::uint32_t id = d.id->m.id;
+      const std::int32_t slot = d.id->m.extended ? (extended_index_.count(id) ? extended_index_[id] : 0) : standard_index_[id];
+      if (slot > 0) mine = ids_[static_cast<std::size_t>(slot - 1)].get();
+    }
+    if (prev == kNoTime && mine) prev = mine->prev_busy_end;
+    TimeNs pending_from = run_start_b;
+    if (prev != kNoTime) pending_from = std::max(pending_from, prev);
+    const TimeNs latency = std::max<TimeNs>(0, d.sof - pending_from);
+    if (!d.id->latency_estimated) {
+      d.id->latency_estimated = std::make_unique<DurationHistogram>();
+      d.id->response_estimated = std::make_unique<DurationHistogram>();
+    }
+    d.id->latency_estimated->add(latency);
+    d.id->response_estimated->add(latency + (d.end - d.sof));
+  }
+  for (auto& op : b.ids_) {
+    IdState& o = *op;
+    std::int32_t* slot = o.m.extended ? &extended_index_[o.m.id] : &standard_index_[o.m.id];
+    if (*slot == 0) {  // new to us: b's state is the whole story
+      ids_.push_back(std::move(op));
+      *slot = static_cast<std::int32_t>(ids_.size());
+      continue;
+    }
+    IdState& s = *ids_[static_cast<std::size_t>(*slot - 1)];
+    if (o.latency_estimated) {
+      if (!s.latency_estimated) {
+        s.latency_estimated = std::make_unique<DurationHistogram>();
+        s.response_estimated = std::make_unique<DurationHistogram>();
+      }
+      s.latency_estimated->merge(*o.latency_estimated);
+      s.response_estimated->merge(*o.response_estimated);
+    }
+    if (o.m.count > 0) s.prev_busy_end = o.prev_busy_end;
+  }
+  b.ids_.clear();
+
+  // The end state of the busy runs.
+  if (b.cont_.first_sof != kNoTime) {
+    if (b.cont_.prefix) run_start_ = run_start_b;
+    else run_start_ = b.run_start_;
+    busy_end_ = busy_end_ == kNoTime ? b.busy_end_ : std::max(busy_end_, b.busy_end_);
+  }
+
+  // Errors: b's nodes started error-active, as ours all are at the cut.
+  errors_.error_frames += b.errors_.error_frames;
+  errors_.bus_errors += b.errors_.bus_errors;
+  for (std::size_t i = 0; i < errors_.by_class.size(); ++i) errors_.by_class[i] += b.errors_.by_class[i];
+  for (std::size_t i = 0; i < errors_.protocol_types.size(); ++i)
+    errors_.protocol_types[i] += b.errors_.protocol_types[i];
+  const auto append = [&](auto& mine, const auto& theirs, std::uint64_t& dropped, std::uint64_t theirs_dropped) {
+    for (const auto& e : theirs) {
+      if (mine.size() < config_.max_error_events) {
+        mine.push_back(e);
+      } else {
+        ++dropped;
+      }
+    }
+    dropped += theirs_dropped;
+  };
+  append(errors_.events, b.errors_.events, errors_.events_dropped, b.errors_.events_dropped);
+  append(errors_.transitions, b.errors_.transitions, errors_.transitions_dropped, b.errors_.transitions_dropped);
+  append(errors_.bus_off, b.errors_.bus_off, errors_.bus_off_dropped, b.errors_.bus_off_dropped);
+  if (b.nodes_.size() > nodes_.size()) nodes_.resize(b.nodes_.size());
+  for (std::size_t i = 0; i < b.nodes_.size(); ++i) {
+    if (!b.nodes_[i]) continue;
+    if (!nodes_[i]) {
+      nodes_[i] = std::move(b.nodes_[i]);
+      continue;
+    }
+    NodeErrors& e = nodes_[i]->e;
+    const NodeErrors& x = b.nodes_[i]->e;
+    e.error_frames += x.error_frames;
+    e.max_tec = std::max(e.max_tec, x.max_tec);
+    e.max_rec = std::max(e.max_rec, x.max_rec);
+    if (x.last_tec >= 0 || x.last_rec >= 0) {
+      e.last_tec = x.last_tec;
+      e.last_rec = x.last_rec;
+    }
+    e.state = x.state;
+    e.bus_off_count += x.bus_off_count;
+    e.bus_off_total_ns += x.bus_off_total_ns;
+    e.bus_off_max_ns = std::max(e.bus_off_max_ns, x.bus_off_max_ns);
+    nodes_[i]->bus_off_start = b.nodes_[i]->bus_off_start;
+  }
+
+  any_estimated_ = any_estimated_ || b.any_estimated_;
+  last_time_ = any_ ? std::max(last_time_, b.last_time_) : b.last_time_;
+  any_ = true;
+  return true;
+}
+
 Metrics MetricsEngine::finish() const {
   Metrics out;
   out.bus = bus_;
@@ -586,9 +1003,14 @@ Metrics MetricsEngine::finish() const {
   if (bus.duration_ns > 0) {
     const double seconds = static_cast<double>(bus.duration_ns) * 1e-9;
     const double capacity = seconds * static_cast<double>(config_.bitrate_bps);
-    bus.load_mean_exact = busy_bits_exact_ / capacity;
-    bus.load_mean_worst_case = busy_bits_worst_ / capacity;
-    bus.load_mean_no_stuffing = busy_bits_plain_ / capacity;
+    // Busy time in nominal bit times: data-phase bits scaled by the rate ratio.
+    const double ratio = static_cast<double>(config_.bitrate_bps) / static_cast<double>(config_.data_bitrate_bps);
+    const auto busy = [&](std::size_t m) {
+      return static_cast<double>(busy_nominal_[m]) + static_cast<double>(busy_data_[m]) * ratio;
+    };
+    bus.load_mean_exact = busy(0) / capacity;
+    bus.load_mean_worst_case = busy(1) / capacity;
+    bus.load_mean_no_stuffing = busy(2) / capacity;
     bus.error_load = static_cast<double>(bus.error_bits) / capacity;
   }
   bus.load_mean = config_.mode == can::LengthMode::exact        ? bus.load_mean_exact
@@ -614,7 +1036,7 @@ Metrics MetricsEngine::finish() const {
       series.peak = sum.peak;
       series.peak_start_ns = w.origin + sum.peak_index * w.size;
       if (sum.counted > 0) {
-        series.mean = sum.sum / static_cast<double>(sum.counted);
+        series.mean = sum.sum() / static_cast<double>(sum.counted);
         series.p50 = sum.quantile(0.50);
         series.p90 = sum.quantile(0.90);
         series.p95 = sum.quantile(0.95);
@@ -631,9 +1053,11 @@ Metrics MetricsEngine::finish() const {
     IdMetrics m = s.m;
     if (m.periods > 0) {
       const double n = static_cast<double>(m.periods);
-      const double mean_d = s.sum_d / n;
+      const double sum_d = s.sum_overflow ? s.sum_d_f : static_cast<double>(s.sum_d);
+      const double sum_d2 = s.sum_overflow ? s.sum_d2_f : static_cast<double>(s.sum_d2);
+      const double mean_d = sum_d / n;
       m.period_mean_ns = static_cast<double>(s.shift) + mean_d;
-      m.jitter_std_ns = std::sqrt(std::max(0.0, s.sum_d2 / n - mean_d * mean_d));
+      m.jitter_std_ns = std::sqrt(std::max(0.0, sum_d2 / n - mean_d * mean_d));
       m.jitter_pp_ns = m.period_max_ns - m.period_min_ns;
       m.longest_gap_ns = m.period_max_ns;
       if (m.last_ns > m.first_ns)

@@ -240,6 +240,25 @@ class MetricsEngine {
   /// The figures so far (the engine can keep going afterwards).
   Metrics finish() const;
 
+  // Parallel analysis (cananalyze -j N, docs/analyzer.md): a trace cut into chunks, each
+  // read by its own engine, the engines merged in trace order. The merged figures are
+  // exactly those of one engine reading the whole trace: every sum is an exact integer,
+  // and what a chunk cannot know of the chunks before it (the busy run its first frames
+  // belong to, the window its first frames share with the previous chunk) is kept aside
+  // and settled by merge().
+  /// Marks this engine as reading a chunk after the first; call before the first record.
+  /// `window_origins`: the window grid of the whole trace (window_origins() of an engine
+  /// that read the trace's first frame of this bus), empty if not known.
+  void begin_continuation(std::vector<TimeNs> window_origins);
+  /// The start of window 0 of each window size; empty before the first data frame.
+  std::vector<TimeNs> window_origins() const;
+  /// Appends the figures of `next`, an engine of the chunk that follows this engine's
+  /// records (begin_continuation). False when the result would not be exactly that of one
+  /// engine (records of `next` earlier than this engine's, queue-time records, a node not
+  /// error-active at the cut, ...): this engine is then unusable and the caller reads the
+  /// trace again with one engine.
+  bool merge(MetricsEngine& next);
+
   const MetricsConfig& config() const { return config_; }
 
  private:
@@ -254,6 +273,7 @@ class MetricsEngine {
   void add_error(const Record& record, TimeNs end_ns);
   void set_node_state(NodeState& n, can::ControllerState to, TimeNs t, int tec, int rec);
   void add_busy(TimeNs start, TimeNs end);
+  void add_segment(WindowAcc& w, std::int64_t index, TimeNs busy, TimeNs end);
   TimeNs duration_ns(std::int64_t bits) const;
   TimeNs duration_ns(const can::PhaseBits& bits) const;  // nominal + data phase
 
@@ -261,8 +281,9 @@ class MetricsEngine {
   TimeNs tolerance_ns_ = 0;
   TimeNs bit_ns_ = 0;  // exact bit time in ns, 0 when 1 s / bitrate is not an integer
   TimeNs data_bit_ns_ = 0;  // the same for the data bitrate
-  // Busy time of each mode in nominal bit times (data bits scaled by the rate ratio).
-  double busy_bits_exact_ = 0, busy_bits_worst_ = 0, busy_bits_plain_ = 0;
+  // Busy bits of each mode (exact, worst case, no stuffing), nominal and data phase apart:
+  // integers, so that merged chunks give the very sums of one pass.
+  std::array<std::uint64_t, 3> busy_nominal_{}, busy_data_{};
   std::array<std::int32_t, can::kMaxStandardId + 1> standard_index_{};  // +1; 0 = none
   std::unordered_map<std::uint32_t, std::int32_t> extended_index_;
   std::vector<std::unique_ptr<IdState>> ids_;
@@ -281,6 +302,25 @@ class MetricsEngine {
   TimeNs busy_end_ = kNoTime;   // end of the previous frame's intermission
   TimeNs run_start_ = 0;        // SOF of the first frame of the current busy run
   bool any_exact_ = false, any_estimated_ = false;
+
+  // Chunk after the first (begin_continuation): what merge() settles.
+  struct Deferred {                 // an estimated latency that needs the busy run before the chunk
+    IdState* id = nullptr;
+    TimeNs sof = 0, end = 0, prev_busy_end = kNoTime;
+  };
+  struct Continuation {
+    bool on = false;
+    bool started = false;           // a record seen
+    bool unmergeable = false;
+    bool prefix = true;             // no busy-run break since the chunk's first data frame
+    TimeNs min_end = 0;             // earliest record of the chunk
+    TimeNs first_end = 0;           // the chunk's first record
+    TimeNs first_sof = kNoTime;     // the chunk's first data frame
+    TimeNs first_busy_start = kNoTime;
+    std::vector<TimeNs> origins;    // the trace's window grid, if known
+    std::vector<Deferred> deferred;
+  };
+  Continuation cont_;
 };
 
 }  // namespace hil::analyzer

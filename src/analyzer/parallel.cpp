@@ -1,0 +1,143 @@
+#include "analyzer/parallel.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <exception>
+#include <map>
+#include <system_error>
+#include <thread>
+#include <vector>
+
+#include "analyzer/inputs.hpp"
+#include "can/candump.hpp"
+#include "can/trace_reader.hpp"
+
+namespace hil::analyzer {
+namespace {
+
+// The offset just past the first '\n' at or after `from` (the start of the next line), or
+// `size` when there is none.
+std::uint64_t next_line_start(const std::string& path, int fd, std::uint64_t from, std::uint64_t size) {
+  char block[1 << 16];
+  std::uint64_t at = from;
+  while (at < size) {
+    const ssize_t n = ::pread(fd, block, sizeof block, static_cast<off_t>(at));
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw std::system_error(errno, std::generic_category(), "cannot read '" + path + "'");
+    }
+    if (n == 0) break;
+    for (ssize_t i = 0; i < n; ++i)
+      if (block[i] == '\n') return at + static_cast<std::uint64_t>(i) + 1;
+    at += static_cast<std::uint64_t>(n);
+  }
+  return size;
+}
+
+// Feeds records of [begin, end) of the log into `set`; at most `limit` records (0: all).
+std::uint64_t read_range(const std::string& path, std::uint64_t begin, std::uint64_t end, BusSet& set,
+                         std::uint64_t limit = 0) {
+  can::CandumpReadOptions options;
+  options.begin_offset = begin;
+  options.end_offset = end;
+  can::CandumpReader reader(path, options);
+  Record r;
+  std::uint64_t n = 0;
+  while ((limit == 0 || n < limit) && reader.next(r.frame)) {
+    set.add(reader.interface_name(), r);
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
+                                        const std::function<std::unique_ptr<BusSet>()>& make) {
+  ParallelResult result;
+  if (jobs < 2) {
+    result.why_not = "one job";
+    return result;
+  }
+  struct stat st {};
+  if (path == "-" || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
+    result.why_not = "not a regular file";
+    return result;
+  }
+  if (is_bench_trace(path) || can::detect_trace_format(path) != can::TraceFormat::candump) {
+    result.why_not = "not a candump log";
+    return result;
+  }
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  std::vector<std::uint64_t> cuts{0};
+  {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot open '" + path + "'");
+    try {
+      for (int k = 1; k < jobs; ++k) {
+        const std::uint64_t at = next_line_start(path, fd, size * static_cast<std::uint64_t>(k) / static_cast<std::uint64_t>(jobs), size);
+        if (at > cuts.back() && at < size) cuts.push_back(at);
+      }
+    } catch (...) {
+      ::close(fd);
+      throw;
+    }
+    ::close(fd);  // read-only: nothing to lose if close fails
+  }
+  cuts.push_back(size);
+  const std::size_t chunks = cuts.size() - 1;
+  result.chunks = static_cast<int>(chunks);
+  if (chunks < 2) {
+    result.why_not = "too small to cut";
+    return result;
+  }
+
+  // The window grids of the buses the first chunk begins with: later chunks share them.
+  std::map<std::string, std::vector<TimeNs>> origins;
+  {
+    std::unique_ptr<BusSet> probe = make();
+    read_range(path, 0, cuts[1], *probe, 4096);
+    origins = probe->window_origins();
+  }
+
+  std::vector<std::unique_ptr<BusSet>> sets(chunks);
+  std::vector<std::uint64_t> counts(chunks, 0);
+  std::vector<std::exception_ptr> errors(chunks);
+  for (std::size_t k = 0; k < chunks; ++k) {
+    sets[k] = make();
+    if (k > 0) sets[k]->begin_continuation(origins);
+  }
+  const auto work = [&](std::size_t k) {
+    try {
+      counts[k] = read_range(path, cuts[k], cuts[k + 1], *sets[k]);
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (std::size_t k = 1; k < chunks; ++k) threads.emplace_back(work, k);
+  work(0);
+  for (std::thread& t : threads) t.join();
+  for (std::size_t k = 0; k < chunks; ++k) {
+    if (errors[k]) {
+      result.why_not = "a chunk could not be read";  // one pass reports it with its line
+      return result;
+    }
+  }
+  for (std::size_t k = 1; k < chunks; ++k) {
+    if (!sets[0]->merge(*sets[k])) {
+      result.why_not = "the chunks do not merge exactly";
+      return result;
+    }
+    sets[k].reset();
+  }
+  for (std::uint64_t n : counts) result.frames += n;
+  result.set = std::move(sets[0]);
+  return result;
+}
+
+}  // namespace hil::analyzer

@@ -1,0 +1,32 @@
+#pragma once
+// Parallel analysis of one candump log file (cananalyze -j N): the file is cut into N
+// chunks at line boundaries, each chunk is read by its own thread into its own BusSet,
+// and the sets are merged in file order (BusSet::merge, MetricsEngine::merge) into
+// exactly the figures of one pass. Where a merge cannot be exact (records of a chunk
+// earlier than the chunk before, a node not error-active at a cut, queue-time records,
+// a bus whose window grid a later chunk cannot know), or a chunk fails to parse, the
+// result is refused and the caller reads the file in one pass, which also reports any
+// parse error with its true line number. Other formats are read in one pass.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "analyzer/buses.hpp"
+
+namespace hil::analyzer {
+
+struct ParallelResult {
+  std::unique_ptr<BusSet> set;  // null: read the file in one pass
+  std::uint64_t frames = 0;     // records read
+  int chunks = 0;               // chunks the file was cut into
+  std::string why_not;          // why the result was refused (set null)
+};
+
+/// Reads candump log `path` with `jobs` threads. `make` makes an empty set configured as
+/// for one pass (bitrates, buses, cycle times).
+ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
+                                        const std::function<std::unique_ptr<BusSet>()>& make);
+
+}  // namespace hil::analyzer
