@@ -29,6 +29,7 @@
 #include <linux/can/error.h>
 
 #include "analyzer/inputs.hpp"
+#include "common/bench_stats.hpp"
 #include "analyzer/metrics.hpp"
 #include "can/candump.hpp"
 #include "can/error_frame.hpp"
@@ -38,11 +39,6 @@ namespace {
 
 using hil::can::TimeNs;
 
-double thread_cpu_s() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) throw std::runtime_error("clock_gettime failed");
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
 
 constexpr TimeNs kMs = 1'000'000;
 constexpr std::int64_t kBitrate = 500'000;
@@ -135,22 +131,22 @@ int run(const std::string& path, int runs) {
   std::uint64_t frames = 0;
   for (int r = 0; r < runs; ++r) {
     {  // parse only (reference)
-      const double a = thread_cpu_s();
+      const double a = hil::bench::thread_cpu_s();
       hil::analyzer::CandumpSource source(path);
       hil::analyzer::Record rec;
       std::uint64_t n = 0;
       while (source.next(rec)) ++n;
-      parse_s.push_back(thread_cpu_s() - a);
+      parse_s.push_back(hil::bench::thread_cpu_s() - a);
       frames = n;
     }
     {  // parse + every metric, finished figures included
-      const double cpu = thread_cpu_s();
+      const double cpu = hil::bench::thread_cpu_s();
       hil::analyzer::MetricsEngine engine(fd_config());
       for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
       hil::analyzer::CandumpSource source(path);
       engine.add_source(source);
       const hil::analyzer::Metrics m = engine.finish();
-      all_s.push_back(thread_cpu_s() - cpu);
+      all_s.push_back(hil::bench::thread_cpu_s() - cpu);
       if (r == 0)
         std::printf("checked: %llu frames (%llu CAN FD, %llu with BRS), %llu error frames, %zu identifiers, "
                     "mean load %.1f %%, bits nominal %llu + data %llu\n",
@@ -161,15 +157,12 @@ int run(const std::string& path, int runs) {
                     static_cast<unsigned long long>(m.bus.bits_data));
     }
   }
-  std::sort(parse_s.begin(), parse_s.end());
-  std::sort(all_s.begin(), all_s.end());
-  const auto rate = [&](double s) { return static_cast<double>(frames) / s / 1e6; };
-  const double median = all_s[all_s.size() / 2];
-  std::printf("parse only, CPU: median %.2f Mframes/s\n", rate(parse_s[parse_s.size() / 2]));
-  std::printf("parse + metrics, CPU: median %.3f s (min %.3f, max %.3f) over %d runs\n", median, all_s.front(),
-              all_s.back(), runs);
-  std::printf("Mframes/s: median %.3f, min %.3f, max %.3f\n", rate(median), rate(all_s.back()), rate(all_s.front()));
-  std::printf("analyzer-fd rate: %.3f Mframes/s\n", rate(median));
+  using hil::bench::describe;
+  const auto n = static_cast<double>(frames) / 1e6;
+  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(parse_s, n), "%.2f").c_str());
+  const hil::bench::Stats all = hil::bench::rates_of(all_s, n);
+  std::printf("parse + metrics, Mframes/CPU s: %s\n", describe(all, "%.3f").c_str());
+  std::printf("analyzer-fd rate: %.3f Mframes/s\n", all.median);
   return 0;
 }
 

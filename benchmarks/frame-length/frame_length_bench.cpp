@@ -13,6 +13,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/bench_stats.hpp"
+
 #include "can/bitstuff.hpp"
 #include "can/frame_length.hpp"
 
@@ -42,36 +44,27 @@ std::vector<Frame> make_frames(std::size_t count, std::uint64_t seed) {
   return frames;
 }
 
-double thread_cpu_ns() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
-    std::perror("clock_gettime");
-    std::exit(1);
-  }
-  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
-}
-
 struct Timing {
-  double cpu_ns = 1e30;   // best pass, per frame, thread CPU time
-  double wall_ns = 1e30;  // best pass, per frame, wall clock
+  hil::bench::Stats cpu_ns;   // per frame, thread CPU time, over the passes
+  hil::bench::Stats wall_ns;  // per frame, wall clock
 };
 
 template <class F>
-Timing best_ns_per_frame(const std::vector<Frame>& frames, int repeats, F&& bits, long& sink) {
-  Timing best;
+Timing ns_per_frame(const std::vector<Frame>& frames, int passes, F&& bits, long& sink) {
+  std::vector<double> cpu, wall;
   const auto n = static_cast<double>(frames.size());
-  for (int r = 0; r < repeats; ++r) {
-    const double c0 = thread_cpu_ns();
-    const auto t0 = std::chrono::steady_clock::now();
+  for (int r = 0; r < passes; ++r) {
+    const double c0 = hil::bench::thread_cpu_s();
+    const double t0 = hil::bench::wall_s();
     long sum = 0;
     for (const Frame& f : frames) sum += bits(f);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double c1 = thread_cpu_ns();
+    const double t1 = hil::bench::wall_s();
+    const double c1 = hil::bench::thread_cpu_s();
     sink += sum;
-    best.cpu_ns = std::min(best.cpu_ns, (c1 - c0) / n);
-    best.wall_ns = std::min(best.wall_ns, std::chrono::duration<double, std::nano>(t1 - t0).count() / n);
+    cpu.push_back((c1 - c0) * 1e9 / n);
+    wall.push_back((t1 - t0) * 1e9 / n);
   }
-  return best;
+  return {hil::bench::stats_of(cpu), hil::bench::stats_of(wall)};
 }
 
 }  // namespace
@@ -79,23 +72,23 @@ Timing best_ns_per_frame(const std::vector<Frame>& frames, int repeats, F&& bits
 int main(int argc, char** argv) {
   CLI::App app{"Measures frame_bits_exact() throughput over random CAN frames"};
   std::size_t count = 4'000'000;
-  int repeats = 5;
+  int repeats = hil::bench::kMinRuns;
   std::uint64_t seed = 1;
   app.add_option("--frames", count, "frames per pass")->check(CLI::PositiveNumber);
-  app.add_option("--repeats", repeats, "passes; the best one is reported")->check(CLI::PositiveNumber);
+  app.add_option("--repeats", repeats, "passes (median, min and max reported)")->check(CLI::Range(hil::bench::kMinRuns, 1000));
   app.add_option("--seed", seed, "seed of the frame generator");
   CLI11_PARSE(app, argc, argv);
 
   const std::vector<Frame> frames = make_frames(count, seed);
   long sink = 0;
-  const Timing fast = best_ns_per_frame(frames, repeats, hil::can::frame_bits_exact, sink);
-  const Timing reference = best_ns_per_frame(
-      frames, 1, [](const Frame& f) { return hil::can::encode_frame(f).stuffed_size + 13; }, sink);
+  const Timing fast = ns_per_frame(frames, repeats, hil::can::frame_bits_exact, sink);
+  const std::vector<Frame> sample(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, 200'000)));
+  const Timing reference = ns_per_frame(
+      sample, hil::bench::kMinRuns, [](const Frame& f) { return hil::can::encode_frame(f).stuffed_size + 13; }, sink);
   std::printf("frames per pass: %zu, passes: %d, checksum %ld\n", count, repeats, sink);
-  std::printf("reference encode_frame: %.1f ns/frame CPU (%.1f wall)\n", reference.cpu_ns,
-              reference.wall_ns);
-  std::printf("frame_bits_exact: %.1f ns/frame CPU (%.1f wall, %.1f Mframes/s wall)\n", fast.cpu_ns,
-              fast.wall_ns, 1e3 / fast.wall_ns);
-  std::printf("frame-length: %.1f Mframes/s\n", 1e3 / fast.cpu_ns);
+  std::printf("reference encode_frame (%zu frames), ns/frame CPU: %s\n", sample.size(), hil::bench::describe(reference.cpu_ns, "%.1f").c_str());
+  std::printf("frame_bits_exact, ns/frame CPU: %s\n", hil::bench::describe(fast.cpu_ns, "%.1f").c_str());
+  std::printf("frame_bits_exact, ns/frame wall: %s\n", hil::bench::describe(fast.wall_ns, "%.1f").c_str());
+  std::printf("frame-length: %.1f Mframes/s\n", 1e3 / fast.cpu_ns.median);
   return 0;
 }
