@@ -3,7 +3,8 @@
 // filtering at end of frame); as firmware does, each node's filters accept the frames of
 // its two neighbours (node n-1 and n+1), which its RX interrupt service routine reads.
 // Prints simulated frames per second of CPU time (one core) and of wall-clock time for
-// 8 and 64 nodes; the last line is the lower CPU-time figure.
+// 8 and 64 nodes, the median of --runs runs (default 5) with min and max; the last line is the
+// lower median CPU-time figure.
 #include <time.h>
 
 #include <chrono>
@@ -16,6 +17,7 @@
 #include <fmt/format.h>
 
 #include "bench/bus/virtual_bus.hpp"
+#include "common/bench_stats.hpp"
 
 namespace {
 
@@ -25,17 +27,6 @@ struct Result {
   double sim_s = 0;
   double cpu_s = 0;
 };
-
-// CPU time of this process (the benchmark is single-threaded): the machine is shared, so
-// wall-clock time also counts other processes' turns.
-double cpu_seconds() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) {
-    std::perror("clock_gettime(CLOCK_PROCESS_CPUTIME_ID)");
-    std::exit(1);
-  }
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
 
 Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all) {
   using namespace hil;
@@ -73,15 +64,15 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all)
       c.submit(done.buffer, f, done.buffer);
     });
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = cpu_seconds();
+  const double t0 = hil::bench::wall_s();
+  const double c0 = hil::bench::thread_cpu_s();
   while (bus.stats().frames < frames && sched.step()) {
   }
-  const double c1 = cpu_seconds();
-  const auto t1 = std::chrono::steady_clock::now();
+  const double c1 = hil::bench::thread_cpu_s();
+  const double t1 = hil::bench::wall_s();
   r.cpu_s = c1 - c0;
   r.frames = bus.stats().frames;
-  r.wall_s = std::chrono::duration<double>(t1 - t0).count();
+  r.wall_s = t1 - t0;
   r.sim_s = static_cast<double>(sched.now()) * 1e-9;
   // Every frame is taken by exactly two nodes, its sender's neighbours (one with 2 nodes).
   const std::uint64_t takers = accept_all ? static_cast<std::uint64_t>(nodes - 1) : nodes == 2 ? 1 : 2;
@@ -104,18 +95,29 @@ int main(int argc, char** argv) {
   app.add_option("--frames", frames, "frames to simulate per run")->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "seed of the run's generator");
   app.add_option("--nodes", sizes, "node counts to run")->check(CLI::Range(3, 1024));
+  int runs = hil::bench::kMinRuns;
+  app.add_option("--runs", runs, "runs per node count (median, min and max reported)")
+      ->check(CLI::Range(hil::bench::kMinRuns, 100));
   bool accept_all = false;
   app.add_flag("--accept-all", accept_all, "every node's filters off: each takes every frame");
   CLI11_PARSE(app, argc, argv);
   double worst = 0;
   for (int n : sizes) {
-    const Result r = run(n, frames, seed, accept_all);
-    const double rate = static_cast<double>(r.frames) / r.cpu_s;
-    fmt::print("{} nodes: {} frames, {:.3f} s simulated, {:.3f} s CPU, {:.3f} s wall: "
-               "{:.0f} frames/s CPU ({:.0f}x real time), {:.0f} frames/s wall\n",
-               n, r.frames, r.sim_s, r.cpu_s, r.wall_s, rate, r.sim_s / r.cpu_s,
-               static_cast<double>(r.frames) / r.wall_s);
-    worst = worst == 0 ? rate : std::min(worst, rate);
+    std::vector<double> cpu, wall;
+    for (int k = 0; k < runs; ++k) {
+      const Result r = run(n, frames, seed, accept_all);
+      const double rate = static_cast<double>(r.frames) / r.cpu_s;
+      fmt::print("{} nodes, run {}: {} frames, {:.3f} s simulated, {:.3f} s CPU, {:.3f} s wall: "
+                 "{:.0f} frames/s CPU ({:.0f}x real time), {:.0f} frames/s wall\n",
+                 n, k + 1, r.frames, r.sim_s, r.cpu_s, r.wall_s, rate, r.sim_s / r.cpu_s,
+                 static_cast<double>(r.frames) / r.wall_s);
+      cpu.push_back(rate);
+      wall.push_back(static_cast<double>(r.frames) / r.wall_s);
+    }
+    const hil::bench::Stats c = hil::bench::stats_of(cpu);
+    fmt::print("{} nodes: frames/s CPU {}; frames/s wall {}\n", n, hil::bench::describe(c, "%.0f"),
+               hil::bench::describe(hil::bench::stats_of(wall), "%.0f"));
+    worst = worst == 0 ? c.median : std::min(worst, c.median);
   }
   fmt::print("bus: {:.0f} frames/s\n", worst);
   return 0;

@@ -24,6 +24,8 @@
 #include <fmt/format.h>
 #include <linux/can/error.h>
 
+#include "common/bench_stats.hpp"
+
 #include "can/candump.hpp"
 #include "can/error_frame.hpp"
 #include "can/trace_error.hpp"
@@ -98,19 +100,12 @@ int generate(const std::string& out, std::uint64_t lines, std::uint64_t seed) {
   return 0;
 }
 
-double cpu_seconds() {
-  timespec ts{};
-  if (::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts) != 0) return 0;
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
-
 int read(const std::string& path, int repeat, std::size_t buffer_bytes) {
-  double best = 0;
-  double best_cpu = 0;
+  std::vector<double> wall, cpu;
   std::uint64_t frames = 0;
   for (int i = 0; i < repeat; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    const double cpu_start = cpu_seconds();
+    const double start = hil::bench::wall_s();
+    const double cpu_start = hil::bench::process_cpu_s();
     hil::can::CandumpReadOptions options;
     options.buffer_bytes = buffer_bytes;
     hil::can::CandumpReader reader(path, options);
@@ -121,17 +116,17 @@ int read(const std::string& path, int repeat, std::size_t buffer_bytes) {
       ++n;
       checksum += tf.frame.id + tf.frame.data[0] + static_cast<std::uint64_t>(tf.time_ns);
     }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double cpu = cpu_seconds() - cpu_start;
-    const double rate = static_cast<double>(n) / s;
+    wall.push_back(hil::bench::wall_s() - start);
+    cpu.push_back(hil::bench::process_cpu_s() - cpu_start);
     fmt::print("read {}: {} frames in {:.3f} s ({:.3f} s CPU): {:.1f} Mframes/s (checksum {:x})\n",
-               i + 1, n, s, cpu, rate / 1e6, checksum);
-    if (rate > best) best = rate;
-    if (cpu > 0 && static_cast<double>(n) / cpu > best_cpu) best_cpu = static_cast<double>(n) / cpu;
+               i + 1, n, wall.back(), cpu.back(), static_cast<double>(n) / wall.back() / 1e6, checksum);
     frames = n;
   }
-  fmt::print("best per CPU second (user + system): {:.1f} Mframes/s\n", best_cpu / 1e6);
-  fmt::print("can-parse: {:.1f} Mframes/s\n", best / 1e6);
+  const auto n = static_cast<double>(frames) / 1e6;
+  const hil::bench::Stats w = hil::bench::rates_of(wall, n);
+  fmt::print("Mframes per CPU second: {}\n", hil::bench::describe(hil::bench::rates_of(cpu, n), "%.1f"));
+  fmt::print("Mframes per wall second: {}\n", hil::bench::describe(w, "%.1f"));
+  fmt::print("can-parse: {:.1f} Mframes/s\n", w.median);
   return frames > 0 ? 0 : 1;
 }
 
@@ -150,10 +145,10 @@ int main(int argc, char** argv) {
   std::string in;
   int repeat = 5;
   std::size_t buffer_bytes = std::size_t{1} << 20;
-  auto* rd = app.add_subcommand("read", "time CandumpReader over a log; prints the best rate last");
+  auto* rd = app.add_subcommand("read", "time CandumpReader over a log; prints the median rate last");
   rd->add_option("file", in, "candump log")->required()->check(CLI::ExistingFile);
-  rd->add_option("--repeat", repeat, "timed passes (best one reported)")->capture_default_str()
-      ->check(CLI::Range(1, 100));
+  rd->add_option("--repeat", repeat, "timed passes (median, min and max reported)")->capture_default_str()
+      ->check(CLI::Range(hil::bench::kMinRuns, 100));
   rd->add_option("--buffer", buffer_bytes, "read buffer in bytes")->capture_default_str()
       ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30));
   CLI11_PARSE(app, argc, argv);

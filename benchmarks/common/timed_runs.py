@@ -11,6 +11,7 @@ usage: timed_runs.py [--runs N] [--label L] [--count C] [--ok 0,2] -- COMMAND AR
   --count C  items each run processes (frames, simulated seconds): rates C / time are
              printed too, median first
   --ok LIST  exit statuses that count as success (default 0)
+  "{run}" in an argument of COMMAND is replaced by the run's number (1, 2, ...).
 
 Last lines (machine-readable, one per figure):
   L wall_s MEDIAN MIN MAX
@@ -49,7 +50,7 @@ def main():
     walls, cpus, rss = [], [], []
     for i in range(a.runs):
         start = time.monotonic()
-        child = subprocess.Popen(cmd)
+        child = subprocess.Popen([c.replace("{run}", str(i + 1)) for c in cmd])
         _, status, usage = os.wait4(child.pid, 0)
         wall = time.monotonic() - start
         code = os.waitstatus_to_exitcode(status)

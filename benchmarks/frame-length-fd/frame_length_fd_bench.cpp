@@ -16,6 +16,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "common/bench_stats.hpp"
+
 #include "can/fd_bitstream.hpp"
 #include "can/fd_length.hpp"
 
@@ -45,36 +47,28 @@ std::vector<Frame> make_frames(std::size_t count, std::uint64_t seed) {
   return frames;
 }
 
-double thread_cpu_ns() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
-    std::perror("clock_gettime");
-    std::exit(1);
-  }
-  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
-}
 
-struct Pass {
-  double cpu_ns;   // per frame, thread CPU time
-  double wall_ns;  // per frame, wall clock
+struct Passes {
+  hil::bench::Stats cpu_ns;   // per frame, thread CPU time
+  hil::bench::Stats wall_ns;  // per frame, wall clock
 };
 
 template <class F>
-std::vector<Pass> passes(const std::vector<Frame>& frames, int runs, F&& bits, long& sink) {
-  std::vector<Pass> out;
+Passes passes(const std::vector<Frame>& frames, int runs, F&& bits, long& sink) {
+  std::vector<double> cpu, wall;
   const auto n = static_cast<double>(frames.size());
   for (int r = 0; r < runs; ++r) {
-    const double c0 = thread_cpu_ns();
-    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = hil::bench::thread_cpu_s();
+    const double t0 = hil::bench::wall_s();
     long sum = 0;
     for (const Frame& f : frames) sum += bits(f);
-    const auto t1 = std::chrono::steady_clock::now();
-    const double c1 = thread_cpu_ns();
+    const double t1 = hil::bench::wall_s();
+    const double c1 = hil::bench::thread_cpu_s();
     sink += sum;
-    out.push_back({(c1 - c0) / n, std::chrono::duration<double, std::nano>(t1 - t0).count() / n});
+    cpu.push_back((c1 - c0) * 1e9 / n);
+    wall.push_back((t1 - t0) * 1e9 / n);
   }
-  std::sort(out.begin(), out.end(), [](const Pass& a, const Pass& b) { return a.cpu_ns < b.cpu_ns; });
-  return out;
+  return {hil::bench::stats_of(cpu), hil::bench::stats_of(wall)};
 }
 
 }  // namespace
@@ -85,7 +79,7 @@ int main(int argc, char** argv) {
   int runs = 5;
   std::uint64_t seed = 1;
   app.add_option("--frames", count, "frames per pass")->check(CLI::PositiveNumber);
-  app.add_option("--runs", runs, "timed passes (median, min and max reported)")->check(CLI::Range(5, 1000));
+  app.add_option("--runs", runs, "timed passes (median, min and max reported)")->check(CLI::Range(hil::bench::kMinRuns, 1000));
   app.add_option("--seed", seed, "seed of the frame generator");
   CLI11_PARSE(app, argc, argv);
 
@@ -94,14 +88,11 @@ int main(int argc, char** argv) {
   const auto fast = passes(frames, runs, [](const Frame& f) { return hil::can::fd_frame_bits_exact(f).total(); }, sink);
   const std::vector<Frame> sample(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, 200'000)));
   const auto reference = passes(sample, 5, [](const Frame& f) { return hil::can::encode_fd_frame(f).total_bits(); }, sink);
-  const Pass& median = fast[fast.size() / 2];
   std::printf("frames per pass: %zu, runs: %d, checksum %ld\n", count, runs, sink);
-  std::printf("reference encode_fd_frame: %.1f ns/frame CPU (median of 5 on %zu frames)\n",
-              reference[2].cpu_ns, sample.size());
-  std::printf("fd_frame_bits_exact: %.1f ns/frame CPU median (min %.1f, max %.1f), %.1f wall\n", median.cpu_ns,
-              fast.front().cpu_ns, fast.back().cpu_ns, median.wall_ns);
-  std::printf("Mframes/s CPU: median %.1f, min %.1f, max %.1f\n", 1e3 / median.cpu_ns, 1e3 / fast.back().cpu_ns,
-              1e3 / fast.front().cpu_ns);
-  std::printf("frame-length-fd: %.1f Mframes/s\n", 1e3 / median.cpu_ns);
+  std::printf("reference encode_fd_frame (%zu frames), ns/frame CPU: %s\n", sample.size(),
+              hil::bench::describe(reference.cpu_ns, "%.1f").c_str());
+  std::printf("fd_frame_bits_exact, ns/frame CPU: %s\n", hil::bench::describe(fast.cpu_ns, "%.1f").c_str());
+  std::printf("fd_frame_bits_exact, ns/frame wall: %s\n", hil::bench::describe(fast.wall_ns, "%.1f").c_str());
+  std::printf("frame-length-fd: %.1f Mframes/s\n", 1e3 / fast.cpu_ns.median);
   return 0;
 }

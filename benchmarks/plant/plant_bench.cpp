@@ -15,17 +15,14 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "common/bench_stats.hpp"
+
 #include "plant/plant.hpp"
 
 using namespace hil::plant;
 
 namespace {
 
-double cpu_seconds() {
-  timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0.0;
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
 
 struct Factors {
   double wall = 0.0;  // simulated s per wall-clock s
@@ -44,7 +41,7 @@ Factors run_once(const WorldDescription& world, double seconds, std::uint64_t se
   double sum = 0.0;
   long rough_contacts = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = cpu_seconds();
+  const double c0 = hil::bench::thread_cpu_s();
   for (long s = 0; s < steps; ++s) {
     // A slow figure of strafes and turns; proportional speed loop like the wheel nodes.
     const double t = static_cast<double>(s) * dt;
@@ -60,7 +57,7 @@ Factors run_once(const WorldDescription& world, double seconds, std::uint64_t se
     for (const auto& wheel : plant.world().wheels()) rough_contacts += wheel.on_rough ? 1 : 0;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double cpu = cpu_seconds() - c0;
+  const double cpu = hil::bench::thread_cpu_s() - c0;
   *checksum = sum + static_cast<double>(plant.laser_scan().scan_count);
   return Factors{seconds / wall, cpu > 0 ? seconds / cpu : 0.0,
                  static_cast<double>(rough_contacts) / static_cast<double>(steps * kWheelCount)};
@@ -76,13 +73,12 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 1;
   app.add_option("--world", world_path, "world file")->check(CLI::ExistingFile);
   app.add_option("--seconds", seconds, "simulated seconds per repeat")->check(CLI::PositiveNumber);
-  app.add_option("--repeats", repeats, "repeats; the best wall-clock factor is reported")->check(CLI::Range(1, 100));
+  app.add_option("--repeats", repeats, "repeats (median, min and max reported)")->check(CLI::Range(hil::bench::kMinRuns, 100));
   app.add_option("--seed", seed, "seed of the run's generator");
   CLI11_PARSE(app, argc, argv);
   try {
     const WorldDescription world = load_world(world_path);
-    // Repeats of one drive; returns the best wall-clock factor (the machine is shared:
-    // the fastest repeat is the one least disturbed by others).
+    // Repeats of one drive; returns the median wall-clock factor (min and max beside it).
     auto measure = [&](const WorldDescription& w, const char* label) {
       std::vector<double> wall;
       std::vector<double> cpu;
@@ -96,12 +92,12 @@ int main(int argc, char** argv) {
         std::printf("%srepeat %d: %.1f x realtime wall-clock, %.1f x per CPU second (%.0f simulated s, checksum %.9g)\n",
                     label, r + 1, f.wall, f.cpu, seconds, checksum);
       }
-      std::sort(wall.begin(), wall.end());
-      std::sort(cpu.begin(), cpu.end());
-      std::printf("%sper CPU second of this thread (median): %.1f x realtime\n", label, cpu[cpu.size() / 2]);
-      std::printf("%swall-clock median %.1f, best %.1f, min %.1f; wheel contacts on rough floor %.0f %%\n", label,
-                  wall[wall.size() / 2], wall.back(), wall.front(), 100 * on_rough);
-      return wall.back();
+      const hil::bench::Stats ws = hil::bench::stats_of(wall);
+      std::printf("%sx realtime per CPU second of this thread: %s\n", label,
+                  hil::bench::describe(hil::bench::stats_of(cpu), "%.1f").c_str());
+      std::printf("%sx realtime wall-clock: %s; wheel contacts on rough floor %.0f %%\n", label,
+                  hil::bench::describe(ws, "%.1f").c_str(), 100 * on_rough);
+      return ws.median;
     };
     const double smooth = measure(world, "");
     if (!world.rough.empty()) {

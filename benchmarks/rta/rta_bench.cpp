@@ -34,6 +34,8 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "common/bench_stats.hpp"
+
 #include "can/frame_length.hpp"
 
 namespace {
@@ -113,7 +115,7 @@ int main(int argc, char** argv) {
   auto* time = app.add_subcommand("time", "time cananalyze rta");
   time->add_option("--cananalyze", cananalyze)->required();
   time->add_option("--dbc", dbc)->required();
-  time->add_option("--repeat", repeat)->capture_default_str()->check(CLI::Range(1, 100));
+  time->add_option("--repeat", repeat)->capture_default_str()->check(CLI::Range(hil::bench::kMinRuns, 100));
   CLI11_PARSE(app, argc, argv);
   try {
     if (gen->parsed()) return generate(out, messages, utilisation, seed);
@@ -124,14 +126,11 @@ int main(int argc, char** argv) {
       cpu.push_back(t.cpu_s);
       std::printf("run %d: %.3f s wall, %.3f s CPU\n", i + 1, t.wall_s, t.cpu_s);
     }
-    std::sort(wall.begin(), wall.end());
-    std::sort(cpu.begin(), cpu.end());
-    std::printf("wall: median %.3f s, min %.3f s, max %.3f s over %d runs\n", wall[wall.size() / 2], wall.front(),
-                wall.back(), repeat);
-    std::printf("CPU:  median %.3f s, min %.3f s, max %.3f s over %d runs\n", cpu[cpu.size() / 2], cpu.front(),
-                cpu.back(), repeat);
+    const hil::bench::Stats c = hil::bench::stats_of(cpu);
+    std::printf("wall, s: %s\n", hil::bench::describe(hil::bench::stats_of(wall)).c_str());
+    std::printf("CPU, s:  %s\n", hil::bench::describe(c).c_str());
     // The figure is CPU time: on a shared host the wall time measures the neighbours.
-    std::printf("rta: %.3f s\n", cpu[cpu.size() / 2]);
+    std::printf("rta: %.3f s\n", c.median);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "rta_bench: %s\n", e.what());
     return 1;

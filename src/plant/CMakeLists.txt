@@ -13,4 +13,5 @@ target_link_libraries(agv_plant PUBLIC Eigen3::Eigen ${BULLET_LIBRARIES} yaml-cp
 # benchmarks/plant: the plant's real-time factor (benchmarks/run plant).
 add_executable(plant_bench ${PROJECT_SOURCE_DIR}/benchmarks/plant/plant_bench.cpp)
 target_link_libraries(plant_bench PRIVATE agv_plant CLI11::CLI11 agv_warnings)
+target_include_directories(plant_bench PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
 target_compile_definitions(plant_bench PRIVATE AGV_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures")
