@@ -76,6 +76,7 @@ struct MetricsEngine::IdState {
   int last_bits = 0;
   std::unique_ptr<DurationHistogram> latency_exact, response_exact, latency_estimated,
       response_estimated;
+  std::unique_ptr<DurationHistogram> periods;  // allocated with the second frame
 };
 
 struct MetricsEngine::NodeHistory {
@@ -530,6 +531,8 @@ void MetricsEngine::add(const Record& record) {
     } else {
       ++m.periods;
       if (m.periods == 1) s.shift = p;
+      if (!s.periods) s.periods = std::make_unique<DurationHistogram>();
+      s.periods->add(p);
       const TimeNs d = p - s.shift;  // both >= 0: no overflow
       const double df = static_cast<double>(d);
       s.sum_d_f += df;
@@ -845,6 +848,8 @@ bool MetricsEngine::merge(MetricsEngine& b) {
         s.sum_d2_f += static_cast<double>(d) * static_cast<double>(d);
       };
       add_period_sum(p - s.shift);
+      if (!s.periods) s.periods = std::make_unique<DurationHistogram>();
+      s.periods->add(p);
       if (periods_before == 0 || p < m.period_min_ns) m.period_min_ns = p;
       if (periods_before == 0 || p > m.period_max_ns) {
         m.period_max_ns = p;
@@ -867,6 +872,7 @@ bool MetricsEngine::merge(MetricsEngine& b) {
       }
       if (n.periods > 0) {
         if (o.sum_overflow) return false;
+        if (o.periods) s.periods->merge(*o.periods);
         // sum (d_b + c) and sum (d_b + c)^2 with c = b's shift - ours, exactly.
         const Int128 c = static_cast<Int128>(o.shift) - static_cast<Int128>(s.shift);
         const Int128 np = static_cast<Int128>(n.periods);
@@ -1074,6 +1080,10 @@ Metrics MetricsEngine::finish() const {
       m.latency = stats_of(*s.latency_estimated, LatencyStats::Method::estimated);
       m.response = stats_of(*s.response_estimated, LatencyStats::Method::estimated);
     }
+    constexpr int kReportBins = 30;
+    if (s.periods) m.period_bins = linear_bins(*s.periods, kReportBins);
+    if (s.latency_exact) m.latency_bins = linear_bins(*s.latency_exact, kReportBins);
+    else if (s.latency_estimated) m.latency_bins = linear_bins(*s.latency_estimated, kReportBins);
     out.ids.push_back(std::move(m));
   }
   std::sort(out.ids.begin(), out.ids.end(), [](const IdMetrics& a, const IdMetrics& b) {
