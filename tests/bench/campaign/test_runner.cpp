@@ -305,7 +305,7 @@ TEST(Runner, WritesReadableTelemetryAndTraces) {
   double last_x = 0;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (ev->channel == "AGV_POSE") {
-      agvlcm::agv_pose_t p;
+      agvlcm::agv_pose_t p{};
       ASSERT_GT(p.decode(ev->data, 0, ev->datalen), 0);
       last_x = p.x_m;
       ++poses;
