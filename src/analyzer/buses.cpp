@@ -12,7 +12,8 @@
 namespace hil::analyzer {
 namespace {
 
-std::int64_t parse_rate(const std::string& text, const std::string& whole) {
+std::int64_t parse_rate(const std::string& text, const std::string& whole, const char* option = "--bitrate",
+                        long long max = 1'000'000, const char* example = "can1=500000") {
   std::size_t used = 0;
   long long v = 0;
   try {
@@ -20,9 +21,9 @@ std::int64_t parse_rate(const std::string& text, const std::string& whole) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used == 0 || used != text.size() || v < 1000 || v > 1'000'000) {
-    throw std::invalid_argument(fmt::format(
-        "--bitrate expects B or NAME=B with B from 1000 to 1000000 bit/s, e.g. can1=500000, got '{}'", whole));
+  if (used == 0 || used != text.size() || v < 1000 || v > max) {
+    throw std::invalid_argument(fmt::format("{} expects B or NAME=B with B from 1000 to {} bit/s, e.g. {}, got '{}'",
+                                            option, max, example, whole));
   }
   return v;
 }
@@ -42,6 +43,18 @@ BitrateOptions parse_bitrates(const std::vector<std::string>& values, std::int64
     }
   }
   return o;
+}
+
+void parse_data_bitrates(BitrateOptions& rates, const std::vector<std::string>& values) {
+  for (const std::string& v : values) {
+    const std::size_t eq = v.find('=');
+    if (eq == std::string::npos) {
+      rates.data_default_bps = parse_rate(v, v, "--data-bitrate", 20'000'000, "can1=2000000");
+    } else {
+      if (eq == 0) throw std::invalid_argument(fmt::format("--data-bitrate NAME=B: the bus name is missing in '{}'", v));
+      rates.data_by_bus[v.substr(0, eq)] = parse_rate(v.substr(eq + 1), v, "--data-bitrate", 20'000'000, "can1=2000000");
+    }
+  }
 }
 
 std::string bus_display_name(const std::string& name) { return name.empty() ? "bus" : name; }
@@ -68,13 +81,53 @@ void BusSet::add(const std::string& bus, const Record& record) {
     ++skipped_;
     return;
   }
+  create(bus);
+  if (continuation_) {
+    const auto it = origins_.find(bus);
+    buses_.back().engine->begin_continuation(it == origins_.end() ? std::vector<TimeNs>{} : it->second);
+  }
+  last_ = buses_.size() - 1;
+  buses_[last_].engine->add(record);
+}
+
+BusSet::Bus& BusSet::create(const std::string& bus) {
   MetricsConfig config = base_;
   config.bitrate_bps = bitrates_.for_bus(bus);
+  config.data_bitrate_bps = bitrates_.data_for_bus(bus);
   Bus b{bus, std::make_unique<MetricsEngine>(config)};
   if (setup_) setup_(bus, *b.engine);
   buses_.push_back(std::move(b));
-  last_ = buses_.size() - 1;
-  buses_[last_].engine->add(record);
+  return buses_.back();
+}
+
+void BusSet::begin_continuation(std::map<std::string, std::vector<TimeNs>> origins) {
+  continuation_ = true;
+  origins_ = std::move(origins);
+}
+
+std::map<std::string, std::vector<TimeNs>> BusSet::window_origins() const {
+  std::map<std::string, std::vector<TimeNs>> out;
+  for (const Bus& b : buses_) {
+    std::vector<TimeNs> o = b.engine->window_origins();
+    if (!o.empty()) out.emplace(b.name, std::move(o));
+  }
+  return out;
+}
+
+bool BusSet::merge(BusSet& next) {
+  for (Bus& theirs : next.buses_) {
+    Bus* mine = nullptr;
+    for (Bus& b : buses_)
+      if (b.name == theirs.name) mine = &b;
+    if (!mine) mine = &create(theirs.name);
+    if (!mine->engine->merge(*theirs.engine)) return false;
+  }
+  for (const std::string& name : next.skipped_names_)
+    if (std::find(skipped_names_.begin(), skipped_names_.end(), name) == skipped_names_.end())
+      skipped_names_.push_back(name);
+  skipped_ += next.skipped_;
+  last_ = 0;
+  return true;
 }
 
 std::vector<std::string> BusSet::names() const {

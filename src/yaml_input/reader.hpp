@@ -145,6 +145,9 @@ class Collector {
   }
   const std::vector<std::string>& errors() const { return errors_; }
   int line(const YAML::Node& n) const { return place_of(n).line; }
+  /// "FILE:LINE:COL" of `at` (the file alone when unknown), for an error found later (once
+  /// the catalogue is known).
+  std::string where(const YAML::Node& at) const { return located(file_, place_of(at)); }
 
   /// True if `n` is a map; reports every key not in `allowed`.
   bool map(const YAML::Node& n, const std::string& key, std::initializer_list<const char*> allowed) {

@@ -1,14 +1,19 @@
 // End-to-end scenarios on the virtual bus with the Bullet plant and the emulated firmware.
 #include "bench/campaign/runner.hpp"
+#include "bench/campaign/criteria/criterion.hpp"
 #include "bench/campaign/criteria/single_supervisor.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <map>
+#include <thread>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
@@ -301,7 +306,7 @@ TEST(Runner, WritesReadableTelemetryAndTraces) {
   double last_x = 0;
   while (const lcm::LogEvent* ev = log.readNextEvent()) {
     if (ev->channel == "AGV_POSE") {
-      agvlcm::agv_pose_t p;
+      agvlcm::agv_pose_t p{};
       ASSERT_GT(p.decode(ev->data, 0, ev->datalen), 0);
       last_x = p.x_m;
       ++poses;
@@ -316,6 +321,99 @@ TEST(Runner, WritesReadableTelemetryAndTraces) {
   EXPECT_NEAR(last_x, 4.5, 0.35);  // the pose ends at the goal
   EXPECT_EQ(verdicts, static_cast<int>(r.scenarios[0].criteria.size()));
   fs::remove_all(out);
+}
+
+// Telemetry published while two scenarios run side by side (-j 2), paced: a subscriber on
+// LCM's UDP multicast, confined to this host (ttl=0), receives every message of each
+// scenario's log, on channels with the scenario's name, in the log's order. The port is
+// this process's own, so runs of the test side by side do not hear each other.
+TEST(Runner, PublishedTelemetryOfTwoScenariosArrivesWholeAndInOrderPerChannel) {
+  const fs::path out = fs::temp_directory_path() / ("agv_runner_lcm_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  for (auto& s : c.scenarios) s.duration_ns = 3'000'000'000;
+  const std::string url = fmt::format("udpm://239.255.76.67:{}?ttl=0&recv_buf_size=4194304", 20000 + ::getpid() % 20000);
+  lcm::LCM sub(url);
+  ASSERT_TRUE(sub.good()) << url;
+  std::map<std::string, std::vector<std::string>> got;  // channel -> messages in arrival order
+  struct Handler {
+    std::map<std::string, std::vector<std::string>>* got;
+    void on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
+      (*got)[channel].emplace_back(static_cast<const char*>(rb->data), rb->data_size);
+    }
+  } handler{&got};
+  sub.subscribe(".*", &Handler::on, &handler);
+  std::atomic<bool> done{false};
+  std::thread listener([&] {
+    // Until the run is over and nothing more arrives for a second.
+    while (sub.handleTimeout(1000) > 0 || !done.load()) {
+    }
+  });
+  RunOptions opt;
+  opt.out_dir = out.string();
+  opt.jobs = 2;
+  opt.pace = 4;
+  opt.lcm_url = url;
+  const CampaignResult r = run_campaign(c, catalogue(), opt);
+  done.store(true);
+  listener.join();
+  ASSERT_EQ(r.scenarios.size(), 2U);
+  std::size_t expected_total = 0;
+  for (const auto& s : r.scenarios) {
+    ASSERT_TRUE(s.error.empty()) << s.error;
+    std::map<std::string, std::vector<std::string>> logged;
+    lcm::LogFile log((out / "scenarios" / s.name / "telemetry.lcmlog").string(), "r");
+    ASSERT_TRUE(log.good());
+    while (const lcm::LogEvent* ev = log.readNextEvent()) {
+      logged[ev->channel + "/" + s.name].emplace_back(static_cast<const char*>(ev->data), ev->datalen);
+      ++expected_total;
+    }
+    ASSERT_EQ(logged.size(), 6U) << s.name;  // pose, wheels, IMU, laser, bus, verdicts
+    for (const auto& [channel, messages] : logged) {
+      ASSERT_TRUE(got.count(channel)) << "nothing received on " << channel;
+      EXPECT_EQ(got[channel].size(), messages.size()) << channel;
+      EXPECT_TRUE(got[channel] == messages) << channel << ": messages lost or out of order";
+    }
+  }
+  std::size_t received_total = 0;
+  for (const auto& [channel, messages] : got) {
+    EXPECT_NE(channel.find('/'), std::string::npos) << channel << " carries no scenario name";
+    received_total += messages.size();
+  }
+  EXPECT_EQ(received_total, expected_total);
+  fs::remove_all(out);
+}
+
+// A firmware process runs in real time: a campaign with one cannot run at another pace.
+TEST(Runner, RefusesAPaceOtherThanOneForNodesPlayedOutside) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  c.scenarios[1].nodes[1] = NodeMode::external;
+  c.scenarios[1].processes[1] = ExternalProcess{{"true"}, false};
+  RunOptions opt;
+  opt.pace = 2;
+  try {
+    run_campaign(c, catalogue(), opt);
+    FAIL() << "ran at pace 2";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--pace 2: scenario 'supervisor-crash' plays node 2 outside the bench, which runs in real "
+                           "time: only --pace 1");
+  }
+}
+
+// Paced or not, a run gives the same trace: the pacer only chooses when events run.
+TEST(Runner, APacedRunGivesTheTraceOfTheVirtualTimeRun) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  c.scenarios[0].duration_ns = 2'000'000'000;
+  RunOptions fast, paced;
+  fast.stop_when_done = paced.stop_when_done = false;
+  paced.pace = 10;
+  const ScenarioRun a = run_scenario(c, 0, catalogue(), fast);
+  const ScenarioRun b = run_scenario(c, 0, catalogue(), paced);
+  EXPECT_FALSE(a.result.realtime);
+  EXPECT_TRUE(b.result.realtime);
+  EXPECT_GT(b.result.paced_events, 0U);
+  ASSERT_GT(a.candump.size(), 1000U);
+  EXPECT_TRUE(a.candump == b.candump) << "the paced run's trace differs";
 }
 
 TEST(Runner, ShardsSplitTheCampaignAndMergeBack) {
@@ -434,12 +532,11 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   int error_free = 0, with_errors = 0;
   for (std::size_t i = 0; i < c.scenarios.size(); ++i) {
     const auto errors = injected_error_model(c.scenarios[i]);
-    ASSERT_TRUE(errors.has_value()) << c.scenarios[i].name;
     EXPECT_EQ(c.scenarios[i].tx_policy, TxPolicy::careful);
     const ScenarioResult a = run_scenario(c, static_cast<int>(i), catalogue(), RunOptions{}).result;
-    if (errors->any()) {
+    if (errors.any()) {
       ++with_errors;
-      judge(a, rta_of({}, *errors), faults);
+      judge(a, rta_of({}, errors), faults);
       continue;
     }
     ++error_free;
@@ -463,6 +560,57 @@ TEST(Runner, TransmitPathsKeepMeasuredResponsesWithinTheirBounds) {
   EXPECT_EQ(order_wc.over, 0);
   EXPECT_GT(order_ideal.over, 0);  // must fail the bound that assumes no inversion
   EXPECT_EQ(faults.over, 0);
+}
+
+// response_within_rta both ways. wheels-2-3-down passes with its 64 bus_off errors in E(t)
+// and fails against the error-free bound on the same traffic (the issue counted 13 of 24
+// identifiers above it; 11 here). The paper's nominal drive with 5 % of all frames
+// corrupted from 1 s on (CRC errors, error frames, retransmissions) passes against the
+// bound whose E(t) covers the corruption (injected_error_model: a burst of 205, then one
+// every 4.9 ms). Random corruption at this rate stays below even the error-free bound in
+// this run (about 95 % of it, printed), so it is no FAIL case.
+TEST(Runner, ResponsesUnderInjectedErrorsStayWithinTheErrorAwareBound) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const auto judged = [&](int i, bool errors) {
+    // Set as a campaign file would, through the criterion's own reader.
+    hil::yaml_input::Collector errs("paper.yaml");
+    hil::bench::criteria::ReadContext ctx{errs, &catalogue()};
+    hil::bench::criteria::find("response_within_rta")
+        ->read(ctx, YAML::Load(errors ? "{errors: true}" : "{errors: false}"), "criteria.response_within_rta",
+               c.scenarios[static_cast<std::size_t>(i)].criteria);
+    EXPECT_TRUE(errs.errors().empty());
+    const ScenarioRun run = run_scenario(c, i, catalogue(), RunOptions{});
+    const CriterionResult* r = find(run.result, "response_within_rta");
+    EXPECT_NE(r, nullptr);
+    std::printf("%s, %s bound: %s %.4g %s (%s)\n", c.scenarios[static_cast<std::size_t>(i)].name.c_str(),
+                errors ? "error-aware" : "error-free", std::string(hil::verdict_name(r->verdict)).c_str(), r->measured,
+                r->unit.c_str(), r->evidence.c_str());
+    return std::make_pair(*r, run.candump);
+  };
+  const int i = index_of(c, "nominal");
+  Scenario& sc = c.scenarios[static_cast<std::size_t>(i)];
+  Fault f;
+  f.kind = Fault::Kind::frame_corruption;
+  f.at_ns = 1'000'000'000;
+  f.rate = 0.05;
+  sc.faults.push_back(f);
+  sc.duration_ns = 12'000'000'000;
+  const auto [aware, trace_a] = judged(i, true);
+  EXPECT_EQ(aware.verdict, hil::Verdict::pass) << aware.evidence;
+  EXPECT_NE(aware.evidence.find("E(t): a burst of"), std::string::npos) << aware.evidence;
+  const auto [plain, trace_b] = judged(i, false);
+  EXPECT_EQ(trace_a, trace_b);  // the same run, judged two ways
+  EXPECT_GT(plain.measured, aware.measured);  // the same responses against a lower bound
+
+  const int w = index_of(c, "wheels-2-3-down");
+  const auto [off, t1] = judged(w, true);
+  EXPECT_EQ(off.verdict, hil::Verdict::pass) << off.evidence;
+  EXPECT_NE(off.evidence.find("a burst of 64 errors"), std::string::npos) << off.evidence;
+  const auto [off_plain, t2] = judged(w, false);
+  EXPECT_EQ(t1, t2);
+  EXPECT_EQ(off_plain.verdict, hil::Verdict::fail) << off_plain.evidence;
+  EXPECT_NE(off_plain.evidence.find("over the bound: "), std::string::npos) << off_plain.evidence;
+  EXPECT_GT(off_plain.measured, 100.0);
 }
 
 // The rough-floor criteria both ways: the paper's scenario passes every one; the same

@@ -5,8 +5,9 @@
 //
 // Model: a frame of an external node is stamped late by d_i >= 0 (the firmware process
 // kept waiting on a run queue, the bench late to read its socket). In each 100 ms slice j
-// the bench measures D_j = the firmware's growth of run-queue wait + the bench's latest
-// event; every d_i of the slice lies in [0, D_j].
+// the bench measures D_j = the firmware's growth of run-queue wait + the larger of the
+// bench's latest event and the largest delay from a frame's kernel arrival stamp to the
+// bench's stamp (slice_delay_ms); every d_i of the slice lies in [0, D_j].
 //  - Period std-dev (jitter_max): a period is T_i + d_i - d_{i-1}. The host's share of the
 //    measured variance is var(d_i - d_{i-1}) <= E[(d_i - d_{i-1})^2] <= 2 E[d^2] (both d are
 //    >= 0), whatever the delays' distribution (bursty loads are far from uniform); with the
@@ -31,11 +32,22 @@
 //  - Emulated nodes run in the bench's own time: U = 0; a scenario without a node played
 //    outside the bench has U = 0 for every criterion (the host's delay only paces the run).
 
+#include <algorithm>
 #include <cmath>
 
 #include "bench/campaign/results.hpp"
 
 namespace hil::bench::criteria::uncertainty {
+
+/// D_j of one slice, ms, from what the bench measured in it: the firmware's run-queue
+/// wait, the bench's latest event against the wall clock, and the largest delay between
+/// a frame's socket arrival (kernel stamp) and the bench's stamp. The arrival delay is
+/// measured per read; TCP stamps a read with its latest segment, so an earlier frame of
+/// the same read waited longer, by at most the time the bench was busy elsewhere, which
+/// its lateness bounds: the larger of the two covers both.
+inline double slice_delay_ms(double fw_wait_ms, double bench_late_ms, double stamp_delay_ms) {
+  return fw_wait_ms + std::max(bench_late_ms, stamp_delay_ms);
+}
 
 /// U of a period standard deviation, ms.
 inline double jitter_ms(const HostTiming& h) { return h.slices ? std::sqrt(2.0) * h.delay_rms_ms : 0.0; }

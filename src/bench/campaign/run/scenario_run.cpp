@@ -6,12 +6,14 @@
 #include <filesystem>
 #include <functional>
 #include <system_error>
+#include <utility>
 
 #include <fmt/format.h>
 
 #include "agvlcm/agv_verdict_t.hpp"
 #include "bench/io/schedstat.hpp"
 #include "bench/campaign/criteria/criterion.hpp"
+#include "bench/campaign/criteria/uncertainty.hpp"
 #include "bench/campaign/run/evidence.hpp"
 #include "bench/campaign/run/requirements_file.hpp"
 #include "can/atomic_file.hpp"
@@ -59,7 +61,7 @@ ScenarioRun Run::run() {
     } catch (const std::exception& e) {
       throw OutputError(e.what());
     }
-    if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url);
+    if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url, telemetry_channel_suffix(campaign_, index_));
   }
   build();
   r.patches = patches_;
@@ -100,13 +102,15 @@ ScenarioRun Run::run() {
     for (auto& e : externals_) send_encoder(*e);
     sched_.schedule_at(at + kMs, [&, next = at + kMs] { encoders(next); });
   };
+  // Paced: in real time when a node is played outside (run_campaign refuses any other
+  // pace then), else at --pace, or in real time when asked.
   if (!externals_.empty()) {
     sched_.schedule_at(0, [&] { encoders(0); });
-    pacer_ = std::make_unique<RealtimePacer>(sched_);
+    pacer_ = std::make_unique<RealtimePacer>(sched_, 1.0);
     start_externals();
     pacer_->start();
-  } else if (opt_.realtime) {
-    pacer_ = std::make_unique<RealtimePacer>(sched_);
+  } else if (opt_.pace > 0 || opt_.realtime) {
+    pacer_ = std::make_unique<RealtimePacer>(sched_, opt_.pace > 0 ? opt_.pace : 1.0);
     pacer_->start();
   }
 
@@ -138,7 +142,9 @@ ScenarioRun Run::run() {
   for (auto& e : externals_) e->spec.restart = false;
   if (!externals_.empty()) serve_externals(0);
   for (auto& e : externals_) {
-    if (e->real) recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} link {}", to_s(end_ns_), e->node, e->real->describe_link()));
+    if (e->real && e->polls) {
+      recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} link {}", to_s(end_ns_), e->node, e->real->describe_link()));
+    }
     if (e->process && !e->failed) e->process->stop();
   }
   r.sim_s = to_s(end_ns_);
@@ -161,6 +167,18 @@ ScenarioRun Run::run() {
     h.bench_late_slice_max_ms = bench_late_slice_max_ms_;
     h.bench_scheduling = scheduling_of(0);
     h.fw_scheduling = fw_scheduling_;
+    h.scheduling_requested = opt_.rt_outcome.requested;
+    h.scheduling_refused = opt_.rt_outcome.refused;
+    h.scheduling_refused.insert(h.scheduling_refused.end(), rt_refused_.begin(), rt_refused_.end());
+    h.stamp_delay_max_ms = static_cast<double>(stamp_delay_max_ns_) / 1e6;
+    h.frames_kernel_stamped = frames_kernel_stamped_;
+    for (const auto& e : externals_) {
+      if (e->bridge) h.frames_unstamped += e->bridge->stats().frames_unstamped;
+    }
+  }
+  if (telemetry_ && telemetry_->publish_failures() > 0) {
+    recorder_.events_.push_back(fmt::format("{:9.3f} s  telemetry: {} messages not published on {} (kept in the log)",
+                                            to_s(end_ns_), telemetry_->publish_failures(), opt_.lcm_url));
   }
   evaluate(r);
   r.verdict = Verdict::pass;
@@ -257,10 +275,11 @@ void Run::sample_host_timing() {
   }
   const double late_ms = static_cast<double>(pacer_->take_window_max()) / 1e6;
   wait_ms += opt_.added_host_delay_ms;
+  const double stamp_ms = static_cast<double>(std::exchange(stamp_delay_slice_max_ns_, 0)) / 1e6;
   fw_wait_ms_ += wait_ms;
   fw_wait_slice_max_ms_ = std::max(fw_wait_slice_max_ms_, wait_ms);
   bench_late_slice_max_ms_ = std::max(bench_late_slice_max_ms_, late_ms);
-  host_delay_ms_.push_back(wait_ms + late_ms);
+  host_delay_ms_.push_back(criteria::uncertainty::slice_delay_ms(wait_ms, late_ms, stamp_ms));
 }
 
 void Run::evaluate(ScenarioResult& r) {
@@ -309,10 +328,16 @@ void Run::evaluate(ScenarioResult& r) {
     o.failure = e->failure;
     if (e->real) {
       const SocketCanNode::Stats& st = e->real->stats();
-      o.report = fmt::format("on {} to the end: {} frames from the node, {} to it, {} I/O out, {} I/O in, {} error frames, "
-                             "{} writes dropped, {} kernel timestamps",
-                             e->real->spec().bus, st.from_node, st.to_node, st.io_out, st.io_in, st.error_frames,
-                             st.dropped, can::to_string(st.stamps));
+      const auto n = static_cast<std::size_t>(e->node);
+      std::string others;
+      for (const auto& member : e->real->members()) {
+        if (member.node != e->node) others += fmt::format("{}{}", others.empty() ? "" : ", ", member.node);
+      }
+      o.report = fmt::format("on {} to the end{}: {} frames from the node, {} to the interface, {} I/O out, {} I/O in, "
+                             "{} error frames, {} writes dropped, {} frames from {} matched no real node, {} kernel timestamps",
+                             e->real->spec(e->node).bus, others.empty() ? "" : " beside node " + others,
+                             st.from_each[n], st.to_node, st.io_out_each[n], st.io_in_each[n], st.error_frames, st.dropped,
+                             st.unmatched, e->real->spec(e->node).bus, can::to_string(st.stamps));
     } else {
       o.report = fmt::format("{} ran to the end ({} restarts)", e->argv.front(), e->restarts);
     }

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <random>
 #include <string>
@@ -25,6 +26,7 @@
 #include "bench/campaign/run/port_link.hpp"
 #include "bench/campaign/run/recorder.hpp"
 #include "bench/campaign/runner.hpp"
+#include "bench/campaign/senders.hpp"
 #include "bench/io/bridge_server.hpp"
 #include "bench/io/firmware_process.hpp"
 #include "bench/io/realtime.hpp"
@@ -94,9 +96,13 @@ class Run {
   std::vector<std::string> fault_events_;
   // The host's timing error, per 100 ms slice of a real-time run (docs/verdicts.md).
   void sample_host_timing();
-  std::vector<double> host_delay_ms_;  // per slice: firmware run-queue wait + bench lateness
+  std::vector<double> host_delay_ms_;  // per slice: criteria::uncertainty::slice_delay_ms
   double fw_wait_ms_ = 0, fw_wait_slice_max_ms_ = 0, bench_late_slice_max_ms_ = 0;
   std::string fw_scheduling_;
+  std::vector<std::string> rt_refused_;  // the firmware processes' (once each)
+  // A firmware process's frame: from its kernel arrival stamp to the bench's stamp (ns).
+  TimeNs stamp_delay_slice_max_ns_ = 0, stamp_delay_max_ns_ = 0;
+  std::uint64_t frames_kernel_stamped_ = 0;
 
   // External nodes: played by firmware processes, each behind a bridge of its own (so a
   // frame a client sends is known to come from that node's controller), or real nodes on
@@ -107,7 +113,8 @@ class Run {
     std::vector<std::string> argv;  // placeholders substituted
     std::unique_ptr<BridgeServer> bridge;
     std::unique_ptr<FirmwareProcess> process;
-    std::unique_ptr<SocketCanNode> real;
+    std::shared_ptr<SocketCanNode> real;  // the gateway of its interface, shared by its real nodes
+    bool polls = false;                    // this node's entry polls the gateway (its first node)
     TimeNs next_io_ns = 0;  // a real wheel node's next HIL_ENCODER_N
     CanPortLink* link = nullptr;
     std::deque<can::Frame> txq;  // frames from the process waiting for a TX buffer
@@ -128,15 +135,27 @@ class Run {
       while (!txq.empty() && link->try_send(txq.front())) txq.pop_front();
     }
   };
+  /// Hands a frame that bridge `e` just read to `deliver` at the frame's arrival time on
+  /// the scheduler's clock (an event, when that is still ahead of now()), or at once when
+  /// the bench has moved past it; records the delay between arrival and stamp.
+  void at_arrival(External& e, std::function<void()> deliver);
+  /// Starts the process of external node `e` with the requested real-time scheduling.
+  void start_process(External& e);
   void build_external(int node, Mcp2515& mcp);
-  void build_real_node(int node, Mcp2515& mcp);
+  /// The gateway of one interface for every real node on it (bench/campaign/senders.hpp
+  /// tells whose each frame is).
+  void build_real_nodes(const std::string& interface);
+  External* external_of(int node);
   /// Marks an external node failed: its controller goes silent; `summary` goes into the
   /// events, `detail` (default "at T s: summary") into its verdict's evidence.
   void fail_external(External& e, const std::string& summary, const std::string& detail = {});
+  /// Fails every real node behind `gateway` (their interface failed).
+  void fail_gateway(const SocketCanNode& gateway, const std::string& summary);
   void start_externals();
   void serve_externals(int timeout_ms);
   void send_encoder(External& e);
   std::vector<std::unique_ptr<External>> externals_;
+  std::vector<std::unique_ptr<RealSenders>> senders_;  // one per interface with real nodes
   std::unique_ptr<RealtimePacer> pacer_;
 };
 
