@@ -62,12 +62,15 @@ void check_senders(const Campaign& campaign, const Catalogue& catalogue) {
   if (!errors.empty()) throw CampaignError(std::move(errors));
 }
 
-// The catalogue must hold what the nodes send: a bad --dbc is bad input (exit 1), never
-// a scenario that fails. It is read before the campaign, whose names are resolved against
-// it; the campaign's real nodes are checked against it (check_senders) once it is read.
-Catalogue load_bench_catalogue(const std::string& dbc) {
+// The catalogue is read before the campaign, whose names are resolved against it.
+Catalogue load_bench_catalogue(const std::string& dbc) { return Catalogue(dbc.empty() ? default_dbc_path() : dbc); }
+
+// Once the campaign is read (and, for certify, its node under test put in): the real nodes
+// are told apart by the catalogue's senders (check_senders), and the catalogue must hold
+// what the nodes send. A bad --dbc is bad input (exit 1), never a scenario that fails.
+void check_bench_catalogue(const Campaign& campaign, const Catalogue& catalogue, const std::string& dbc) {
   const std::string path = dbc.empty() ? default_dbc_path() : dbc;
-  Catalogue catalogue(path);
+  check_senders(campaign, catalogue);
   if (catalogue.db().messages.empty()) throw std::invalid_argument(path + ": error: the catalogue holds no messages");
   std::string missing;
   for (const std::string& name : agv_names::required_messages())
@@ -75,7 +78,6 @@ Catalogue load_bench_catalogue(const std::string& dbc) {
   if (!missing.empty()) {
     throw std::invalid_argument(path + ": error: the catalogue lacks messages the bench's nodes send: " + missing);
   }
-  return catalogue;
 }
 
 int exit_status(hil::Verdict v) {
@@ -160,7 +162,7 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
             const RtOptions& rt, bool quiet) {
   const Catalogue catalogue = load_bench_catalogue(dbc);
   const Campaign campaign = load_campaign(campaign_path, &catalogue);
-  check_senders(campaign, catalogue);
+  check_bench_catalogue(campaign, catalogue, dbc);
   // Before the output folder is made: a bad campaign leaves nothing.
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
@@ -302,7 +304,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
     sc.processes[static_cast<std::size_t>(node - 1)] = proc;
     sc.interfaces[static_cast<std::size_t>(node - 1)].reset();  // the build under test plays it
   }
-  check_senders(campaign, catalogue);
+  check_bench_catalogue(campaign, catalogue, dbc);
   if (auto errors = check_plot_signals(campaign, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
   RunOptions opt;
   opt.out_dir = out;
@@ -484,7 +486,7 @@ int main(int argc, char** argv) {
       const Campaign c = load_campaign(check_path, &catalogue);
       // What a run refuses too, in the run's order: real nodes sharing an interface the
       // catalogue cannot tell apart, then signals to plot that the catalogue lacks.
-      check_senders(c, catalogue);
+      check_bench_catalogue(c, catalogue, check_dbc);
       if (auto errors = check_plot_signals(c, catalogue.db()); !errors.empty()) throw CampaignError(std::move(errors));
       for (const auto& s : c.scenarios) {
         fmt::print("{:<24} {:>3} faults  {:>6.1f} s  seed {}\n", s.name, s.faults.size(),
