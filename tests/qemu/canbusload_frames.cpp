@@ -52,7 +52,7 @@ void write_log(const std::string& path) {
     std::array<std::uint8_t, 8> d{};
     const std::uint64_t x = rng();
     for (int b = 0; b < dlc; ++b) {
-      d[b] = ((x >> (60 - b)) & 3U) == 0 ? 0x00 : static_cast<std::uint8_t>(x >> (8 * b));
+      d[b] = static_cast<std::uint8_t>(((x >> (60 - b)) & 3U) == 0 ? 0U : (x >> (8 * b)) & 0xFFU);
     }
     put(Frame::make_data(id, std::span<const std::uint8_t>(d.data(), dlc), ext));
   }
