@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import sys
@@ -75,6 +76,9 @@ def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None):
 def interrupt(hilbench, campaign, out):
     """SIGINT stops a campaign cleanly: finished scenarios keep their verdicts, the others
     are reported as not run, the reports are whole, and the exit status says so (130)."""
+    # A folder left by an earlier run would end the wait below before hilbench has even
+    # installed its handler.
+    shutil.rmtree(out, ignore_errors=True)
     p = subprocess.Popen([hilbench, "run", campaign, "--out", out, "-q", "-j", "1"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     # Interrupt once the first scenario has finished, so some are done and some are not.

@@ -37,11 +37,13 @@ echo "--- cananalyze --interface can1 (exit $live_rc)"; cat /tmp/live.txt
 # status reached the bench through can1 -> can0, its status period was judged. No verdict
 # fails. Where the guest stalled the bench (an emulated CPU is slow, slower still under the
 # sanitizers), realtime_kept is INCONCLUSIVE (docs/verdicts.md): then the periods it
-# measured in bench time are void, as certify treats them, and only cycle_time may fail
-# beside it; hilbench exits 3, or 2 when cycle_time failed.
+# measured in bench time are void, as certify treats them: cycle_time may fail beside it,
+# and with the node's frames arriving seconds late also heartbeats_present and goal_reached
+# (measured under the sanitizers on a loaded host: 94 s behind, a 2437 ms heartbeat gap);
+# hilbench exits 3, or 2 when one of those failed. The gateway's verdicts must still pass.
 if grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
   echo "note the guest kept the bench from real time: $(grep -o "realtime_kept: .*" /tmp/verdicts.txt)"
-  others=$(grep '^FAIL ' /tmp/verdicts.txt | grep -v -e '^FAIL cycle_time')
+  others=$(grep '^FAIL ' /tmp/verdicts.txt | grep -v -e '^FAIL cycle_time' -e '^FAIL heartbeats_present' -e '^FAIL goal_reached')
   [ -z "$others" ] && echo "ok   no verdict failed but the timing ones" || { echo "FAIL $others"; fail=1; }
   case "$bench_rc" in 2|3) echo "ok   hilbench exit $bench_rc with the bench behind real time" ;;
     *) echo "FAIL hilbench exit: '$bench_rc' against 2 or 3"; fail=1 ;; esac
@@ -52,8 +54,10 @@ else
 fi
 grep -q '^PASS external_node_2_running: .* on can0 to the end' /tmp/verdicts.txt && echo "ok   node 2 on can0 ran to the end" \
   || { echo "FAIL node 2 on can0"; fail=1; }
-grep -q '^PASS heartbeats_present' /tmp/verdicts.txt && echo "ok   heartbeats of every node, node 2's through can0" \
-  || { echo "FAIL heartbeats"; fail=1; }
+if ! grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
+  grep -q '^PASS heartbeats_present' /tmp/verdicts.txt && echo "ok   heartbeats of every node, node 2's through can0" \
+    || { echo "FAIL heartbeats"; fail=1; }
+fi
 grep -q '^[A-Z]* cycle_time: .*WHEEL2_STATUS: mean period' /tmp/verdicts.txt && echo "ok   WHEEL2_STATUS period judged" \
   || { echo "FAIL WHEEL2_STATUS period"; fail=1; }
 # The plant I/O: the bench's encoder samples out, the firmware's motor voltages back, and
