@@ -134,7 +134,9 @@ expect_err "merge of a path-like name" "scenarios[0].name: '.' at character 1 is
 
 # 6. Inputs that are not what they seem: a campaign without line ends is rejected at line 1
 #    in bounded memory; a catalogue without the nodes' messages is bad input, not a FAIL.
-(ulimit -v 1048576; exec timeout 60 "$hilbench" check /dev/zero) >"$work/out" 2>"$work/err"
+#    Under the sanitizers (AGV_SANITIZED) the address-space limit is left out: their shadow
+#    memory alone reserves terabytes; the time bound stays.
+([ -n "${AGV_SANITIZED:-}" ] || ulimit -v 1048576; exec timeout 60 "$hilbench" check /dev/zero) >"$work/out" 2>"$work/err"
 [ $? -eq 1 ] || fail "campaign /dev/zero: exit not 1"
 expect_err "campaign /dev/zero" "/dev/zero:1:65537: error: a line is longer than 65536 bytes"
 printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n' >"$work/empty.dbc"
