@@ -27,6 +27,11 @@ add_custom_command(
   COMMENT "lcm-gen: telemetry types"
   VERBATIM)
 add_custom_target(agv_lcm_gen DEPENDS ${agv_lcm_headers})
+# lcm-gen's C++ encodes and decodes a double through an int64_t pointer
+# (lcm/lcm_coretypes.h): a strict-aliasing violation an optimiser may act on (a value-
+# initialised agv_pose_t read back as zeros after decode). Every file that includes the
+# generated headers is compiled without strict aliasing (below, and in tests/bench/campaign
+# and tests/bench/io for the tests that decode the logs).
 
 # The same types for Python, always (scripts and tests decode logs with them), and for
 # Java in build/src/bench/agvlcm.jar when a JDK and LCM's jar (Debian: liblcm-java) are
@@ -83,6 +88,10 @@ endfunction()
 add_library(agv_bench_scheduler STATIC ${CMAKE_CURRENT_SOURCE_DIR}/scheduler.cpp)
 target_include_directories(agv_bench_scheduler PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(agv_bench_scheduler PUBLIC agv::can PRIVATE agv_warnings)
+
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/campaign/run/scenario_run.cpp
+                            ${CMAKE_CURRENT_SOURCE_DIR}/campaign/run/telemetry_tick.cpp
+                            PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing)
 
 agv_bench_folder(agv_bench_bus bus)
 target_link_libraries(agv_bench_bus PUBLIC agv_bench_scheduler agv::can)

@@ -29,9 +29,13 @@ if(NOT AGV_BUILD_ANALYZER_ONLY)
   set_tests_properties(qemu.bench_socketcan PROPERTIES TIMEOUT 400 RESOURCE_LOCK qemu)
 
   # Two real wheel nodes on one interface: two sample firmwares as nodes 2 and 3 on can1.
+  # Not under the sanitizers: there the bench ran 165 s behind real time on an emulated
+  # CPU with three sanitized processes, and a run that far behind judges nothing.
+  if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_test(NAME qemu.bench_two_real_nodes
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_two.sh $<TARGET_FILE:hilbench> $<TARGET_FILE:wheel_node>
                    $<TARGET_FILE:cananalyze> ${PROJECT_SOURCE_DIR}/fixtures/agv.dbc
                    ${PROJECT_SOURCE_DIR}/fixtures/campaigns/socketcan-two-wheels.yaml)
   set_tests_properties(qemu.bench_two_real_nodes PROPERTIES TIMEOUT 400 RESOURCE_LOCK qemu)
+  endif()
 endif()

@@ -1,4 +1,6 @@
 agv_add_test_folder(test_bench_campaign agv_bench_campaign)
+# It decodes LCM telemetry: no strict aliasing (src/bench/CMakeLists.txt, lcm-gen).
+set_source_files_properties(test_runner.cpp PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing)
 
 # hilbench certify against the sample firmware builds (real time, so run alone).
 add_test(NAME bench.certify

@@ -335,13 +335,13 @@ TEST(Runner, PublishedTelemetryOfTwoScenariosArrivesWholeAndInOrderPerChannel) {
   lcm::LCM sub(url);
   ASSERT_TRUE(sub.good()) << url;
   std::map<std::string, std::vector<std::string>> got;  // channel -> messages in arrival order
-  struct Handler {
-    std::map<std::string, std::vector<std::string>>* got;
-    void on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
-      (*got)[channel].emplace_back(static_cast<const char*>(rb->data), rb->data_size);
-    }
-  } handler{&got};
-  sub.subscribe(".*", &Handler::on, &handler);
+  // LCM's C subscription: the C++ wrapper's untyped handler template trips UBSan's vptr
+  // check inside lcm-cpp-impl.hpp under the sanitizer preset.
+  const auto on_message = [](const lcm_recv_buf_t* rb, const char* channel, void* user) {
+    auto* into = static_cast<std::map<std::string, std::vector<std::string>>*>(user);
+    (*into)[channel].emplace_back(static_cast<const char*>(rb->data), rb->data_size);
+  };
+  ASSERT_NE(lcm_subscribe(sub.getUnderlyingLCM(), ".*", +on_message, &got), nullptr);
   std::atomic<bool> done{false};
   std::thread listener([&] {
     // Until the run is over and nothing more arrives for a second.

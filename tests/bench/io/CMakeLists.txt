@@ -1,4 +1,6 @@
 agv_add_test_folder(test_bench_io agv_bench_io)
+# It decodes LCM telemetry: no strict aliasing (src/bench/CMakeLists.txt, lcm-gen).
+set_source_files_properties(test_telemetry.cpp PROPERTIES COMPILE_OPTIONS -fno-strict-aliasing)
 
 # The bridge against a real socketcand client: python-can.
 add_executable(socketcand_peer_node socketcand_peer_node.cpp)
