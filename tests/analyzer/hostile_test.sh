@@ -7,30 +7,14 @@
 set -uo pipefail
 tool=$1
 src=$2
-work=$(mktemp -d)
-mounted=""
-cleanup() {
-  [ -n "$mounted" ] && umount "$mounted"
-  rm -rf "$work"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
-# expect_exit WANT WHAT COMMAND...: runs with 1 GiB of address space and 60 s at most, so
-# a regression to reading a whole input fails here instead of taking the machine.
-# AddressSanitizer reserves terabytes of address space for its shadow memory: under the
-# sanitizers (AGV_SANITIZED) the limit is left out and the time bound alone stays.
-limit_memory() { [ -n "${AGV_SANITIZED:-}" ] || ulimit -v 1048576; }
+source "$src/tests/hostile_common.sh"
+# expect_exit WANT WHAT COMMAND...: runs under limit_memory and 60 s at most.
 expect_exit() {
   local want=$1 what=$2; shift 2
   (limit_memory; exec timeout 60 "$@") >"$work/out" 2>"$work/err"
   local got=$?
   [ "$got" -eq "$want" ] || { fail "$what: exit $got, expected $want"; cat "$work/out" "$work/err" >&2; }
 }
-expect_err() {  # WHAT TEXT: stderr of the last command holds TEXT
-  grep -qF -- "$2" "$work/err" || { fail "$1: stderr lacks '$2'"; cat "$work/err" >&2; }
-}
-leftovers() { find "$1" -name '*.tmp.*' -o -name '*.old.*' | head -5; }
 trace=$src/fixtures/traces/agv-short.log
 frames_of() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["bus"]["frames"])' "$1/report.json"; }
 

@@ -9,25 +9,13 @@
 set -uo pipefail
 hilbench=$1
 src=$2
-work=$(mktemp -d)
-mounted=""
-cleanup() {
-  [ -n "$mounted" ] && umount "$mounted"
-  rm -rf "$work"
-}
-trap cleanup EXIT
-failures=0
-fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
+source "$src/tests/hostile_common.sh"
 expect_exit() {  # WANT WHAT COMMAND...
   local want=$1 what=$2; shift 2
   timeout 300 "$@" >"$work/out" 2>"$work/err"
   local got=$?
   [ "$got" -eq "$want" ] || { fail "$what: exit $got, expected $want"; cat "$work/out" "$work/err" >&2; }
 }
-expect_err() {  # WHAT TEXT: stderr of the last command holds TEXT
-  grep -qF -- "$2" "$work/err" || { fail "$1: stderr lacks '$2'"; cat "$work/err" >&2; }
-}
-leftovers() { find "$1" -name '*.tmp.*' -o -name '*.old.*' | head -5; }
 set_files="summary.json junit.xml report.html trace.log trace.pcapng telemetry.lcmlog"
 
 # A one-scenario campaign of 9 simulated seconds (the goal is reached at about 7 s), and a second one that differs from it.
@@ -134,9 +122,7 @@ expect_err "merge of a path-like name" "scenarios[0].name: '.' at character 1 is
 
 # 6. Inputs that are not what they seem: a campaign without line ends is rejected at line 1
 #    in bounded memory; a catalogue without the nodes' messages is bad input, not a FAIL.
-#    Under the sanitizers (AGV_SANITIZED) the address-space limit is left out: their shadow
-#    memory alone reserves terabytes; the time bound stays.
-([ -n "${AGV_SANITIZED:-}" ] || ulimit -v 1048576; exec timeout 60 "$hilbench" check /dev/zero) >"$work/out" 2>"$work/err"
+(limit_memory; exec timeout 60 "$hilbench" check /dev/zero) >"$work/out" 2>"$work/err"
 [ $? -eq 1 ] || fail "campaign /dev/zero: exit not 1"
 expect_err "campaign /dev/zero" "/dev/zero:1:65537: error: a line is longer than 65536 bytes"
 printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n' >"$work/empty.dbc"
