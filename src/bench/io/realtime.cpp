@@ -22,25 +22,78 @@ TimeNs clock_ns(clockid_t clock, const char* name) {
   return static_cast<TimeNs>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
-TimeNs monotonic_ns() { return clock_ns(CLOCK_MONOTONIC, "CLOCK_MONOTONIC"); }
-
-void sleep_until_monotonic(TimeNs at_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(at_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(at_ns % 1'000'000'000);
-  for (;;) {
-    const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-    if (rc == 0) return;
-    if (rc != EINTR) throw std::system_error(rc, std::generic_category(), "clock_nanosleep(CLOCK_MONOTONIC)");
+class SystemClock final : public PacerClock {
+ public:
+  TimeNs monotonic_ns() override { return clock_ns(CLOCK_MONOTONIC, "CLOCK_MONOTONIC"); }
+  TimeNs realtime_ns() override { return clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME"); }
+  void sleep_until(TimeNs at_ns) override {
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(at_ns / 1'000'000'000);
+    ts.tv_nsec = static_cast<long>(at_ns % 1'000'000'000);
+    for (;;) {
+      const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      if (rc == 0) return;
+      if (rc != EINTR) throw std::system_error(rc, std::generic_category(), "clock_nanosleep(CLOCK_MONOTONIC)");
+    }
   }
-}
+  void relax() override {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#elif defined(__aarch64__)
+    asm volatile("yield");
+#endif
+  }
+};
 
 }  // namespace
 
-RealtimePacer::RealtimePacer(Scheduler& scheduler, double pace) : sched_(scheduler), pace_(pace) {
+PacerClock& system_pacer_clock() {
+  static SystemClock clock;
+  return clock;
+}
+
+PacerWait parse_pacer_wait(std::string_view text) {
+  if (text == "sleep") return PacerWait::sleep;
+  if (text == "hybrid") return PacerWait::hybrid;
+  throw std::invalid_argument("pacer wait '" + std::string(text) + "': expected sleep or hybrid");
+}
+
+std::string pacer_wait_name(PacerWait wait) { return wait == PacerWait::hybrid ? "hybrid" : "sleep"; }
+
+WakeMargin::WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns)
+    : floor_(floor_ns), ceiling_(std::max(floor_ns, ceiling_ns)), margin_(std::clamp(initial_ns, floor_, ceiling_)) {}
+
+void WakeMargin::covered(TimeNs wait_ns) {
+  if (seen_ && 2 * wait_ns >= ceiling_) observe(0);
+}
+
+void WakeMargin::observe(TimeNs late_ns) {
+  const double x = static_cast<double>(std::clamp<TimeNs>(late_ns, 0, ceiling_));
+  if (!seen_) {
+    mean_ = x;
+    dev_ = x / 2;
+    seen_ = true;
+  } else {
+    dev_ += (std::abs(x - mean_) - dev_) / 4;
+    mean_ += (x - mean_) / 8;
+  }
+  margin_ = std::clamp(static_cast<TimeNs>(std::ceil(mean_ + 4 * dev_)), floor_, ceiling_);
+}
+
+RealtimePacer::RealtimePacer(Scheduler& scheduler, double pace, PacerOptions options, PacerClock& clock)
+    : sched_(scheduler),
+      pace_(pace),
+      options_(options),
+      clock_(clock),
+      margin_(options.margin_ns, options.adaptive ? options.min_margin_ns : options.margin_ns,
+              options.adaptive ? options.max_margin_ns : options.margin_ns) {
   if (!(pace > 0.0) || !std::isfinite(pace)) {
     throw std::invalid_argument("pace: scheduler time per wall time must be a positive number");
   }
+  if (options.margin_ns < 0 || options.min_margin_ns < 0 || options.max_margin_ns < options.min_margin_ns) {
+    throw std::invalid_argument("pacer: the hybrid wait's margins must be >= 0, the ceiling at least the floor");
+  }
+  if (options_.wait == PacerWait::hybrid) stats_.margin_ns = margin_.margin_ns();
 }
 
 // Deadlines round up and the wall clock rounds down, so no event runs early at any pace.
@@ -55,20 +108,20 @@ TimeNs RealtimePacer::to_scheduler(TimeNs wall_ns) const {
 }
 
 void RealtimePacer::start() {
-  origin_ns_ = monotonic_ns() - to_wall(sched_.now());
+  origin_ns_ = clock_.monotonic_ns() - to_wall(sched_.now());
   started_ = true;
 }
 
-TimeNs RealtimePacer::wall_now() const { return to_scheduler(monotonic_ns() - origin_ns_); }
+TimeNs RealtimePacer::wall_now() const { return to_scheduler(clock_.monotonic_ns() - origin_ns_); }
 
 TimeNs RealtimePacer::scheduler_time_of_realtime(TimeNs realtime_ns) const {
   // The offset between the clocks from the tightest of three bracketed readings, so a
   // preemption between two readings does not move it.
   TimeNs realtime_minus_mono = 0, window = -1;
   for (int i = 0; i < 3; ++i) {
-    const TimeNs rt0 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
-    const TimeNs mono = monotonic_ns();
-    const TimeNs rt1 = clock_ns(CLOCK_REALTIME, "CLOCK_REALTIME");
+    const TimeNs rt0 = clock_.realtime_ns();
+    const TimeNs mono = clock_.monotonic_ns();
+    const TimeNs rt1 = clock_.realtime_ns();
     if (window < 0 || rt1 - rt0 < window) {
       window = rt1 - rt0;
       realtime_minus_mono = rt0 + (rt1 - rt0) / 2 - mono;
@@ -77,10 +130,43 @@ TimeNs RealtimePacer::scheduler_time_of_realtime(TimeNs realtime_ns) const {
   return to_scheduler(realtime_ns - realtime_minus_mono - origin_ns_);
 }
 
+void RealtimePacer::sleep_towards(TimeNs stop_ns, TimeNs deadline_ns) {
+  if (options_.wait == PacerWait::sleep) {
+    clock_.sleep_until(stop_ns);
+    return;
+  }
+  // Hybrid: the deadline is within this sleep's reach when its margin falls before the
+  // stop; then sleep to the margin and spin the rest.
+  const TimeNs wake_at = deadline_ns - margin_.margin_ns();
+  if (wake_at > stop_ns) {
+    clock_.sleep_until(stop_ns);
+    return;
+  }
+  TimeNs now = clock_.monotonic_ns();
+  if (wake_at > now) {
+    clock_.sleep_until(wake_at);
+    now = clock_.monotonic_ns();
+    if (options_.adaptive) margin_.observe(now - wake_at);
+    stats_.margin_ns = margin_.margin_ns();
+    if (now >= deadline_ns) ++stats_.overslept;
+  } else if (options_.adaptive) {
+    margin_.covered(deadline_ns - now);
+    stats_.margin_ns = margin_.margin_ns();
+  }
+  if (now >= deadline_ns) return;
+  const TimeNs spin_from = now;
+  while (now < deadline_ns) {
+    clock_.relax();
+    now = clock_.monotonic_ns();
+  }
+  stats_.spin_ns += now - spin_from;
+  ++stats_.spins;
+}
+
 void RealtimePacer::wait_until(TimeNs t_ns, const Idle& idle) {
   const TimeNs deadline = origin_ns_ + to_wall(t_ns);  // CLOCK_MONOTONIC
   for (;;) {
-    const TimeNs mono = monotonic_ns();
+    const TimeNs mono = clock_.monotonic_ns();
     const TimeNs wall = to_scheduler(mono - origin_ns_);
     if (wall >= t_ns) {
       // Behind the wall clock, events run back to back; outside input is still served
@@ -104,7 +190,7 @@ void RealtimePacer::wait_until(TimeNs t_ns, const Idle& idle) {
     }
     if (timeout_ms == 0 || !idle) {
       // Sleep to the deadline, or at most 1 ms so the idle handler is served again.
-      sleep_until_monotonic(std::min(deadline, monotonic_ns() + kMsNs));
+      sleep_towards(std::min(deadline, clock_.monotonic_ns() + kMsNs), deadline);
     }
     // Input handled at the wall clock may have scheduled an event before t_ns.
     if (sched_.next_event_time() < t_ns) return;
@@ -119,7 +205,7 @@ std::uint64_t RealtimePacer::run_until(TimeNs end_ns, const Idle& idle) {
     if (next > end_ns) break;
     wait_until(next, idle);
     if (sched_.next_event_time() < next) continue;  // idle input scheduled an earlier one
-    const TimeNs late = std::max<TimeNs>(0, monotonic_ns() - (origin_ns_ + to_wall(next)));
+    const TimeNs late = std::max<TimeNs>(0, clock_.monotonic_ns() - (origin_ns_ + to_wall(next)));
     sched_.step();
     ++n;
     ++stats_.events;

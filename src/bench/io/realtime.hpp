@@ -11,14 +11,79 @@
 // While it waits the pacer moves the scheduler's now() up to the wall clock (with
 // run_until, which runs nothing when no event is due) and calls an idle handler, so that
 // input from outside (a firmware process's frames) is stamped at the time it arrived.
+//
+// The last stretch before a deadline is waited one of two ways (PacerWait):
+//  - sleep: clock_nanosleep to the deadline. No CPU, but the event runs late by the
+//    timer's wake-up latency (on a VM about 100 us at the 99th percentile, SCHED_FIFO);
+//  - hybrid: clock_nanosleep to a margin before the deadline, then spin on
+//    CLOCK_MONOTONIC until it is reached. The event runs within a clock reading of its
+//    time whenever the wake-up came within the margin. The margin adapts to the measured
+//    wake-up lateness (WakeMargin: mean + 4 deviations, as TCP sets its retransmit
+//    timeout), between a floor and a ceiling; the CPU spent spinning is counted
+//    (LatenessStats::spin_ns): about margin minus wake-up latency per deadline.
+// The clock and the sleep go through one seam (PacerClock) so tests give the pacer a fake
+// clock and check its logic without timing anything.
 
 #include <cstdint>
 #include <functional>
+#include <string>
+#include <string_view>
 #include <utility>
 
 #include "bench/scheduler.hpp"
 
 namespace hil::bench {
+
+/// How the pacer waits the last stretch before a deadline (above).
+enum class PacerWait { sleep, hybrid };
+/// "sleep" or "hybrid"; throws std::invalid_argument naming the choices.
+PacerWait parse_pacer_wait(std::string_view text);
+std::string pacer_wait_name(PacerWait wait);
+
+struct PacerOptions {
+  PacerWait wait = PacerWait::sleep;
+  TimeNs margin_ns = 200'000;      // hybrid: the first margin (the only one when not adaptive)
+  bool adaptive = true;            // hybrid: the margin from measured wake-up lateness
+  TimeNs min_margin_ns = 30'000;   // adaptive margin's floor
+  TimeNs max_margin_ns = 1'000'000;  // and ceiling (the pacer serves outside input every ms)
+};
+
+/// The margin of the hybrid wait from the wake-up lateness of the sleeps before it: a
+/// smoothed mean and mean deviation (gains 1/8 and 1/4, RFC 6298's estimator), margin =
+/// mean + 4 deviations, within [floor, ceiling]. Pure: fed lateness figures, no clock.
+class WakeMargin {
+ public:
+  WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns);
+  /// One sleep that should have ended at t woke at t + late_ns (late_ns >= 0). A wake-up
+  /// later than the ceiling (a preemption, not the timer) counts as the ceiling.
+  void observe(TimeNs late_ns);
+  /// A wait of `wait_ns` the margin covered wholly: spun, no sleep, nothing measured.
+  /// When the wait was at least half the ceiling the margin is far above what the
+  /// wake-ups need (else the wait would have slept): it decays as if the wake-up had
+  /// come on time, so a margin one long wake-up raised comes back down until sleeps are
+  /// measured again.
+  void covered(TimeNs wait_ns);
+  TimeNs margin_ns() const { return margin_; }
+
+ private:
+  TimeNs floor_, ceiling_, margin_;
+  double mean_ = 0, dev_ = 0;
+  bool seen_ = false;
+};
+
+/// The pacer's clock and sleep (CLOCK_MONOTONIC, CLOCK_REALTIME, clock_nanosleep).
+class PacerClock {
+ public:
+  virtual ~PacerClock() = default;
+  virtual TimeNs monotonic_ns() = 0;
+  virtual TimeNs realtime_ns() = 0;
+  /// Sleeps until CLOCK_MONOTONIC reads `at_ns` (absolute); may wake late, never early.
+  virtual void sleep_until(TimeNs at_ns) = 0;
+  /// One turn of a spin wait (a pause instruction).
+  virtual void relax() {}
+};
+/// The system's clocks; every call checked (std::system_error with errno).
+PacerClock& system_pacer_clock();
 
 struct LatenessStats {
   std::uint64_t events = 0;
@@ -26,6 +91,12 @@ struct LatenessStats {
   TimeNs max_ns = 0;
   std::uint64_t late_1ms = 0;  // events run more than 1 ms late
   TimeNs window_max_ns = 0;    // the latest since take_window_max()
+  // Hybrid wait: CLOCK_MONOTONIC ns spent spinning, the spins, the sleeps that woke
+  // after the deadline they were a margin ahead of, and the margin now.
+  TimeNs spin_ns = 0;
+  std::uint64_t spins = 0;
+  std::uint64_t overslept = 0;
+  TimeNs margin_ns = 0;
 };
 
 class RealtimePacer {
@@ -37,7 +108,8 @@ class RealtimePacer {
 
   /// `pace` > 0: scheduler ns per wall ns (1 = real time). Throws std::invalid_argument
   /// otherwise.
-  explicit RealtimePacer(Scheduler& scheduler, double pace = 1.0);
+  explicit RealtimePacer(Scheduler& scheduler, double pace = 1.0, PacerOptions options = {},
+                         PacerClock& clock = system_pacer_clock());
 
   /// Ties scheduler time now() to the current CLOCK_MONOTONIC reading.
   void start();
@@ -50,6 +122,7 @@ class RealtimePacer {
   /// the current offset between CLOCK_REALTIME and CLOCK_MONOTONIC.
   TimeNs scheduler_time_of_realtime(TimeNs realtime_ns) const;
   double pace() const { return pace_; }
+  const PacerOptions& options() const { return options_; }
 
   const LatenessStats& stats() const { return stats_; }
   /// The latest event since the last call (the run's per-slice figure), and restarts it.
@@ -59,12 +132,18 @@ class RealtimePacer {
  private:
   /// Waits until scheduler time `t_ns` is reached on the wall clock.
   void wait_until(TimeNs t_ns, const Idle& idle);
+  /// Sleeps until `stop_ns` (CLOCK_MONOTONIC), at most to `deadline_ns`; the hybrid wait
+  /// sleeps to a margin before the deadline when it falls before `stop_ns` and spins on.
+  void sleep_towards(TimeNs stop_ns, TimeNs deadline_ns);
   /// Wall ns of a span of scheduler ns, and back.
   TimeNs to_wall(TimeNs scheduler_ns) const;
   TimeNs to_scheduler(TimeNs wall_ns) const;
 
   Scheduler& sched_;
   double pace_;
+  PacerOptions options_;
+  PacerClock& clock_;
+  WakeMargin margin_;
   TimeNs origin_ns_ = 0;  // CLOCK_MONOTONIC at scheduler time 0
   bool started_ = false;
   LatenessStats stats_;

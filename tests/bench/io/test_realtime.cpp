@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <deque>
 #include <stdexcept>
 #include <vector>
 
@@ -132,6 +133,174 @@ TEST(RealtimePacer, MapsARealtimeStampOntoTheSchedulersClock) {
   // millisecond of slack for a preemption between two of its readings.
   EXPECT_GE(mapped, before - 1'000'000);
   EXPECT_LE(mapped, after + 1'000'000);
+}
+
+// The pacer's waits against a fake clock (PacerClock): time moves only when the pacer
+// reads the clock (one step per reading, as a real reading costs time) or sleeps (to the
+// target, plus the wake-up lateness the test chooses). Nothing is timed: the figures are
+// those of the fake clock, exact.
+class FakeClock final : public PacerClock {
+ public:
+  explicit FakeClock(TimeNs read_step_ns = 100) : step_(read_step_ns) {}
+  TimeNs monotonic_ns() override { return t_ += step_; }
+  TimeNs realtime_ns() override { return t_ + 1'000'000'000'000; }
+  void sleep_until(TimeNs at_ns) override {
+    targets.push_back(at_ns);
+    TimeNs late = default_late;
+    if (!lates.empty()) {
+      late = lates.front();
+      lates.pop_front();
+    }
+    t_ = std::max(t_, at_ns) + late;
+  }
+  void relax() override { ++relaxes; }
+
+  TimeNs default_late = 0;     // every sleep's wake-up lateness, unless `lates` says
+  std::deque<TimeNs> lates;    // the next sleeps' lateness, in order
+  std::vector<TimeNs> targets; // every sleep's target
+  long relaxes = 0;
+
+ private:
+  TimeNs t_ = 5'000'000'000;  // an arbitrary boot time
+  TimeNs step_;
+};
+
+// A 1 kHz tick as in benchmarks/pacing; returns each event's lateness (the observer's).
+std::vector<TimeNs> run_ticks(RealtimePacer& pacer, Scheduler& s, int events) {
+  std::vector<TimeNs> late;
+  pacer.observe([&](TimeNs l) { late.push_back(l); });
+  for (int i = 1; i <= events; ++i) s.schedule_at(i * 1'000'000LL, [] {});
+  pacer.start();
+  pacer.run_until(events * 1'000'000LL);
+  return late;
+}
+
+TEST(PacerWait, SleepRunsEveryEventLateByTheWakeUpLatency) {
+  FakeClock clock;
+  clock.default_late = 150'000;
+  Scheduler s;
+  RealtimePacer pacer(s, 1.0, PacerOptions{}, clock);  // sleep: the default
+  const std::vector<TimeNs> late = run_ticks(pacer, s, 20);
+  ASSERT_EQ(late.size(), 20U);
+  for (const TimeNs l : late) {
+    EXPECT_GE(l, 150'000);
+    EXPECT_LE(l, 150'000 + 1'000);  // a few clock readings
+  }
+  EXPECT_EQ(pacer.stats().spins, 0U);
+  EXPECT_EQ(clock.relaxes, 0);
+}
+
+TEST(PacerWait, HybridSleepsToItsMarginAndSpinsToTheDeadline) {
+  FakeClock clock;
+  clock.default_late = 150'000;
+  Scheduler s;
+  PacerOptions o;
+  o.wait = PacerWait::hybrid;
+  o.adaptive = false;
+  o.margin_ns = 200'000;
+  RealtimePacer pacer(s, 1.0, o, clock);
+  const std::vector<TimeNs> late = run_ticks(pacer, s, 20);
+  ASSERT_EQ(late.size(), 20U);
+  for (const TimeNs l : late) EXPECT_LE(l, 1'000);  // within a few readings, not 150 us
+  // Every sleep ended a margin before a deadline (whole ms of scheduler time).
+  const TimeNs origin = clock.targets.front() + 200'000 - 1'000'000;
+  for (const TimeNs t : clock.targets) EXPECT_EQ((t - origin + 200'000) % 1'000'000, 0) << t - origin;
+  EXPECT_EQ(pacer.stats().spins, 20U);
+  EXPECT_GT(clock.relaxes, 0);
+  // The spin is the margin less the wake-up lateness: 50 us per event.
+  EXPECT_GE(pacer.stats().spin_ns, 20 * 49'000);
+  EXPECT_LE(pacer.stats().spin_ns, 20 * 51'000);
+  EXPECT_EQ(pacer.stats().overslept, 0U);
+  EXPECT_EQ(pacer.stats().margin_ns, 200'000);
+}
+
+TEST(PacerWait, HybridWithAMarginShorterThanTheWakeUpIsLateByTheDifference) {
+  FakeClock clock;
+  clock.default_late = 300'000;
+  Scheduler s;
+  PacerOptions o;
+  o.wait = PacerWait::hybrid;
+  o.adaptive = false;
+  o.margin_ns = 100'000;
+  RealtimePacer pacer(s, 1.0, o, clock);
+  const std::vector<TimeNs> late = run_ticks(pacer, s, 10);
+  ASSERT_EQ(late.size(), 10U);
+  for (const TimeNs l : late) {
+    EXPECT_GE(l, 200'000);
+    EXPECT_LE(l, 201'000);
+  }
+  EXPECT_EQ(pacer.stats().overslept, 10U);
+  EXPECT_EQ(pacer.stats().spins, 0U);
+}
+
+TEST(PacerWait, TheAdaptiveMarginGrowsToTheWakeUpLatencyAndTheEventsComeOnTime) {
+  FakeClock clock;
+  clock.default_late = 150'000;
+  Scheduler s;
+  PacerOptions o;
+  o.wait = PacerWait::hybrid;
+  o.margin_ns = 30'000;  // starts below the wake-up latency: the first events are late
+  RealtimePacer pacer(s, 1.0, o, clock);
+  const std::vector<TimeNs> late = run_ticks(pacer, s, 50);
+  ASSERT_EQ(late.size(), 50U);
+  EXPECT_GE(late.front(), 100'000);
+  for (std::size_t i = 10; i < late.size(); ++i) EXPECT_LE(late[i], 1'000) << i;
+  EXPECT_GE(pacer.stats().margin_ns, 150'000);
+  EXPECT_LE(pacer.stats().margin_ns, o.max_margin_ns);
+}
+
+TEST(PacerWait, OneLongWakeUpRaisesTheMarginToItsCeilingAndItComesBack) {
+  FakeClock clock;
+  clock.default_late = 60'000;
+  Scheduler s;
+  PacerOptions o;
+  o.wait = PacerWait::hybrid;
+  RealtimePacer pacer(s, 1.0, o, clock);
+  run_ticks(pacer, s, 100);
+  const TimeNs settled = pacer.stats().margin_ns;
+  EXPECT_GE(settled, 60'000);
+  EXPECT_LT(settled, 100'000);
+  clock.lates = {5'000'000};  // one wake-up 5 ms late (a preemption)
+  Scheduler s2;
+  RealtimePacer again(s2, 1.0, o, clock);
+  std::vector<TimeNs> late;
+  again.observe([&](TimeNs l) { late.push_back(l); });
+  for (int i = 1; i <= 200; ++i) s2.schedule_at(i * 1'000'000LL, [] {});
+  again.start();
+  again.run_until(1'000'000);
+  EXPECT_EQ(again.stats().margin_ns, o.max_margin_ns);  // the ceiling, not 5 ms
+  again.run_until(200'000'000);
+  EXPECT_LT(again.stats().margin_ns, 100'000);  // back near the wake-up latency
+}
+
+TEST(WakeMargin, ConvergesToASteadyLatenessWithinItsBounds) {
+  WakeMargin m(200'000, 30'000, 1'000'000);
+  EXPECT_EQ(m.margin_ns(), 200'000);
+  for (int i = 0; i < 200; ++i) m.observe(80'000);
+  EXPECT_GE(m.margin_ns(), 80'000);
+  EXPECT_LE(m.margin_ns(), 81'000);  // no deviation left: the mean
+  WakeMargin low(200'000, 30'000, 1'000'000);
+  for (int i = 0; i < 200; ++i) low.observe(1'000);
+  EXPECT_EQ(low.margin_ns(), 30'000);  // the floor
+  WakeMargin high(200'000, 30'000, 1'000'000);
+  high.observe(9'000'000);
+  EXPECT_EQ(high.margin_ns(), 1'000'000);  // the ceiling
+  WakeMargin spread(200'000, 0, 10'000'000);
+  for (int i = 0; i < 400; ++i) spread.observe(i % 2 ? 100'000 : 50'000);
+  EXPECT_GT(spread.margin_ns(), 100'000);  // mean 75 us + 4 x deviation 25 us
+  EXPECT_LT(spread.margin_ns(), 200'000);
+}
+
+TEST(PacerWait, ParsesItsNamesAndRefusesOthers) {
+  EXPECT_EQ(parse_pacer_wait("sleep"), PacerWait::sleep);
+  EXPECT_EQ(parse_pacer_wait("hybrid"), PacerWait::hybrid);
+  EXPECT_EQ(pacer_wait_name(PacerWait::hybrid), "hybrid");
+  EXPECT_THROW(parse_pacer_wait("spin"), std::invalid_argument);
+  Scheduler s;
+  PacerOptions bad;
+  bad.min_margin_ns = 10;
+  bad.max_margin_ns = 5;
+  EXPECT_THROW(RealtimePacer(s, 1.0, bad), std::invalid_argument);
 }
 
 }  // namespace
