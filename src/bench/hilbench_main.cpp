@@ -108,13 +108,17 @@ void install_interrupt_handler() {
 // Default policy: fifo for certify (a certificate is why U must be small); other for run,
 // whose real-time runs share the host with what watches them (captures, loggers, lcm-spy),
 // which a bench behind real time at SCHED_FIFO would keep from the CPU.
+// Default pacer wait: hybrid for certify (its lateness enters U; the spin costs about a
+// tenth of a core at 1 kHz), sleep for run.
 struct RtOptions {
   std::string policy;
   int priority = 10;
   bool no_mlockall = false;
   std::string cpus, firmware_cpus;
+  std::string pacer_wait;
 
-  explicit RtOptions(std::string default_policy) : policy(std::move(default_policy)) {}
+  RtOptions(std::string default_policy, std::string default_wait)
+      : policy(std::move(default_policy)), pacer_wait(std::move(default_wait)) {}
   void add_to(CLI::App& command) {
     command.add_option("--sched", policy,
                        "Real-time runs: the bench's scheduling policy, fifo, rr or other; a firmware process gets it "
@@ -128,6 +132,12 @@ struct RtOptions {
     command.add_option("--cpus", cpus, "Real-time runs: the CPUs the bench runs on, e.g. 1 or 0,2-3 (default: all)");
     command.add_option("--firmware-cpus", firmware_cpus,
                        "Real-time runs: the CPUs a firmware process runs on (default: the bench's)");
+    command.add_option("--pacer-wait", pacer_wait,
+                       "Real-time runs: how the bench waits for an event's time: sleep (clock_nanosleep to it), or "
+                       "hybrid (sleep to a margin before it, adapted to the measured wake-up lateness, then spin on "
+                       "CLOCK_MONOTONIC: on time within microseconds, at the CPU cost of the spins)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"sleep", "hybrid"}));
   }
   RtRequest request() const {
     RtRequest r;
@@ -144,9 +154,11 @@ struct RtOptions {
 /// starts, so they inherit it) and says on stderr what it got and what it refused.
 void apply_rt(RunOptions& opt, const RtOptions& rt, bool quiet) {
   opt.rt_request = rt.request();
+  opt.pacer.wait = parse_pacer_wait(rt.pacer_wait);
   const std::string got = apply_rt_scheduling(opt);
   if (quiet) return;
-  fmt::print(stderr, "hilbench: real-time scheduling: asked for {}; got {}\n", opt.rt_outcome.requested, got);
+  fmt::print(stderr, "hilbench: real-time scheduling: asked for {}; got {}; pacer wait {}\n", opt.rt_outcome.requested,
+             got, pacer_wait_name(opt.pacer.wait));
   for (const auto& r : opt.rt_outcome.refused) fmt::print(stderr, "hilbench: refused: {}\n", r);
 }
 
@@ -412,7 +424,7 @@ int main(int argc, char** argv) {
                   "Run simulated time at X times real time (1 = as it happens, to watch; 0 = as fast as the machine "
                   "goes, the default without --lcm-url); scenarios with external nodes run at 1 only")
       ->check(CLI::NonNegativeNumber);
-  RtOptions run_rt("other");
+  RtOptions run_rt("other", "sleep");
   run_rt.add_to(*run);
   double run_max_lateness_ms = 0;
   run->add_option("--max-lateness-ms", run_max_lateness_ms,
@@ -454,7 +466,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10));
   certify->add_flag("--restart", restart, "Restart the firmware when it ends (default: the node is failed)");
-  RtOptions cert_rt("fifo");
+  RtOptions cert_rt("fifo", "hybrid");
   cert_rt.add_to(*certify);
   certify->add_flag("-q,--quiet", quiet, "No progress lines");
   app.footer(

@@ -18,10 +18,23 @@ field() {  # field SUMMARY KEY: host_timing.KEY of the first scenario, as JSON
 [ "$(field "$tmp/default/summary.json" scheduling_requested)" = '"mlockall, timer slack 1 ns"' ] \
   || { echo "FAIL: run's default request: $(field "$tmp/default/summary.json" scheduling_requested)"; exit 1; }
 
-# --pace 20: the smoke campaign's two scenarios in about a second, paced.
-"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/got" --pace 20 -j 2 --sched fifo 2>"$tmp/got.err" >/dev/null
-grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10 (firmware 11), mlockall, timer slack 1 ns; got " "$tmp/got.err" \
+[ "$(field "$tmp/default/summary.json" pacer_wait)" = '"sleep"' ] \
+  || { echo "FAIL: run's default pacer wait: $(field "$tmp/default/summary.json" pacer_wait)"; exit 1; }
+[ "$(field "$tmp/default/summary.json" pacer_spin_ms)" = '0.0' ] \
+  || { echo "FAIL: a sleeping pacer spun: $(field "$tmp/default/summary.json" pacer_spin_ms)"; exit 1; }
+
+# --pace 20: the smoke campaign's two scenarios in about a second, paced, with the hybrid
+# wait (sleep to a margin, spin to the deadline).
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/got" --pace 20 -j 2 --sched fifo --pacer-wait hybrid \
+  2>"$tmp/got.err" >/dev/null
+grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10 (firmware 11), mlockall, timer slack 1 ns; got .*; pacer wait hybrid$" "$tmp/got.err" \
   || { echo "FAIL: no scheduling line on stderr:"; cat "$tmp/got.err"; exit 1; }
+[ "$(field "$tmp/got/summary.json" pacer_wait)" = '"hybrid"' ] || { echo "FAIL: pacer_wait"; exit 1; }
+python3 -c 'import json,sys; h=json.load(open(sys.argv[1]))["scenarios"][0]["host_timing"]; sys.exit(0 if h["pacer_spin_ms"] > 0 and h["pacer_margin_us"] > 0 else 1)' \
+  "$tmp/got/summary.json" || { echo "FAIL: the hybrid wait did not spin: $(field "$tmp/got/summary.json" pacer_spin_ms)"; exit 1; }
+rc=0
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/bad" --pacer-wait spin 2>"$tmp/bad.err" >/dev/null || rc=$?
+[ $rc = 1 ] && grep -q "pacer-wait" "$tmp/bad.err" || { echo "FAIL: --pacer-wait spin exited $rc"; cat "$tmp/bad.err"; exit 1; }
 [ "$(field "$tmp/got/summary.json" scheduling_requested)" = '"SCHED_FIFO priority 10 (firmware 11), mlockall, timer slack 1 ns"' ] \
   || { echo "FAIL: scheduling_requested"; exit 1; }
 if [ "$(id -u)" = 0 ]; then

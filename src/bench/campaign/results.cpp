@@ -32,13 +32,17 @@ json host_timing_json(const HostTiming& h) {
           {"firmware_run_queue_wait_ms", h.fw_wait_ms},
           {"firmware_run_queue_wait_slice_max_ms", h.fw_wait_slice_max_ms},
           {"bench_lateness_slice_max_ms", h.bench_late_slice_max_ms},
+          {"timer_wake_slice_max_ms", h.timer_wake_slice_max_ms},
           {"bench_scheduling", h.bench_scheduling},
           {"firmware_scheduling", h.fw_scheduling},
           {"scheduling_requested", h.scheduling_requested},
           {"scheduling_refused", h.scheduling_refused},
           {"socket_to_stamp_max_ms", h.stamp_delay_max_ms},
           {"frames_kernel_stamped", h.frames_kernel_stamped},
-          {"frames_without_kernel_stamp", h.frames_unstamped}};
+          {"frames_without_kernel_stamp", h.frames_unstamped},
+          {"pacer_wait", h.pacer_wait},
+          {"pacer_spin_ms", h.pacer_spin_ms},
+          {"pacer_margin_us", h.pacer_margin_us}};
 }
 
 std::string format_number(double v) {
@@ -158,6 +162,7 @@ json scenario_json(const ScenarioResult& s) {
           {"bus_load", load},
           {"realtime", s.realtime ? json{{"lateness_mean_ms", s.lateness_mean_ms},
                                          {"lateness_max_ms", s.lateness_max_ms},
+                                         {"lateness_max_at_s", s.lateness_max_at_s},
                                          {"late_events_1ms", s.late_events_1ms},
                                          {"events", s.paced_events}}
                                   : json(nullptr)},
@@ -199,6 +204,7 @@ ScenarioResult scenario_from(const json& j) {
     s.realtime = true;
     s.lateness_mean_ms = rt->value("lateness_mean_ms", 0.0);
     s.lateness_max_ms = rt->value("lateness_max_ms", 0.0);
+    s.lateness_max_at_s = rt->value("lateness_max_at_s", 0.0);
     s.late_events_1ms = rt->value("late_events_1ms", std::uint64_t{0});
     s.paced_events = rt->value("events", std::uint64_t{0});
   }
@@ -209,6 +215,7 @@ ScenarioResult scenario_from(const json& j) {
     s.host.fw_wait_ms = ht->value("firmware_run_queue_wait_ms", 0.0);
     s.host.fw_wait_slice_max_ms = ht->value("firmware_run_queue_wait_slice_max_ms", 0.0);
     s.host.bench_late_slice_max_ms = ht->value("bench_lateness_slice_max_ms", 0.0);
+    s.host.timer_wake_slice_max_ms = ht->value("timer_wake_slice_max_ms", 0.0);
     s.host.bench_scheduling = ht->value("bench_scheduling", "");
     s.host.fw_scheduling = ht->value("firmware_scheduling", "");
     s.host.scheduling_requested = ht->value("scheduling_requested", "");
@@ -216,6 +223,9 @@ ScenarioResult scenario_from(const json& j) {
     s.host.stamp_delay_max_ms = ht->value("socket_to_stamp_max_ms", 0.0);
     s.host.frames_kernel_stamped = ht->value("frames_kernel_stamped", std::uint64_t{0});
     s.host.frames_unstamped = ht->value("frames_without_kernel_stamp", std::uint64_t{0});
+    s.host.pacer_wait = ht->value("pacer_wait", "");
+    s.host.pacer_spin_ms = ht->value("pacer_spin_ms", 0.0);
+    s.host.pacer_margin_us = ht->value("pacer_margin_us", 0.0);
   }
   const auto& st = j.at("start");
   s.start = {st.at(0).get<double>(), st.at(1).get<double>(), st.at(2).get<double>()};

@@ -83,6 +83,7 @@ struct HostTiming {
   double fw_wait_ms = 0;          // the firmware's run-queue wait over the run
   double fw_wait_slice_max_ms = 0;
   double bench_late_slice_max_ms = 0;
+  double timer_wake_slice_max_ms = 0;  // the host's timer wake-up latency per slice at most
   std::string bench_scheduling;   // what the kernel gave the bench (io/schedstat.hpp)
   std::string fw_scheduling;      // and the firmware process
   std::string scheduling_requested;             // io/rt_scheduling.hpp; "" = nothing asked
@@ -92,6 +93,11 @@ struct HostTiming {
   double stamp_delay_max_ms = 0;
   std::uint64_t frames_kernel_stamped = 0;
   std::uint64_t frames_unstamped = 0;
+  // The pacer's wait (io/realtime.hpp): "sleep" or "hybrid"; the CPU its spins took over
+  // the run and the hybrid wait's margin at its end (0 for sleep).
+  std::string pacer_wait;
+  double pacer_spin_ms = 0;
+  double pacer_margin_us = 0;
 };
 
 /// A change of wheel set the supervisor commanded (WHEEL_MODE_CMD on the bus), where the
@@ -121,6 +127,7 @@ struct ScenarioResult {
   // Real-time runs (bench/realtime.hpp): how late events ran against CLOCK_MONOTONIC.
   bool realtime = false;
   double lateness_mean_ms = 0, lateness_max_ms = 0;
+  double lateness_max_at_s = 0;  // the scheduler time of the latest event
   std::uint64_t late_events_1ms = 0, paced_events = 0;
   HostTiming host;
   std::vector<MessageFigures> messages;  // not kept in summary.json

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "bench/campaign/campaign.hpp"
+#include "bench/io/realtime.hpp"
 #include "bench/io/rt_scheduling.hpp"
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
@@ -44,6 +45,9 @@ struct RunOptions {
   /// request's policy and CPUs when it starts. Reported in each scenario's host_timing.
   RtRequest rt_request;
   RtOutcome rt_outcome;
+  /// How a paced run waits for its deadlines (io/realtime.hpp): sleep, or the hybrid wait
+  /// (sleep to a margin, then spin) that `hilbench certify` uses by default.
+  PacerOptions pacer;
   /// Real-time runs: a verdict `realtime_kept` fails when an event ran later than this
   /// (the run does not show the firmware's timing then); 0 = no such verdict.
   double max_lateness_ms = 0;
@@ -55,6 +59,9 @@ struct RunOptions {
   /// kernel had kept the firmware waiting that much longer (tests: a host delay injected
   /// deterministically, seen by the verdicts as a measured one). 0 in every real run.
   double added_host_delay_ms = 0;
+  /// Real-time runs: added to every slice's measured timer wake-up latency (tests: timers
+  /// that fire late, as a loaded VM's do). 0 in every real run.
+  double added_timer_wake_ms = 0;
 };
 
 /// Writing the run's own files failed (a full disk, an I/O error, a folder in the way):

@@ -1,12 +1,18 @@
 #include "bench/io/realtime.hpp"
 
+#include <fcntl.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <system_error>
+
+#include "bench/io/schedstat.hpp"
+#include "can/unique_fd.hpp"
 
 namespace hil::bench {
 
@@ -35,6 +41,17 @@ class SystemClock final : public PacerClock {
       if (rc == 0) return;
       if (rc != EINTR) throw std::system_error(rc, std::generic_category(), "clock_nanosleep(CLOCK_MONOTONIC)");
     }
+  }
+  TimeNs run_delay_ns() override {
+    // Opened once per thread: the file is the calling thread's.
+    thread_local const can::UniqueFd fd(::open("/proc/thread-self/schedstat", O_RDONLY | O_CLOEXEC));
+    if (!fd.valid()) return 0;
+    char buf[128];
+    ssize_t n = 0;
+    do n = ::pread(fd.get(), buf, sizeof buf - 1, 0); while (n < 0 && errno == EINTR);
+    if (n <= 0) return 0;
+    const auto st = parse_schedstat(std::string(buf, static_cast<std::size_t>(n)));
+    return st ? static_cast<TimeNs>(st->wait_ns) : 0;
   }
   void relax() override {
 #if defined(__x86_64__) || defined(__i386__)
@@ -130,22 +147,32 @@ TimeNs RealtimePacer::scheduler_time_of_realtime(TimeNs realtime_ns) const {
   return to_scheduler(realtime_ns - realtime_minus_mono - origin_ns_);
 }
 
+TimeNs RealtimePacer::timed_sleep(TimeNs at_ns) {
+  const TimeNs waited_before = clock_.run_delay_ns();
+  clock_.sleep_until(at_ns);
+  const TimeNs now = clock_.monotonic_ns();
+  // The timer's share: the lateness less what this thread then waited on a run queue.
+  const TimeNs wake = std::max<TimeNs>(0, now - at_ns - (clock_.run_delay_ns() - waited_before));
+  stats_.wake_max_ns = std::max(stats_.wake_max_ns, wake);
+  stats_.wake_window_max_ns = std::max(stats_.wake_window_max_ns, wake);
+  return now;
+}
+
 void RealtimePacer::sleep_towards(TimeNs stop_ns, TimeNs deadline_ns) {
   if (options_.wait == PacerWait::sleep) {
-    clock_.sleep_until(stop_ns);
+    timed_sleep(stop_ns);
     return;
   }
   // Hybrid: the deadline is within this sleep's reach when its margin falls before the
   // stop; then sleep to the margin and spin the rest.
   const TimeNs wake_at = deadline_ns - margin_.margin_ns();
   if (wake_at > stop_ns) {
-    clock_.sleep_until(stop_ns);
+    timed_sleep(stop_ns);
     return;
   }
   TimeNs now = clock_.monotonic_ns();
   if (wake_at > now) {
-    clock_.sleep_until(wake_at);
-    now = clock_.monotonic_ns();
+    now = timed_sleep(wake_at);
     if (options_.adaptive) margin_.observe(now - wake_at);
     stats_.margin_ns = margin_.margin_ns();
     if (now >= deadline_ns) ++stats_.overslept;
@@ -211,7 +238,10 @@ std::uint64_t RealtimePacer::run_until(TimeNs end_ns, const Idle& idle) {
     ++stats_.events;
     sum_ns_ += static_cast<long double>(late);
     stats_.mean_ns = static_cast<double>(sum_ns_ / static_cast<long double>(stats_.events));
-    stats_.max_ns = std::max(stats_.max_ns, late);
+    if (late > stats_.max_ns) {
+      stats_.max_ns = late;
+      stats_.max_at_ns = next;
+    }
     stats_.window_max_ns = std::max(stats_.window_max_ns, late);
     if (late > kMsNs) ++stats_.late_1ms;
     if (observer_) observer_(late);

@@ -81,6 +81,9 @@ class PacerClock {
   virtual void sleep_until(TimeNs at_ns) = 0;
   /// One turn of a spin wait (a pause instruction).
   virtual void relax() {}
+  /// The calling thread's run-queue wait so far (/proc/thread-self/schedstat), ns; 0
+  /// where the kernel does not say: a sleep's lateness then counts whole.
+  virtual TimeNs run_delay_ns() { return 0; }
 };
 /// The system's clocks; every call checked (std::system_error with errno).
 PacerClock& system_pacer_clock();
@@ -89,6 +92,7 @@ struct LatenessStats {
   std::uint64_t events = 0;
   double mean_ns = 0.0;   // mean of (wall time run - event time), wall ns
   TimeNs max_ns = 0;
+  TimeNs max_at_ns = 0;        // the scheduler time of the latest event
   std::uint64_t late_1ms = 0;  // events run more than 1 ms late
   TimeNs window_max_ns = 0;    // the latest since take_window_max()
   // Hybrid wait: CLOCK_MONOTONIC ns spent spinning, the spins, the sleeps that woke
@@ -97,6 +101,12 @@ struct LatenessStats {
   std::uint64_t spins = 0;
   std::uint64_t overslept = 0;
   TimeNs margin_ns = 0;
+  // Every timed sleep's wake-up lateness (woke after the time it asked for) less this
+  // thread's own run-queue wait during it: the host's timer latency, as any process's
+  // timers suffer it, the firmware's included. The largest over the run and since
+  // take_wake_window_max().
+  TimeNs wake_max_ns = 0;
+  TimeNs wake_window_max_ns = 0;
 };
 
 class RealtimePacer {
@@ -127,11 +137,16 @@ class RealtimePacer {
   const LatenessStats& stats() const { return stats_; }
   /// The latest event since the last call (the run's per-slice figure), and restarts it.
   TimeNs take_window_max() { return std::exchange(stats_.window_max_ns, 0); }
+  /// The largest wake-up lateness since the last call, and restarts it.
+  TimeNs take_wake_window_max() { return std::exchange(stats_.wake_window_max_ns, 0); }
   void observe(Observer observer) { observer_ = std::move(observer); }
 
  private:
   /// Waits until scheduler time `t_ns` is reached on the wall clock.
   void wait_until(TimeNs t_ns, const Idle& idle);
+  /// Sleeps until `at_ns` (CLOCK_MONOTONIC) and measures how late it woke; returns the
+  /// clock reading after it.
+  TimeNs timed_sleep(TimeNs at_ns);
   /// Sleeps until `stop_ns` (CLOCK_MONOTONIC), at most to `deadline_ns`; the hybrid wait
   /// sleeps to a margin before the deadline when it falls before `stop_ns` and spins on.
   void sleep_towards(TimeNs stop_ns, TimeNs deadline_ns);

@@ -679,13 +679,23 @@ std::string certify_like_campaign(const std::string& firmware, const std::string
          "    criteria: " + criteria + "\n";
 }
 
-ScenarioResult run_with_delay(const std::string& firmware, const std::string& criteria, double added_ms) {
+ScenarioResult run_with_delay(const std::string& firmware, const std::string& criteria, double added_ms,
+                              double added_wake_ms = 0, PacerWait wait = PacerWait::sleep) {
   const Campaign c = parse_campaign(certify_like_campaign(firmware, criteria), "host-delay.yaml", &catalogue());
   RunOptions opt;
   opt.realtime = true;
   opt.added_host_delay_ms = added_ms;
+  opt.added_timer_wake_ms = added_wake_ms;
+  opt.pacer.wait = wait;
   return run_scenario(c, 0, catalogue(), opt).result;
 }
+
+// certify's own limits (fixtures/campaigns/certify-wheel.yaml).
+constexpr const char* kCertifyLimits = "{jitter_max_ms: {\"*\": 8.0}, cycle_time_tolerance_pct: 5, heartbeats_present: true}";
+// The same with room for a test machine's own load (this process runs at SCHED_OTHER
+// beside other tests): a period std-dev of 25 ms, which a good build's 3 ms plus U stays
+// under even with a host delay rms of 10 ms.
+constexpr const char* kRoomyLimits = "{jitter_max_ms: {\"*\": 25.0}, cycle_time_tolerance_pct: 5, heartbeats_present: true}";
 
 }  // namespace host_delay
 
@@ -723,4 +733,51 @@ TEST(Runner, AHostDelayLeavesARealFaultFailed) {
   EXPECT_GT(c->uncertainty, 0.0);
   EXPECT_GT(c->measured - c->uncertainty, c->limit);
   EXPECT_EQ(r.verdict, Verdict::fail);
+}
+
+// The host's timer wake-up latency enters U (criteria::uncertainty::slice_delay_ms): a
+// bench that spins to its deadlines (the hybrid wait, certify's default) is on time
+// whatever the timers do, so only this term shows that a firmware's timers fired late.
+TEST(Runner, TheTimersWakeUpLatencyEntersUAndTheGoodBuildPasses) {
+  const ScenarioResult r = host_delay::run_with_delay(AGV_WHEEL_NODE, host_delay::kRoomyLimits, 0.0, 1.0,
+                                                      PacerWait::hybrid);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.host.pacer_wait, "hybrid");
+  EXPECT_GE(r.host.timer_wake_slice_max_ms, 1.0);
+  EXPECT_GE(r.host.delay_rms_ms, 1.0);  // every slice's D_j holds the added millisecond
+  for (const char* name : {"jitter_max", "cycle_time", "heartbeats_present"}) {
+    const CriterionResult* c = find(r, name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_EQ(c->verdict, Verdict::pass) << name << ": " << c->evidence;
+  }
+  EXPECT_GE(find(r, "heartbeats_present")->uncertainty, 1.0);  // U = D_max, which holds the millisecond
+  EXPECT_GT(find(r, "cycle_time")->uncertainty, 0.0);
+}
+
+TEST(Runner, TimersThatFireLateMakeAnUnprovableLimitInconclusiveAndLeaveTheDriftFailed) {
+  // 80 ms of timer latency in every slice, nothing else added: the limits no shared host
+  // can prove become INCONCLUSIVE (without the term the bench, spinning on time, would
+  // have measured a near-zero host delay and FAILed them) ...
+  const ScenarioResult good = host_delay::run_with_delay(
+      AGV_WHEEL_NODE, "{jitter_max_ms: {HEARTBEAT_N2: 0.001}, cycle_time_tolerance_pct: 0.0001}", 0.0, 80.0,
+      PacerWait::hybrid);
+  ASSERT_TRUE(good.error.empty()) << good.error;
+  EXPECT_GE(good.host.delay_max_ms, 80.0);
+  for (const char* name : {"jitter_max", "cycle_time"}) {
+    const CriterionResult* c = find(good, name);
+    ASSERT_NE(c, nullptr) << name;
+    EXPECT_EQ(c->verdict, Verdict::inconclusive) << name << ": " << c->evidence;
+    EXPECT_GT(c->measured, c->limit) << name;
+  }
+  // ... and the drift build's real fault FAILs, on cycle_time alone: jitter_max does not.
+  const ScenarioResult drift = host_delay::run_with_delay(AGV_WHEEL_NODE_DRIFT, host_delay::kCertifyLimits, 0.0, 80.0,
+                                                         PacerWait::hybrid);
+  ASSERT_TRUE(drift.error.empty()) << drift.error;
+  const CriterionResult* ct = find(drift, "cycle_time");
+  ASSERT_NE(ct, nullptr);
+  EXPECT_EQ(ct->verdict, Verdict::fail) << ct->evidence;
+  EXPECT_GT(ct->measured - ct->uncertainty, ct->limit);
+  for (const auto& c : drift.criteria) {
+    if (c.name != "cycle_time") EXPECT_NE(c.verdict, Verdict::fail) << c.name << ": " << c.evidence;
+  }
 }

@@ -162,14 +162,27 @@ HostTiming host_of_slices(const std::vector<double>& d_ms) {
 }
 
 TEST(Uncertainty, SliceDelayTakesTheLargerOfLatenessAndArrivalToStampDelay) {
-  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.5, 0.1), 2.5);
-  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.5, 7.0), 9.0);
-  EXPECT_DOUBLE_EQ(u::slice_delay_ms(0.0, 0.0, 0.0), 0.0);
-  const std::vector<double> read_on_time(150, u::slice_delay_ms(0.05, 0.05, 0.02));
-  const std::vector<double> waited_in_socket(150, u::slice_delay_ms(0.05, 0.05, 6.0));
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.0, 0.5, 0.1), 2.5);
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 0.0, 0.5, 7.0), 9.0);
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(0.0, 0.0, 0.0, 0.0), 0.0);
+  const std::vector<double> read_on_time(150, u::slice_delay_ms(0.05, 0.0, 0.05, 0.02));
+  const std::vector<double> waited_in_socket(150, u::slice_delay_ms(0.05, 0.0, 0.05, 6.0));
   EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(read_on_time)), 8.0), Verdict::pass);
   EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(waited_in_socket)), 8.0), Verdict::inconclusive);
   EXPECT_EQ(hil::decide_at_most(9.0, u::jitter_ms(host_of_slices(read_on_time)), 8.0), Verdict::fail);
+}
+
+// The timer's wake-up latency is a delay of its own: with a bench that spins to its
+// deadlines (lateness about 0) it is all that shows a host whose timers fire late.
+TEST(Uncertainty, SliceDelayAddsTheHostsTimerWakeUpLatency) {
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(2.0, 1.5, 0.0, 0.1), 3.6);
+  EXPECT_DOUBLE_EQ(u::slice_delay_ms(0.0, 4.0, 0.5, 0.0), 4.5);
+  const std::vector<double> timers_on_time(150, u::slice_delay_ms(0.05, 0.1, 0.0, 0.02));
+  const std::vector<double> timers_late(150, u::slice_delay_ms(0.05, 4.0, 0.0, 0.02));
+  // A period std-dev of 7 ms against 8: proven with timers on time, not with timers 4 ms late.
+  EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(timers_on_time)), 8.0), Verdict::pass);
+  EXPECT_EQ(hil::decide_at_most(7.0, u::jitter_ms(host_of_slices(timers_late)), 8.0), Verdict::inconclusive);
+  EXPECT_EQ(hil::decide_at_most(15.0, u::jitter_ms(host_of_slices(timers_late)), 8.0), Verdict::fail);
 }
 
 }  // namespace

@@ -152,9 +152,12 @@ class FakeClock final : public PacerClock {
       lates.pop_front();
     }
     t_ = std::max(t_, at_ns) + late;
+    waited_ += std::min(late, queue_wait);
   }
   void relax() override { ++relaxes; }
+  TimeNs run_delay_ns() override { return waited_; }
 
+  TimeNs queue_wait = 0;       // of each sleep's lateness, the part spent on a run queue
   TimeNs default_late = 0;     // every sleep's wake-up lateness, unless `lates` says
   std::deque<TimeNs> lates;    // the next sleeps' lateness, in order
   std::vector<TimeNs> targets; // every sleep's target
@@ -163,6 +166,7 @@ class FakeClock final : public PacerClock {
  private:
   TimeNs t_ = 5'000'000'000;  // an arbitrary boot time
   TimeNs step_;
+  TimeNs waited_ = 0;
 };
 
 // A 1 kHz tick as in benchmarks/pacing; returns each event's lateness (the observer's).
@@ -271,6 +275,30 @@ TEST(PacerWait, OneLongWakeUpRaisesTheMarginToItsCeilingAndItComesBack) {
   EXPECT_EQ(again.stats().margin_ns, o.max_margin_ns);  // the ceiling, not 5 ms
   again.run_until(200'000'000);
   EXPECT_LT(again.stats().margin_ns, 100'000);  // back near the wake-up latency
+}
+
+// The wake-up lateness the pacer reports for U (LatenessStats::wake_max_ns) is the timer's
+// share: a sleep 150 us late of which 100 us were spent on a run queue counts 50 us.
+TEST(PacerWait, TheTimersWakeUpLatencyLeavesOutTheThreadsOwnRunQueueWait) {
+  for (const PacerWait wait : {PacerWait::sleep, PacerWait::hybrid}) {
+    FakeClock clock;
+    clock.default_late = 150'000;
+    clock.queue_wait = 100'000;
+    Scheduler s;
+    PacerOptions o;
+    o.wait = wait;
+    RealtimePacer pacer(s, 1.0, o, clock);
+    run_ticks(pacer, s, 10);
+    EXPECT_EQ(pacer.stats().wake_max_ns, 50'000 + 100) << pacer_wait_name(wait);  // + one clock reading
+    EXPECT_EQ(pacer.take_wake_window_max(), 50'000 + 100);
+    EXPECT_EQ(pacer.take_wake_window_max(), 0);  // restarted
+    FakeClock all_timer;
+    all_timer.default_late = 150'000;
+    Scheduler s2;
+    RealtimePacer p2(s2, 1.0, o, all_timer);
+    run_ticks(p2, s2, 10);
+    EXPECT_EQ(p2.stats().wake_max_ns, 150'000 + 100) << pacer_wait_name(wait);
+  }
 }
 
 TEST(WakeMargin, ConvergesToASteadyLatenessWithinItsBounds) {

@@ -14,9 +14,10 @@ void evaluate(const RunView& v, const Always&, std::vector<Judgement>& out) {
     const bool kept = v.result.lateness_max_ms <= v.options.max_lateness_ms;
     out.push_back({"realtime_kept", kept ? Verdict::pass : Verdict::inconclusive, v.result.lateness_max_ms,
                    v.options.max_lateness_ms, "ms",
-                   fmt::format("{}latest event against CLOCK_MONOTONIC (mean {:.3f} ms, {} of {} events > 1 ms late)",
+                   fmt::format("{}latest event against CLOCK_MONOTONIC, at {:.3f} s (mean {:.3f} ms, {} of {} events > 1 ms late)",
                                kept ? "" : "the bench fell behind real time, the run judges nothing: ",
-                               v.result.lateness_mean_ms, v.result.late_events_1ms, v.result.paced_events),
+                               v.result.lateness_max_at_s, v.result.lateness_mean_ms, v.result.late_events_1ms,
+                               v.result.paced_events),
                    0.0});
   }
 }

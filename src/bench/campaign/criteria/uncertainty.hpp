@@ -3,9 +3,11 @@
 // (ScenarioResult::host, docs/verdicts.md). Pure functions: the tests give them a host's
 // delays directly.
 //
-// Model: a frame of an external node is stamped late by d_i >= 0 (the firmware process
-// kept waiting on a run queue, the bench late to read its socket). In each 100 ms slice j
-// the bench measures D_j = the firmware's growth of run-queue wait + the larger of the
+// Model: a frame of an external node is stamped late by d_i >= 0 (the firmware's timer
+// woke late, the firmware process kept waiting on a run queue, the bench late to read its
+// socket). In each 100 ms slice j the bench measures D_j = the firmware's growth of
+// run-queue wait + the host's timer wake-up latency (the largest lateness of the bench's
+// own timed sleeps: schedstat counts no wait before a timer fires) + the larger of the
 // bench's latest event and the largest delay from a frame's kernel arrival stamp to the
 // bench's stamp (slice_delay_ms); every d_i of the slice lies in [0, D_j].
 //  - Period std-dev (jitter_max): a period is T_i + d_i - d_{i-1}. The host's share of the
@@ -40,13 +42,19 @@
 namespace hil::bench::criteria::uncertainty {
 
 /// D_j of one slice, ms, from what the bench measured in it: the firmware's run-queue
-/// wait, the bench's latest event against the wall clock, and the largest delay between
+/// wait; the host's timer wake-up latency (the largest lateness of the bench's timed
+/// sleeps in the slice: a firmware waiting on a timer is not on a run queue until the
+/// timer fires, so its run-queue wait misses how late that was; the bench's sleeps feel
+/// the same timers, and their lateness holds the bench's own run-queue wait too, an over-
+/// bound); the bench's latest event against the wall clock; and the largest delay between
 /// a frame's socket arrival (kernel stamp) and the bench's stamp. The arrival delay is
 /// measured per read; TCP stamps a read with its latest segment, so an earlier frame of
 /// the same read waited longer, by at most the time the bench was busy elsewhere, which
-/// its lateness bounds: the larger of the two covers both.
-inline double slice_delay_ms(double fw_wait_ms, double bench_late_ms, double stamp_delay_ms) {
-  return fw_wait_ms + std::max(bench_late_ms, stamp_delay_ms);
+/// its lateness bounds: the larger of the two covers both. The bench's lateness no longer
+/// holds the timer's latency once the pacer spins to its deadlines (the hybrid wait,
+/// io/realtime.hpp): the wake-up latency is its own term.
+inline double slice_delay_ms(double fw_wait_ms, double timer_wake_ms, double bench_late_ms, double stamp_delay_ms) {
+  return fw_wait_ms + timer_wake_ms + std::max(bench_late_ms, stamp_delay_ms);
 }
 
 /// U of a period standard deviation, ms.

@@ -106,11 +106,11 @@ ScenarioRun Run::run() {
   // pace then), else at --pace, or in real time when asked.
   if (!externals_.empty()) {
     sched_.schedule_at(0, [&] { encoders(0); });
-    pacer_ = std::make_unique<RealtimePacer>(sched_, 1.0);
+    pacer_ = std::make_unique<RealtimePacer>(sched_, 1.0, opt_.pacer);
     start_externals();
     pacer_->start();
   } else if (opt_.pace > 0 || opt_.realtime) {
-    pacer_ = std::make_unique<RealtimePacer>(sched_, opt_.pace > 0 ? opt_.pace : 1.0);
+    pacer_ = std::make_unique<RealtimePacer>(sched_, opt_.pace > 0 ? opt_.pace : 1.0, opt_.pacer);
     pacer_->start();
   }
 
@@ -152,6 +152,7 @@ ScenarioRun Run::run() {
     r.realtime = true;
     r.lateness_mean_ms = pacer_->stats().mean_ns / 1e6;
     r.lateness_max_ms = static_cast<double>(pacer_->stats().max_ns) / 1e6;
+    r.lateness_max_at_s = to_s(pacer_->stats().max_at_ns);
     r.late_events_1ms = pacer_->stats().late_1ms;
     r.paced_events = pacer_->stats().events;
     HostTiming& h = r.host;
@@ -165,11 +166,15 @@ ScenarioRun Run::run() {
     h.fw_wait_ms = fw_wait_ms_;
     h.fw_wait_slice_max_ms = fw_wait_slice_max_ms_;
     h.bench_late_slice_max_ms = bench_late_slice_max_ms_;
+    h.timer_wake_slice_max_ms = timer_wake_slice_max_ms_;
     h.bench_scheduling = scheduling_of(0);
     h.fw_scheduling = fw_scheduling_;
     h.scheduling_requested = opt_.rt_outcome.requested;
     h.scheduling_refused = opt_.rt_outcome.refused;
     h.scheduling_refused.insert(h.scheduling_refused.end(), rt_refused_.begin(), rt_refused_.end());
+    h.pacer_wait = pacer_wait_name(opt_.pacer.wait);
+    h.pacer_spin_ms = static_cast<double>(pacer_->stats().spin_ns) / 1e6;
+    h.pacer_margin_us = static_cast<double>(pacer_->stats().margin_ns) / 1e3;
     h.stamp_delay_max_ms = static_cast<double>(stamp_delay_max_ns_) / 1e6;
     h.frames_kernel_stamped = frames_kernel_stamped_;
     for (const auto& e : externals_) {
@@ -274,12 +279,14 @@ void Run::sample_host_timing() {
     e->stat_wait_ns = st->wait_ns;
   }
   const double late_ms = static_cast<double>(pacer_->take_window_max()) / 1e6;
+  const double wake_ms = static_cast<double>(pacer_->take_wake_window_max()) / 1e6 + opt_.added_timer_wake_ms;
   wait_ms += opt_.added_host_delay_ms;
   const double stamp_ms = static_cast<double>(std::exchange(stamp_delay_slice_max_ns_, 0)) / 1e6;
   fw_wait_ms_ += wait_ms;
   fw_wait_slice_max_ms_ = std::max(fw_wait_slice_max_ms_, wait_ms);
   bench_late_slice_max_ms_ = std::max(bench_late_slice_max_ms_, late_ms);
-  host_delay_ms_.push_back(criteria::uncertainty::slice_delay_ms(wait_ms, late_ms, stamp_ms));
+  timer_wake_slice_max_ms_ = std::max(timer_wake_slice_max_ms_, wake_ms);
+  host_delay_ms_.push_back(criteria::uncertainty::slice_delay_ms(wait_ms, wake_ms, late_ms, stamp_ms));
 }
 
 void Run::evaluate(ScenarioResult& r) {

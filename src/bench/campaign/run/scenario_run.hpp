@@ -97,7 +97,7 @@ class Run {
   // The host's timing error, per 100 ms slice of a real-time run (docs/verdicts.md).
   void sample_host_timing();
   std::vector<double> host_delay_ms_;  // per slice: criteria::uncertainty::slice_delay_ms
-  double fw_wait_ms_ = 0, fw_wait_slice_max_ms_ = 0, bench_late_slice_max_ms_ = 0;
+  double fw_wait_ms_ = 0, fw_wait_slice_max_ms_ = 0, bench_late_slice_max_ms_ = 0, timer_wake_slice_max_ms_ = 0;
   std::string fw_scheduling_;
   std::vector<std::string> rt_refused_;  // the firmware processes' (once each)
   // A firmware process's frame: from its kernel arrival stamp to the bench's stamp (ns).
