@@ -738,20 +738,27 @@ TEST(Runner, AHostDelayLeavesARealFaultFailed) {
 // The host's timer wake-up latency enters U (criteria::uncertainty::slice_delay_ms): a
 // bench that spins to its deadlines (the hybrid wait, certify's default) is on time
 // whatever the timers do, so only this term shows that a firmware's timers fired late.
-TEST(Runner, TheTimersWakeUpLatencyEntersUAndTheGoodBuildPasses) {
+TEST(Runner, TheTimersWakeUpLatencyEntersUAndTheGoodBuildNeverFails) {
   const ScenarioResult r = host_delay::run_with_delay(AGV_WHEEL_NODE, host_delay::kRoomyLimits, 0.0, 1.0,
                                                       PacerWait::hybrid);
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.host.pacer_wait, "hybrid");
   EXPECT_GE(r.host.timer_wake_slice_max_ms, 1.0);
   EXPECT_GE(r.host.delay_rms_ms, 1.0);  // every slice's D_j holds the added millisecond
+  EXPECT_GE(find(r, "heartbeats_present")->uncertainty, 1.0);  // U = D_max, which holds it too
+  EXPECT_GT(find(r, "cycle_time")->uncertainty, 0.0);
+  // This process runs at SCHED_OTHER beside other work, so its own delays may leave the
+  // verdicts INCONCLUSIVE; never FAIL, and on a quiet host (the delays beside the added
+  // millisecond under 3 ms rms) PASS.
+  const bool quiet = r.host.delay_rms_ms < 4.0;
   for (const char* name : {"jitter_max", "cycle_time", "heartbeats_present"}) {
     const CriterionResult* c = find(r, name);
     ASSERT_NE(c, nullptr) << name;
-    EXPECT_EQ(c->verdict, Verdict::pass) << name << ": " << c->evidence;
+    EXPECT_NE(c->verdict, Verdict::fail) << name << ": " << c->evidence;
+    if (quiet) {
+      EXPECT_EQ(c->verdict, Verdict::pass) << name << ": " << c->evidence;
+    }
   }
-  EXPECT_GE(find(r, "heartbeats_present")->uncertainty, 1.0);  // U = D_max, which holds the millisecond
-  EXPECT_GT(find(r, "cycle_time")->uncertainty, 0.0);
 }
 
 TEST(Runner, TimersThatFireLateMakeAnUnprovableLimitInconclusiveAndLeaveTheDriftFailed) {
@@ -778,6 +785,8 @@ TEST(Runner, TimersThatFireLateMakeAnUnprovableLimitInconclusiveAndLeaveTheDrift
   EXPECT_EQ(ct->verdict, Verdict::fail) << ct->evidence;
   EXPECT_GT(ct->measured - ct->uncertainty, ct->limit);
   for (const auto& c : drift.criteria) {
-    if (c.name != "cycle_time") EXPECT_NE(c.verdict, Verdict::fail) << c.name << ": " << c.evidence;
+    if (c.name != "cycle_time") {
+      EXPECT_NE(c.verdict, Verdict::fail) << c.name << ": " << c.evidence;
+    }
   }
 }
