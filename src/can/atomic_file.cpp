@@ -114,11 +114,11 @@ void write_file_atomically(const std::string& path, std::string_view content) {
   file.commit();
 }
 
-std::string AtomicFileSetError::holds_text(std::string_view set_name) const {
+std::string AtomicFileSetError::holds_text(std::string_view set_name, std::string_view folder) const {
   switch (holds_) {
-    case Holds::previous: return fmt::format("the folder holds the previous {}", set_name);
-    case Holds::none: return fmt::format("the folder holds no {} (there was none before)", set_name);
-    case Holds::mixed: return fmt::format("the folder holds a mix of the previous and the new {}", set_name);
+    case Holds::previous: return fmt::format("{} holds the previous {}", folder, set_name);
+    case Holds::none: return fmt::format("{} holds no {} (there was none before)", folder, set_name);
+    case Holds::mixed: return fmt::format("{} holds a mix of the previous and the new {}", folder, set_name);
   }
   return {};
 }
@@ -128,29 +128,36 @@ AtomicFile& AtomicFileSet::add(std::string path) {
   return *files_.back();
 }
 
-namespace {
-// What the folder holds while no member has been renamed: the previous set, or none.
-AtomicFileSetError::Holds untouched_holds(const std::vector<std::unique_ptr<AtomicFile>>& files) {
-  for (const auto& f : files) {
+void AtomicFileSet::leave_out(std::string path) { left_out_.push_back(std::move(path)); }
+
+const std::string& AtomicFileSet::destination(std::size_t i) const {
+  return i < files_.size() ? files_[i]->path() : left_out_[i - files_.size()];
+}
+
+// What the folder holds while nothing has been put in place: the previous set (a file at
+// any of the set's places), or none.
+AtomicFileSetError::Holds AtomicFileSet::untouched_holds() const {
+  for (std::size_t i = 0; i < files_.size() + left_out_.size(); ++i) {
     struct stat st {};
-    if (::lstat(f->path().c_str(), &st) == 0 && S_ISREG(st.st_mode)) return AtomicFileSetError::Holds::previous;
+    if (::lstat(destination(i).c_str(), &st) == 0 && S_ISREG(st.st_mode)) return AtomicFileSetError::Holds::previous;
   }
   return AtomicFileSetError::Holds::none;
 }
-}  // namespace
 
 void AtomicFileSet::abandon(const std::system_error& cause) {
   for (auto& f : files_) f->discard();
-  throw AtomicFileSetError(cause.code(), cause.what(), untouched_holds(files_));
+  throw AtomicFileSetError(cause.code(), cause.what(), untouched_holds());
 }
 
 void AtomicFileSet::commit() {
   using Holds = AtomicFileSetError::Holds;
+  // Places 0 .. files_.size() - 1 get the new members; the rest (left_out_) lose their file.
+  const std::size_t places = files_.size() + left_out_.size();
   const auto discard_all = [&] {
     for (auto& f : files_) f->discard();
   };
   // 1. Every member whole and synced under its temporary name.
-  const Holds untouched = untouched_holds(files_);
+  const Holds untouched = untouched_holds();
   for (auto& f : files_) {
     try {
       f->finish();
@@ -161,13 +168,13 @@ void AtomicFileSet::commit() {
   }
   // 2. The previous files set aside under unique names; hard links keep them visible
   //    under their own names meanwhile (rename where the file system has no links).
-  std::vector<std::string> backups(files_.size());
+  std::vector<std::string> backups(places);
   const auto drop_backups = [&] {
     for (const std::string& b : backups)
       if (!b.empty()) ::unlink(b.c_str());  // a stray backup is harmless: not checked
   };
-  for (std::size_t i = 0; i < files_.size(); ++i) {
-    const std::string& dest = files_[i]->path();
+  for (std::size_t i = 0; i < places; ++i) {
+    const std::string& dest = destination(i);
     struct stat st {};
     if (::lstat(dest.c_str(), &st) != 0) {
       if (errno == ENOENT) continue;
@@ -177,7 +184,7 @@ void AtomicFileSet::commit() {
       throw AtomicFileSetError(std::error_code(error, std::generic_category()),
                                fmt::format("{}: cannot stat", dest), untouched);
     }
-    if (!S_ISREG(st.st_mode)) continue;  // not a file: its rename below fails and undoes the rest
+    if (!S_ISREG(st.st_mode)) continue;  // not a file: its step below fails and undoes the rest
     std::string backup = unique_name_beside(dest, "old");
     if (::link(dest.c_str(), backup.c_str()) != 0) {
       const int error = errno;
@@ -193,7 +200,7 @@ void AtomicFileSet::commit() {
         // Put back what was moved aside so far.
         bool restored = true;
         for (std::size_t k = 0; k < i; ++k)
-          if (!backups[k].empty() && ::link(backups[k].c_str(), files_[k]->path().c_str()) != 0 && errno != EEXIST)
+          if (!backups[k].empty() && ::link(backups[k].c_str(), destination(k).c_str()) != 0 && errno != EEXIST)
             restored = false;
         drop_backups();
         throw AtomicFileSetError(std::error_code(error2, std::generic_category()),
@@ -203,27 +210,34 @@ void AtomicFileSet::commit() {
     }
     backups[i] = std::move(backup);
   }
-  // 3. The new files into place; a failure takes back the ones already renamed.
-  for (std::size_t i = 0; i < files_.size(); ++i) {
-    AtomicFile& f = *files_[i];
-    if (::rename(f.temp_path().c_str(), f.path().c_str()) == 0) continue;
+  // 3. The new files into place and the left-out ones removed; a failure takes back what
+  //    was done.
+  for (std::size_t i = 0; i < places; ++i) {
+    const std::string& dest = destination(i);
+    std::string what;
+    if (i < files_.size()) {
+      if (::rename(files_[i]->temp_path().c_str(), dest.c_str()) == 0) continue;
+      what = fmt::format("cannot rename {} to {}", files_[i]->temp_path(), dest);
+    } else {
+      if (::unlink(dest.c_str()) == 0 || errno == ENOENT) continue;
+      what = fmt::format("cannot remove {}", dest);
+    }
     const int error = errno;
-    const std::string what = fmt::format("cannot rename {} to {}", f.temp_path(), f.path());
     bool restored = true;
-    for (std::size_t k = 0; k < files_.size(); ++k) {
-      const std::string& dest = files_[k]->path();
-      if (k < i) {  // renamed: the new file goes, the previous one comes back
+    for (std::size_t k = 0; k < places; ++k) {
+      const std::string& back = destination(k);
+      if (k < i) {  // done: a new file goes, the previous one comes back
         if (backups[k].empty()) {
-          if (::unlink(dest.c_str()) != 0) restored = false;
-        } else if (::rename(backups[k].c_str(), dest.c_str()) == 0) {
+          if (k < files_.size() && ::unlink(back.c_str()) != 0) restored = false;
+        } else if (::rename(backups[k].c_str(), back.c_str()) == 0) {
           backups[k].clear();
         } else {
           restored = false;
           backups[k].clear();  // kept: the only copy of the previous file
         }
-      } else if (!backups[k].empty()) {  // not renamed: where rename was used, move it back
+      } else if (!backups[k].empty()) {  // not done: where rename was used, move it back
         struct stat st {};
-        if (::lstat(dest.c_str(), &st) != 0 && ::rename(backups[k].c_str(), dest.c_str()) != 0) restored = false;
+        if (::lstat(back.c_str(), &st) != 0 && ::rename(backups[k].c_str(), back.c_str()) != 0) restored = false;
       }
     }
     discard_all();

@@ -14,7 +14,9 @@
 // synced under its temporary name first; only then are the previous files set aside
 // (hard links) and the new ones renamed into place; if any step fails, the renamed ones
 // are taken back, the previous files restored and every temporary removed, and the error
-// says which set the folder holds.
+// says which set the folder holds. A set may also name files it does not have
+// (leave_out): a previous file there is removed with the same all-or-nothing rule, so no
+// file of an earlier set stays beside the new one.
 
 #include <cstdio>
 #include <memory>
@@ -82,8 +84,9 @@ class AtomicFileSetError : public std::system_error {
       : std::system_error(code, what), holds_(holds) {}
   Holds holds() const { return holds_; }
   /// "the folder holds the previous report set", "... no report set" (there was none
-  /// before), or for a failed rollback "... a mix of the previous and the new report set".
-  std::string holds_text(std::string_view set_name = "report set") const;
+  /// before), or for a failed rollback "... a mix of the previous and the new report set";
+  /// `folder` names the folder instead of "the folder".
+  std::string holds_text(std::string_view set_name = "report set", std::string_view folder = "the folder") const;
 
  private:
   Holds holds_;
@@ -100,6 +103,10 @@ class AtomicFileSet {
   /// A new member written to `path` (a temporary until commit()). The reference stays
   /// valid for the set's life. Throws std::system_error.
   AtomicFile& add(std::string path);
+  /// A file the new set does not have: commit() removes a previous file at `path` along
+  /// with putting the members in place, and a failure brings it back (no file there is
+  /// fine; anything but a file there is a failure).
+  void leave_out(std::string path);
   /// Finishes (flush, fsync, close) every member, then renames all into place. Throws
   /// AtomicFileSetError after undoing whatever it had done: the previous files are back,
   /// no temporary is left.
@@ -111,7 +118,10 @@ class AtomicFileSet {
   std::size_t size() const { return files_.size(); }
 
  private:
+  const std::string& destination(std::size_t i) const;  // members first, then left_out_
+  AtomicFileSetError::Holds untouched_holds() const;
   std::vector<std::unique_ptr<AtomicFile>> files_;
+  std::vector<std::string> left_out_;
 };
 
 }  // namespace hil::can

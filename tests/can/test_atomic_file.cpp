@@ -201,5 +201,72 @@ TEST_F(AtomicFileTest, FileSetFailureWithoutPreviousSetLeavesNothing) {
   EXPECT_EQ(entries(), 1U);  // only the directory that was in the way
 }
 
+// A file the new set does not have goes with the commit, and comes back after a failure.
+TEST_F(AtomicFileTest, FileSetCommitRemovesALeftOutFile) {
+  for (const char* name : {"trace.log", "requirements.yaml"}) write_file_atomically((dir / name).string(), "old");
+  AtomicFileSet set;
+  set.add((dir / "trace.log").string()).write("new");
+  set.leave_out((dir / "requirements.yaml").string());
+  set.leave_out((dir / "never-there.yaml").string());  // nothing there: fine
+  set.commit();
+  EXPECT_EQ(read(dir / "trace.log"), "new");
+  EXPECT_FALSE(fs::exists(dir / "requirements.yaml"));
+  EXPECT_EQ(entries(), 1U);  // no temporary, no backup
+}
+
+TEST_F(AtomicFileTest, FileSetFailureBringsALeftOutFileBack) {
+  for (const char* name : {"trace.log", "requirements.yaml"}) write_file_atomically((dir / name).string(), "old");
+  fs::create_directory(dir / "trace.pcapng");  // a member after the left-out one cannot be placed
+  AtomicFileSet set;
+  set.add((dir / "trace.log").string()).write("new");
+  set.leave_out((dir / "requirements.yaml").string());
+  set.add((dir / "trace.pcapng").string()).write("new");
+  try {
+    set.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
+    EXPECT_EQ(e.code().value(), EISDIR) << e.what();
+    EXPECT_EQ(e.holds_text("scenario set", "scenarios/drive"), "scenarios/drive holds the previous scenario set");
+  }
+  EXPECT_EQ(read(dir / "trace.log"), "old");
+  EXPECT_EQ(read(dir / "requirements.yaml"), "old");
+  EXPECT_EQ(entries(), 3U);  // no temporary, no backup
+}
+
+TEST_F(AtomicFileTest, FileSetLeftOutPlaceInTheWayUndoesTheMembers) {
+  write_file_atomically((dir / "trace.log").string(), "old");
+  fs::create_directories(dir / "requirements.yaml" / "inside");  // cannot be removed
+  AtomicFileSet set;
+  set.add((dir / "trace.log").string()).write("new");
+  set.leave_out((dir / "requirements.yaml").string());
+  try {
+    set.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
+    EXPECT_NE(std::string(e.what()).find("cannot remove " + (dir / "requirements.yaml").string()), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(read(dir / "trace.log"), "old");
+  EXPECT_TRUE(fs::is_directory(dir / "requirements.yaml" / "inside"));
+  EXPECT_EQ(entries(), 2U);
+}
+
+TEST_F(AtomicFileTest, FileSetWhosePreviousSetIsOnlyALeftOutFileHoldsIt) {
+  write_file_atomically((dir / "requirements.yaml").string(), "old");
+  fs::create_directory(dir / "trace.log");
+  AtomicFileSet set;
+  set.add((dir / "trace.log").string()).write("new");
+  set.leave_out((dir / "requirements.yaml").string());
+  try {
+    set.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
+  }
+  EXPECT_EQ(read(dir / "requirements.yaml"), "old");
+}
+
 }  // namespace
 }  // namespace hil::can
