@@ -264,19 +264,16 @@ PcapngReader::PcapngReader(const std::string& path) : PcapngReader(InputFile(pat
 
 PcapngReader::PcapngReader(InputFile file) : file_(std::move(file)) {
   body_.reserve(256);
-  std::uint32_t head[3];
-  const std::size_t got = file_.read(head, sizeof head);
-  if (got < sizeof head || head[0] != kSectionHeaderBlock) {
+  // A Section Header Block's type, length and byte-order magic first, or not pcapng at all.
+  const std::string_view start = file_.peek(12);
+  std::uint32_t type = 0;
+  if (start.size() >= 12) std::memcpy(&type, start.data(), 4);
+  if (type != kSectionHeaderBlock) {
     fail(0, "not a pcapng file: expected a Section Header Block (0x0A0D0D0A) at the start");
   }
-  if (head[2] == kByteOrderMagic) {
-    swap_ = false;
-  } else if (head[2] == swap32(kByteOrderMagic)) {
-    swap_ = true;
-  } else {
-    fail(8, fmt::format("expected the byte-order magic 0x1A2B3C4D, found 0x{:08X}", head[2]));
-  }
-  read_section_header(0, swap_ ? swap32(head[1]) : head[1]);
+  BlockHeader head;
+  read_block_header(head);
+  read_section_header(head.offset, head.total);
 }
 
 void PcapngReader::fail(std::uint64_t offset, const std::string& message) const {
@@ -306,6 +303,31 @@ std::uint16_t PcapngReader::u16(std::size_t at) const {
   std::uint16_t v;
   std::memcpy(&v, body_.data() + at, 2);
   return swap_ ? swap16(v) : v;
+}
+
+// The next block's type and leading length, in its section's byte order, or false at the
+// end of the file. A Section Header Block's type reads the same in either order; its
+// byte-order magic, read here too, sets the order of the section (swap_).
+bool PcapngReader::read_block_header(BlockHeader& out) {
+  out.offset = file_.offset();
+  std::uint32_t head[2];
+  const std::size_t got = file_.read(head, sizeof head);
+  if (got == 0) return false;
+  if (got < sizeof head) fail(out.offset, "truncated block header: expected type and length");
+  if (head[0] == kSectionHeaderBlock) {
+    std::uint32_t magic;
+    if (file_.read(&magic, 4) != 4) fail(out.offset, "truncated Section Header Block");
+    if (magic == kByteOrderMagic) {
+      swap_ = false;
+    } else if (magic == swap32(kByteOrderMagic)) {
+      swap_ = true;
+    } else {
+      fail(out.offset + 8, fmt::format("expected the byte-order magic 0x1A2B3C4D, found 0x{:08X}", magic));
+    }
+  }
+  out.type = swap_ ? swap32(head[0]) : head[0];
+  out.total = swap_ ? swap32(head[1]) : head[1];
+  return true;
 }
 
 // The SHB after its first 12 bytes (type, length, magic) have been read.
@@ -386,26 +408,15 @@ std::int64_t PcapngReader::to_ns(const Interface& iface, std::uint64_t ticks,
 
 bool PcapngReader::next(TimedFrame& out) {
   for (;;) {
-    const std::uint64_t block_offset = file_.offset();
-    std::uint32_t head[2];
-    const std::size_t got = file_.read(head, sizeof head);
-    if (got == 0) return false;
-    if (got < sizeof head) fail(block_offset, "truncated block header: expected type and length");
-    if (head[0] == kSectionHeaderBlock) {
-      std::uint32_t magic;
-      if (file_.read(&magic, 4) != 4) fail(block_offset, "truncated Section Header Block");
-      if (magic == kByteOrderMagic) {
-        swap_ = false;
-      } else if (magic == swap32(kByteOrderMagic)) {
-        swap_ = true;
-      } else {
-        fail(block_offset + 8, fmt::format("expected the byte-order magic 0x1A2B3C4D, found 0x{:08X}", magic));
-      }
-      read_section_header(block_offset, swap_ ? swap32(head[1]) : head[1]);
+    BlockHeader head;
+    if (!read_block_header(head)) return false;
+    const std::uint64_t block_offset = head.offset;
+    const std::uint32_t type = head.type;
+    const std::uint32_t total = head.total;
+    if (type == kSectionHeaderBlock) {
+      read_section_header(block_offset, total);
       continue;
     }
-    const std::uint32_t type = swap_ ? swap32(head[0]) : head[0];
-    const std::uint32_t total = swap_ ? swap32(head[1]) : head[1];
     if (total < 12 || total % 4 != 0 || total > kMaxBlockBytes) {
       fail(block_offset, fmt::format("block length {}: expected a multiple of 4 from 12 to {}", total, kMaxBlockBytes));
     }

@@ -132,6 +132,12 @@ class PcapngReader {
     std::int64_t offset_s = 0;
   };
   [[noreturn]] void fail(std::uint64_t offset, const std::string& message) const;
+  struct BlockHeader {
+    std::uint64_t offset = 0;  // of the block's first byte
+    std::uint32_t type = 0;
+    std::uint32_t total = 0;  // the leading block length
+  };
+  bool read_block_header(BlockHeader& out);
   void read_section_header(std::uint64_t block_offset, std::uint32_t total_length);
   void read_interface(std::uint64_t block_offset);
   bool read_body(std::size_t n);
