@@ -8,6 +8,7 @@ set -u
 IP=/usr/sbin/ip
 fail=0
 check() { if [ "$2" = "$3" ]; then echo "ok   $1: $2"; else echo "FAIL $1: '$2' against '$3'"; fail=1; fi; }
+. /work/bench_verdicts.sh
 for i in can0 can1; do $IP link set $i type can bitrate 125000 && $IP link set $i up || { echo "FAIL $i up"; exit 1; }; done
 $IP link add dev vcan0 type vcan && $IP link set vcan0 up || { echo "FAIL vcan0"; exit 1; }
 
@@ -35,26 +36,11 @@ echo "--- cananalyze --interface can1 (exit $live_rc)"; cat /tmp/live.txt
 
 # The bench ran with the firmware as node 2: the node ran to the end, its heartbeat and
 # status reached the bench through can1 -> can0, its status period was judged. No verdict
-# fails. Where the guest stalled the bench (an emulated CPU is slow, slower still under the
-# sanitizers), realtime_kept is INCONCLUSIVE (docs/verdicts.md): then the periods it
-# measured in bench time are void, as certify treats them: cycle_time may fail beside it,
-# and with the node's frames arriving seconds late also heartbeats_present and goal_reached
-# (measured under the sanitizers on a loaded host: 94 s behind, a 2437 ms heartbeat gap);
-# hilbench exits 3, or 2 when one of those failed. The gateway's verdicts must still pass.
-if grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
-  echo "note the guest kept the bench from real time: $(grep -o "realtime_kept: .*" /tmp/verdicts.txt)"
-  others=$(grep '^FAIL ' /tmp/verdicts.txt | grep -v -e '^FAIL cycle_time' -e '^FAIL heartbeats_present' -e '^FAIL goal_reached')
-  [ -z "$others" ] && echo "ok   no verdict failed but the timing ones" || { echo "FAIL $others"; fail=1; }
-  case "$bench_rc" in 2|3) echo "ok   hilbench exit $bench_rc with the bench behind real time" ;;
-    *) echo "FAIL hilbench exit: '$bench_rc' against 2 or 3"; fail=1 ;; esac
-else
-  fails=$(grep -e '^FAIL ' -e '^INCONCLUSIVE ' /tmp/verdicts.txt)
-  [ -z "$fails" ] && echo "ok   every verdict passed" || { echo "FAIL $fails"; fail=1; }
-  check "hilbench exit" "$bench_rc" 0
-fi
+# fails but, with the bench behind real time, the timing ones (bench_verdicts.sh).
+judge_bench_verdicts "$bench_rc"
 grep -q '^PASS external_node_2_running: .* on can0 to the end' /tmp/verdicts.txt && echo "ok   node 2 on can0 ran to the end" \
   || { echo "FAIL node 2 on can0"; fail=1; }
-if ! grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
+if ! bench_behind_real_time; then
   grep -q '^PASS heartbeats_present' /tmp/verdicts.txt && echo "ok   heartbeats of every node, node 2's through can0" \
     || { echo "FAIL heartbeats"; fail=1; }
 fi

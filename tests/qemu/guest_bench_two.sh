@@ -8,6 +8,7 @@ set -u
 IP=/usr/sbin/ip
 fail=0
 check() { if [ "$2" = "$3" ]; then echo "ok   $1: $2"; else echo "FAIL $1: '$2' against '$3'"; fail=1; fi; }
+. /work/bench_verdicts.sh
 for i in can0 can1; do $IP link set $i type can bitrate 125000 && $IP link set $i up || { echo "FAIL $i up"; exit 1; }; done
 $IP link add dev vcan0 type vcan && $IP link set vcan0 up || { echo "FAIL vcan0"; exit 1; }
 
@@ -33,23 +34,8 @@ echo "--- wheel_node 2 (exit $fw2_rc)"; cat /tmp/fw2.txt
 echo "--- wheel_node 3 (exit $fw3_rc)"; cat /tmp/fw3.txt
 echo "--- cananalyze --interface can1 (exit $live_rc)"; cat /tmp/live.txt
 
-# Every verdict holds. Where the guest stalled the bench (an emulated CPU is slow, the more
-# so on a loaded host), realtime_kept is INCONCLUSIVE and the run judges nothing of timing
-# (docs/verdicts.md): then what the bench measured in its own late time may fail beside it,
-# cycle_time, and with two firmwares' bursts arriving seconds late also heartbeats_present
-# and goal_reached (measured: 13 and 44 s behind on a host at load 12 to 18); the gateway's
-# verdicts (external_node_N_running, single_supervisor, no_collision) must still pass.
-if grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
-  echo "note the guest kept the bench from real time: $(grep -o "realtime_kept: .*" /tmp/verdicts.txt)"
-  others=$(grep '^FAIL ' /tmp/verdicts.txt | grep -v -e '^FAIL cycle_time' -e '^FAIL heartbeats_present' -e '^FAIL goal_reached')
-  [ -z "$others" ] && echo "ok   no verdict failed but the timing ones" || { echo "FAIL $others"; fail=1; }
-  case "$bench_rc" in 2|3) echo "ok   hilbench exit $bench_rc with the bench behind real time" ;;
-    *) echo "FAIL hilbench exit: '$bench_rc' against 2 or 3"; fail=1 ;; esac
-else
-  fails=$(grep -e '^FAIL ' -e '^INCONCLUSIVE ' /tmp/verdicts.txt)
-  [ -z "$fails" ] && echo "ok   every verdict passed" || { echo "FAIL $fails"; fail=1; }
-  check "hilbench exit" "$bench_rc" 0
-fi
+# Every verdict holds but, with the bench behind real time, the timing ones (bench_verdicts.sh).
+judge_bench_verdicts "$bench_rc"
 # Both real nodes ran to the end on can0, each with frames of its own, and no frame from
 # can0 went unattributed (only the two firmwares send there).
 for n in 2 3; do
@@ -67,7 +53,7 @@ for n in 2 3; do
   hb=$(grep -c " agv 10$n#" /tmp/bench/scenarios/drive/trace.log)
   [ "$hb" -gt 20 ] && echo "ok   node $n: $hb HEARTBEAT_N$n on the virtual bus" || { echo "FAIL node $n: $hb heartbeats"; fail=1; }
 done
-if ! grep -q '^INCONCLUSIVE realtime_kept' /tmp/verdicts.txt; then
+if ! bench_behind_real_time; then
   grep -q '^PASS heartbeats_present' /tmp/verdicts.txt && echo "ok   heartbeats of every node, nodes 2 and 3 through can0" \
     || { echo "FAIL heartbeats"; fail=1; }
 fi

@@ -6,6 +6,7 @@ set -euo pipefail
 hilbench=$1 wheel_node=$2 cananalyze=$3 dbc=$4 campaign=$5
 here="$(cd "$(dirname "$0")" && pwd)"
 out=$("$here/boot-guest" --script "$here/guest_bench.sh" --cpus 2 --program "$hilbench" --program "$wheel_node" \
-      --program "$cananalyze" --file "$dbc:agv.dbc" --file "$campaign:socketcan-wheel.yaml") || { echo "$out"; exit 1; }
+      --program "$cananalyze" --file "$here/guest_bench_verdicts.sh:bench_verdicts.sh" --file "$dbc:agv.dbc" \
+      --file "$campaign:socketcan-wheel.yaml") || { echo "$out"; exit 1; }
 echo "$out"
 ! echo "$out" | grep -q '^FAIL'
