@@ -222,8 +222,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
       const fs::path from = fs::path(dirs[i]) / "scenarios" / s.name;
       const fs::path to = fs::path(out) / "scenarios" / s.name;
       if (fs::exists(from) && fs::weakly_canonical(from) != fs::weakly_canonical(to)) {
-        fs::create_directories(to);
-        fs::copy(from, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+        copy_scenario_files(from.string(), to.string());  // one set, as a run writes it
       }
     }
   }
@@ -506,7 +505,9 @@ int main(int argc, char** argv) {
     const std::string dir = *run ? out : *merge ? merge_out : cert_out;
     std::error_code ec;
     const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
-    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; the folder holds "
+    std::cerr << "hilbench: error: " << e.what() << "\n";
+    if (!e.folder_holds().empty()) std::cerr << "hilbench: " << e.folder_holds() << "\n";
+    std::cerr << "hilbench: no report written; the folder holds "
               << (previous ? "the previous report set" : "no report set") << "\n";
     return 1;
   } catch (const std::exception& e) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # hilbench under hostile conditions (issue of hostile conditions, bench side): a report set
-# that cannot be put in place leaves the previous set whole; two runs into one --out race
+# that cannot be put in place leaves the previous set whole, and so does a scenario's set; two runs into one --out race
 # and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
 # error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
 # mode; scenario names read back from a summary.json are checked before they become paths;
@@ -42,6 +42,43 @@ rmdir "$work/set/report.html"
 expect_exit 0 "set cleared" "$hilbench" run "$work/other.yaml" --out "$work/set" -q
 grep -q '"campaign": "other"' "$work/set/summary.json" || fail "set cleared: summary.json is not the new one"
 cmp -s "$work/set/trace.log" "$work/previous/trace.log" && fail "set cleared: trace.log is the old one"
+
+# 1b. A scenario's folder is one set too (trace.bench, trace.log, trace.pcapng,
+#     telemetry.lcmlog, requirements.yaml): with its last member in the way, none of the
+#     others is replaced and the message says the folder holds its previous set.
+scen_files="trace.bench trace.log trace.pcapng telemetry.lcmlog requirements.yaml"
+sdir=$work/set/scenarios/drive
+mkdir "$work/previous-drive"
+for f in $scen_files; do cp "$sdir/$f" "$work/previous-drive/$f" || fail "scenario set: no $f"; done
+scenario_in_the_way() {  # WHAT CAMPAIGN: a run with telemetry.lcmlog a directory fails, keeping the set
+  rm "$sdir/telemetry.lcmlog"
+  mkdir "$sdir/telemetry.lcmlog"
+  expect_exit 1 "$1" "$hilbench" run "$2" --out "$work/set" -q
+  expect_err "$1" "$sdir/telemetry.lcmlog: Is a directory"
+  expect_err "$1" "hilbench: $sdir holds the previous scenario set"
+  expect_err "$1" "no report written; the folder holds the previous report set"
+  for f in trace.bench trace.log trace.pcapng requirements.yaml; do
+    cmp -s "$sdir/$f" "$work/previous-drive/$f" || fail "$1: $f was replaced or removed"
+  done
+  grep -q '"campaign": "other"' "$work/set/summary.json" || fail "$1: summary.json was replaced"
+  [ -z "$(leftovers "$work/set")" ] || fail "$1: left $(leftovers "$work/set")"
+  rmdir "$sdir/telemetry.lcmlog"
+  cp "$work/previous-drive/telemetry.lcmlog" "$sdir/telemetry.lcmlog"
+}
+scenario_in_the_way "scenario set in the way" "$work/one.yaml"
+# Without bus criteria the new set has no requirements.yaml: a failure keeps the previous one
+# (checked above), a normal run removes it with the rest replaced (the checks can fail).
+sed -e '/bus_load_max_pct/d' -e '/no_error_passive/d' "$work/one.yaml" >"$work/no-bus.yaml"
+scenario_in_the_way "scenario set without requirements in the way" "$work/no-bus.yaml"
+expect_exit 0 "scenario set replaced" "$hilbench" run "$work/no-bus.yaml" --out "$work/set" -q
+for f in trace.bench trace.log trace.pcapng telemetry.lcmlog; do
+  [ -f "$sdir/$f" ] || fail "scenario set replaced: no $f"
+  cmp -s "$sdir/$f" "$work/previous-drive/$f" && fail "scenario set replaced: $f is the old one"
+done
+[ -e "$sdir/requirements.yaml" ] && fail "scenario set replaced: the old requirements.yaml stayed"
+sed 's/ agv / agv1 /' "$sdir/trace.log" | cmp -s - "$work/set/trace.log" ||
+  fail "scenario set replaced: the joined trace.log is not the scenario's"
+[ -z "$(leftovers "$work/set")" ] || fail "scenario set replaced: left $(leftovers "$work/set")"
 
 # 2. Two runs started together into one --out: one writes its whole set, the other fails
 #    at once naming the holder; every file of the set is of the winner; no temporary.

@@ -25,6 +25,7 @@
 #include "bench/io/schedstat.hpp"
 #include "can/atomic_file.hpp"
 #include "can/candump.hpp"
+#include "can/file_io.hpp"
 #include "can/pcapng.hpp"
 
 namespace hil::bench {
@@ -160,6 +161,42 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   result.scenarios = std::move(results);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;
+}
+
+void copy_scenario_files(const std::string& from, const std::string& to) {
+  {
+    std::error_code ec;
+    fs::create_directories(to, ec);
+    if (ec) throw OutputError(fmt::format("{}: cannot create the folder: {}", to, ec.message()));
+  }
+  can::AtomicFileSet set;
+  try {
+    char buffer[1 << 16];
+    for (const char* name : kScenarioFiles) {
+      const fs::path source = fs::path(from) / name;
+      const std::string dest = (fs::path(to) / name).string();
+      std::error_code ec;
+      if (!fs::is_regular_file(source, ec)) {
+        if (ec && ec != std::errc::no_such_file_or_directory) throw std::system_error(ec, source.string());
+        set.leave_out(dest);
+        continue;
+      }
+      can::InputFile in(source.string());
+      can::AtomicFile& out = set.add(dest);
+      while (const std::size_t n = in.read(buffer, sizeof buffer)) out.write(std::string_view(buffer, n));
+    }
+  } catch (const std::system_error& e) {
+    try {
+      set.abandon(e);
+    } catch (const can::AtomicFileSetError& a) {
+      throw OutputError(a.what(), a.holds_text("scenario set", to));
+    }
+  }
+  try {
+    set.commit();
+  } catch (const can::AtomicFileSetError& e) {
+    throw OutputError(e.what(), e.holds_text("scenario set", to));
+  }
 }
 
 std::string joined_interface(int index) { return fmt::format("{}{}", kInterface, index + 1); }

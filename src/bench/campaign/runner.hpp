@@ -62,7 +62,15 @@ struct RunOptions {
 /// report is written, and hilbench exits 1 with the errno text and the path.
 class OutputError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit OutputError(const std::string& what, std::string folder_holds = {})
+      : std::runtime_error(what), folder_holds_(std::move(folder_holds)) {}
+  /// What the scenario's folder holds now, when the failure was one of its set's files:
+  /// "OUT/scenarios/NAME holds the previous scenario set" (or "no scenario set"; "a mix"
+  /// only if undoing failed too). Empty when the folder could not even be made.
+  const std::string& folder_holds() const { return folder_holds_; }
+
+ private:
+  std::string folder_holds_;
 };
 
 /// What one scenario run produced besides its verdict (kept for tests).
@@ -105,6 +113,17 @@ std::string joined_interface(int index);
 /// what the folder holds after a failure.
 void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
                             const std::vector<std::pair<std::string, std::string>>& extra = {});
+
+/// The files of a scenario's folder (OUT/scenarios/NAME/), one set replaced all together
+/// or not at all: what run_scenario writes there (requirements.yaml only when the scenario
+/// has bus criteria).
+inline constexpr const char* kScenarioFiles[] = {"trace.bench", "trace.log", "trace.pcapng", "telemetry.lcmlog",
+                                                 "requirements.yaml"};
+
+/// Copies the scenario set in folder `from` into folder `to` (made if missing) as one set
+/// (can::AtomicFileSet): each of kScenarioFiles that `from` has, and none it lacks (one left
+/// in `to` goes). Throws OutputError saying what `to` holds after a failure.
+void copy_scenario_files(const std::string& from, const std::string& to);
 
 /// Parses "K/N" (1 <= K <= N); throws std::invalid_argument.
 std::pair<int, int> parse_shard(const std::string& text);

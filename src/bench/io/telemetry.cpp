@@ -2,8 +2,8 @@
 
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <stdexcept>
+#include <system_error>
 
 #include <unistd.h>
 
@@ -25,8 +25,7 @@ TelemetryLog::TelemetryLog(std::string path) : path_(std::move(path)) {
     const int e = errno;
     log_.reset();
     std::remove(temp_path_.c_str());
-    throw std::runtime_error(
-        fmt::format("{}: cannot create LCM log: {}", temp_path_, e ? std::strerror(e) : "error"));
+    throw std::system_error(e ? e : EIO, std::generic_category(), temp_path_ + ": cannot create LCM log");
   }
 }
 
@@ -59,8 +58,7 @@ void TelemetryLog::write_raw(const std::string& channel, can::TimeNs t_ns,
   ev.datalen = static_cast<int32_t>(bytes.size());
   ev.data = const_cast<char*>(bytes.data());
   if (log_->writeEvent(&ev) != 0) {
-    throw std::runtime_error(fmt::format("{}: LCM log write failed: {}", temp_path_,
-                                         std::strerror(errno)));
+    throw std::system_error(errno, std::generic_category(), temp_path_ + ": LCM log write failed");
   }
   ++events_;
   // A message the provider refuses (a full socket buffer) is counted, not fatal: the log
@@ -77,13 +75,13 @@ void TelemetryLog::commit() {
     const int e = errno;
     log_.reset();
     std::remove(temp_path_.c_str());
-    throw std::runtime_error(fmt::format("{}: flush failed: {}", temp_path_, std::strerror(e)));
+    throw std::system_error(e, std::generic_category(), temp_path_ + ": flush failed");
   }
   log_.reset();
   if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
     const int e = errno;
     std::remove(temp_path_.c_str());
-    throw std::runtime_error(fmt::format("rename {} -> {}: {}", temp_path_, path_, std::strerror(e)));
+    throw std::system_error(e, std::generic_category(), fmt::format("cannot rename {} to {}", temp_path_, path_));
   }
 }
 

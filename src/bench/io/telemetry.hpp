@@ -10,8 +10,9 @@
 // The types are also generated for Python (always) and Java (a jar, when a JDK is
 // present) so that lcm-spy and scripts decode them (docs/telemetry.md).
 //
-// The log is written to PATH.tmp and renamed to PATH by commit(); a writer destroyed
+// The log is written to PATH.tmp.PID.N and renamed to PATH by commit(); a writer destroyed
 // without commit() removes the temporary file, so a killed run leaves no partial log.
+// Write errors are std::system_error with errno and the path.
 
 #include <cstdint>
 #include <memory>
@@ -28,7 +29,7 @@ namespace hil::bench {
 
 class TelemetryLog {
  public:
-  /// Opens PATH.tmp for writing; throws std::runtime_error with errno context on failure.
+  /// Opens PATH.tmp.PID.N for writing; throws std::system_error (errno and path) on failure.
   explicit TelemetryLog(std::string path);
   ~TelemetryLog();
   TelemetryLog(const TelemetryLog&) = delete;
@@ -51,7 +52,7 @@ class TelemetryLog {
   }
   void write_raw(const std::string& channel, can::TimeNs t_ns, const std::string& bytes);
 
-  /// Closes and renames PATH.tmp to PATH. Throws on failure.
+  /// Syncs, closes and renames the temporary to PATH. Throws std::system_error.
   void commit();
   std::uint64_t events() const { return events_; }
   /// Messages the LCM provider refused to send (each is still in the log).

@@ -9,6 +9,7 @@
 #include <thread>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -321,6 +322,107 @@ TEST(Runner, WritesReadableTelemetryAndTraces) {
   EXPECT_NEAR(last_x, 4.5, 0.35);  // the pose ends at the goal
   EXPECT_EQ(verdicts, static_cast<int>(r.scenarios[0].criteria.size()));
   fs::remove_all(out);
+}
+
+// A scenario's folder is one set (trace.bench, trace.log, trace.pcapng, telemetry.lcmlog and
+// requirements.yaml when it has bus criteria), replaced all together or not at all.
+std::map<std::string, std::string> files_in(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    files[e.path().filename().string()] = text.str();
+  }
+  return files;
+}
+
+TEST(Runner, ScenarioFilesAreReplacedAsOneSet) {
+  const fs::path out = fs::temp_directory_path() / ("agv_runner_set_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  c.scenarios.resize(1);
+  c.scenarios[0].duration_ns = 9'000'000'000;  // the goal is reached at about 7 s
+  RunOptions opt;
+  opt.out_dir = out.string();
+  run_scenario(c, 0, catalogue(), opt);
+  const fs::path dir = out / "scenarios" / c.scenarios[0].name;
+  const std::map<std::string, std::string> previous = files_in(dir);
+  const std::vector<std::string> names{"requirements.yaml", "telemetry.lcmlog", "trace.bench", "trace.log",
+                                       "trace.pcapng"};
+  std::vector<std::string> got;
+  for (const auto& [name, text] : previous) got.push_back(name);
+  ASSERT_EQ(got, names);
+
+  // The next run differs (another seed, no bus criteria, so no requirements.yaml); its last
+  // member cannot be put in place: nothing of the previous set is replaced or removed.
+  c.scenarios[0].seed += 1;
+  c.scenarios[0].criteria.turn_off("bus_load_max_pct");
+  fs::remove(dir / "telemetry.lcmlog");
+  fs::create_directory(dir / "telemetry.lcmlog");
+  try {
+    run_scenario(c, 0, catalogue(), opt);
+    ADD_FAILURE() << "expected an OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.folder_holds(), dir.string() + " holds the previous scenario set");
+    EXPECT_NE(std::string(e.what()).find((dir / "telemetry.lcmlog").string() + ": Is a directory"), std::string::npos)
+        << e.what();
+  }
+  std::map<std::string, std::string> kept = previous;
+  kept.erase("telemetry.lcmlog");
+  EXPECT_EQ(files_in(dir), kept);  // every file as it was, and no temporary or backup
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 5);  // and the directory
+
+  // With the way clear the same run replaces the whole set.
+  fs::remove(dir / "telemetry.lcmlog");
+  run_scenario(c, 0, catalogue(), opt);
+  const std::map<std::string, std::string> now = files_in(dir);
+  EXPECT_EQ(now.count("requirements.yaml"), 0U);
+  for (const char* name : {"telemetry.lcmlog", "trace.bench", "trace.log", "trace.pcapng"}) {
+    ASSERT_EQ(now.count(name), 1U) << name;
+    EXPECT_NE(now.at(name), previous.at(name)) << name << " is the previous run's";
+  }
+  EXPECT_EQ(now.size(), 4U);  // no temporary or backup
+  fs::remove_all(out);
+}
+
+// merge copies a shard's scenario folder as one set: all of it or, after a failure, none.
+TEST(Runner, ScenarioFolderIsCopiedAsOneSet) {
+  const fs::path base = fs::temp_directory_path() / ("agv_copy_set_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  const fs::path from = base / "shard" / "drive", to = base / "out" / "drive";
+  fs::create_directories(from);
+  fs::create_directories(to);
+  const auto put = [](const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; };
+  for (const char* name : {"trace.bench", "trace.log", "trace.pcapng", "telemetry.lcmlog"}) {
+    put(from / name, std::string("new ") + name);
+    put(to / name, std::string("old ") + name);
+  }
+  put(to / "requirements.yaml", "old requirements");  // the shard's set has none
+  put(from / "notes.txt", "not of the set");
+  const std::map<std::string, std::string> previous = files_in(to);
+
+  fs::remove(to / "trace.pcapng");
+  fs::create_directory(to / "trace.pcapng");
+  try {
+    copy_scenario_files(from.string(), to.string());
+    ADD_FAILURE() << "expected an OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.folder_holds(), to.string() + " holds the previous scenario set");
+    EXPECT_NE(std::string(e.what()).find("trace.pcapng: Is a directory"), std::string::npos) << e.what();
+  }
+  std::map<std::string, std::string> kept = previous;
+  kept.erase("trace.pcapng");
+  EXPECT_EQ(files_in(to), kept);
+  EXPECT_EQ(std::distance(fs::directory_iterator(to), fs::directory_iterator()), 5);  // no temporary
+
+  fs::remove(to / "trace.pcapng");
+  copy_scenario_files(from.string(), to.string());
+  std::map<std::string, std::string> want = files_in(from);
+  want.erase("notes.txt");
+  EXPECT_EQ(files_in(to), want);  // the shard's set exactly: no requirements.yaml, no notes.txt
+  fs::remove_all(base);
 }
 
 // Telemetry published while two scenarios run side by side (-j 2), paced: a subscriber on

@@ -52,15 +52,7 @@ ScenarioRun Run::run() {
     if (t.kind == Task::Kind::go_to) r.targets.push_back(t.target);
 
   if (!opt_.out_dir.empty()) {
-    // The name was checked when the campaign was read (scenario_name_problem): no "..",
-    // no '/', no empty name, at most 64 characters.
-    dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
-    try {
-      fs::create_directories(dir_);
-      telemetry_ = std::make_unique<TelemetryLog>((fs::path(dir_) / "telemetry.lcmlog").string());
-    } catch (const std::exception& e) {
-      throw OutputError(e.what());
-    }
+    open_files();
     if (!opt_.lcm_url.empty()) telemetry_->publish_to(opt_.lcm_url, telemetry_channel_suffix(campaign_, index_));
   }
   build();
@@ -90,7 +82,7 @@ ScenarioRun Run::run() {
       try {
         telemetry_tick();
       } catch (const std::runtime_error& e) {  // the LCM log's write: an I/O error, no verdict
-        throw OutputError(e.what());
+        output_failed(e);
       }
     }
     sched_.schedule_at(at + 10 * kMs, [&, next = at + 10 * kMs] { truth(next); });
@@ -213,7 +205,7 @@ ScenarioRun Run::run() {
     try {
       write_files(r);
     } catch (const std::exception& e) {
-      throw OutputError(e.what());  // a full disk is an I/O error, never a verdict
+      output_failed(e);  // a full disk is an I/O error, never a verdict
     }
   }
   out.candump = std::move(recorder_.candump_);
@@ -221,27 +213,62 @@ ScenarioRun Run::run() {
   return out;
 }
 
+void Run::open_files() {
+  // The name was checked when the campaign was read (scenario_name_problem): no "..",
+  // no '/', no empty name, at most 64 characters.
+  dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
+  try {
+    fs::create_directories(dir_);
+  } catch (const std::exception& e) {
+    throw OutputError(e.what());  // no folder: nothing of it was touched
+  }
+  try {
+    files_ = std::make_unique<can::AtomicFileSet>();
+    const fs::path dir(dir_);
+    bench_file_ = &files_->add((dir / "trace.bench").string());
+    candump_file_ = &files_->add((dir / "trace.log").string());
+    pcapng_file_ = &files_->add((dir / "trace.pcapng").string());
+    telemetry_file_ = &files_->add((dir / "telemetry.lcmlog").string());
+    telemetry_ = std::make_unique<TelemetryLog>(telemetry_file_->temp_path());
+  } catch (const std::exception& e) {
+    output_failed(e);
+  }
+}
+
+void Run::output_failed(const std::exception& cause) {
+  telemetry_.reset();  // its temporary goes first
+  if (!files_) throw OutputError(cause.what());
+  if (const auto* set_error = dynamic_cast<const can::AtomicFileSetError*>(&cause)) {
+    throw OutputError(cause.what(), set_error->holds_text("scenario set", dir_));
+  }
+  const auto* sys = dynamic_cast<const std::system_error*>(&cause);
+  try {
+    files_->abandon(sys != nullptr ? *sys : std::system_error(std::make_error_code(std::errc::io_error)));
+  } catch (const can::AtomicFileSetError& e) {
+    throw OutputError(cause.what(), e.holds_text("scenario set", dir_));
+  }
+  throw std::logic_error("AtomicFileSet::abandon returned");
+}
+
 void Run::write_files(const ScenarioResult& r) {
+  // Every file whole and synced under its temporary name, then all put in place together
+  // (files_->commit()): a failure on the way leaves the previous set whole.
+  bench_file_->write(recorder_.bench_trace_);
+  candump_file_->write(recorder_.candump_);
   {
-    can::AtomicFile f((fs::path(dir_) / "trace.bench").string());
-    f.write(recorder_.bench_trace_);
-    f.commit();
+    // The pcapng writer writes beside the member's temporary and renames onto it.
+    can::PcapngWriter pw(pcapng_file_->temp_path(), kPcapngOptions);
+    pw.declare_interface(kInterface);
+    for (const auto& tf : recorder_.frames_all_) pw.write(tf, kInterface);
+    pw.commit();
   }
-  {
-    can::AtomicFile f((fs::path(dir_) / "trace.log").string());
-    f.write(recorder_.candump_);
-    f.commit();
-  }
-  can::PcapngWriter pw((fs::path(dir_) / "trace.pcapng").string(), kPcapngOptions);
-  pw.declare_interface(kInterface);
-  for (const auto& tf : recorder_.frames_all_) pw.write(tf, kInterface);
-  pw.commit();
-  // A requirements.yaml of an earlier run with other criteria may not stay beside this trace.
-  const fs::path req = fs::path(dir_) / "requirements.yaml";
+  // A requirements.yaml of an earlier run with other criteria may not stay beside this
+  // trace: without bus criteria the set has none, and a previous one goes with the commit.
+  const std::string req = (fs::path(dir_) / "requirements.yaml").string();
   if (!requirements_.empty()) {
-    can::write_file_atomically(req.string(), requirements_);
-  } else if (std::error_code ec; !fs::remove(req, ec) && ec) {
-    throw std::system_error(ec, "cannot remove " + req.string());
+    files_->add(req).write(requirements_);
+  } else {
+    files_->leave_out(req);
   }
   for (const auto& c : r.criteria) {
     agvlcm::agv_verdict_t v{};
@@ -255,7 +282,8 @@ void Run::write_files(const ScenarioResult& r) {
     v.evidence = c.evidence;
     telemetry_->write("AGV_VERDICT", end_ns_, v);
   }
-  telemetry_->commit();
+  telemetry_->commit();  // onto its member's temporary, synced
+  files_->commit();
 }
 
 void Run::sample_host_timing() {

@@ -36,6 +36,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/nodes/node.hpp"
 #include "bench/scheduler.hpp"
+#include "can/atomic_file.hpp"
 #include "plant/plant.hpp"
 
 namespace hil::bench::run {
@@ -81,10 +82,22 @@ class Run {
   std::array<int, kNodeCount> ctrl_{};  // controller index per node, -1 absent
   std::vector<std::unique_ptr<CanPortLink>> links_;
   std::array<std::unique_ptr<NodeFirmware>, kNodeCount> fw_{};
-  std::unique_ptr<TelemetryLog> telemetry_;
+  // The scenario's folder is one set, as the campaign's is: its files are members of
+  // files_ from the start (the telemetry log is written into its member all along) and are
+  // put in place together by write_files(); any failure gives the set up (output_failed).
   std::string dir_;
+  std::unique_ptr<can::AtomicFileSet> files_;
+  can::AtomicFile* bench_file_ = nullptr;      // trace.bench
+  can::AtomicFile* candump_file_ = nullptr;    // trace.log
+  can::AtomicFile* pcapng_file_ = nullptr;     // trace.pcapng
+  can::AtomicFile* telemetry_file_ = nullptr;  // telemetry.lcmlog
+  std::unique_ptr<TelemetryLog> telemetry_;    // writes beside telemetry_file_, renames onto it
   std::string requirements_;  // requirements.yaml (run/requirements_file.hpp)
+  void open_files();
   void write_files(const ScenarioResult& r);
+  /// An I/O error of the scenario's own files (`cause`): the set is given up, no temporary
+  /// stays, and the OutputError says what the folder holds.
+  [[noreturn]] void output_failed(const std::exception& cause);
   std::vector<Truth> truth_;
   std::vector<PathSample> path_;
   int collisions_ = 0;
