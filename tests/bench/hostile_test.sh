@@ -4,7 +4,8 @@
 # and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
 # error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
 # mode; scenario names read back from a summary.json are checked before they become paths;
-# a campaign without line ends and a catalogue without the nodes' messages are bad input.
+# a campaign without line ends and a catalogue without the nodes' messages are bad input; a
+# scenario that did not run is not joined from what its folder holds of an earlier run.
 #   hostile_test.sh HILBENCH SOURCE_DIR
 set -uo pipefail
 hilbench=$1
@@ -170,6 +171,21 @@ printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n\nBO_ 256 X: 8 A\n SG_ S : 0|8@
 expect_exit 1 "DBC without the nodes' messages" "$hilbench" run "$work/one.yaml" --dbc "$work/other.dbc" --out "$work/other-dbc" -q
 expect_err "DBC without the nodes' messages" "other.dbc: error: the catalogue lacks messages the bench's nodes send: TASK, IMU_MOTION"
 # ... and the shipped catalogue passes the same check (the run above, exit 0).
+
+# 7. A scenario that did not run has no frames in the joined traces, whatever its folder
+#    holds of an earlier run: a full merge of two shards, then a partial one into the same
+#    --out (supervisor-crash not run) joins only drive.
+for k in 1 2; do
+  expect_exit 0 "shard $k" "$hilbench" run "$src/fixtures/campaigns/smoke.yaml" --shard $k/2 --out "$work/shard$k" -q
+done
+expect_exit 0 "full merge" "$hilbench" merge "$work/shard1" "$work/shard2" --out "$work/merged"
+grep -q ' agv2 ' "$work/merged/trace.log" || fail "full merge: no frames of supervisor-crash (agv2) joined"
+[ -f "$work/merged/scenarios/supervisor-crash/trace.log" ] || fail "full merge: supervisor-crash's folder not copied"
+expect_exit 2 "partial merge" "$hilbench" merge "$work/shard1" --allow-partial --out "$work/merged"
+grep -q '"not run: shard 2/2 missing from the merge"' "$work/merged/summary.json" || fail "partial merge: not marked not run"
+grep -q ' agv2 ' "$work/merged/trace.log" && fail "partial merge: the earlier run's supervisor-crash frames were joined"
+grep -q ' agv1 ' "$work/merged/trace.log" || fail "partial merge: drive's frames are missing"
+[ -z "$(leftovers "$work/merged")" ] || fail "partial merge: left $(leftovers "$work/merged")"
 
 [ "$failures" -eq 0 ] && echo "bench hostile_test: all passed"
 exit "$failures"

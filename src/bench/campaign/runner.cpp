@@ -240,6 +240,9 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
       for (const auto& s : result.scenarios) pw.declare_interface(joined_interface(s.index));
       for (const auto& s : result.scenarios) {
         if (!scenario_name_problem(s.name).empty()) throw std::invalid_argument("an unchecked scenario name");
+        // A scenario that did not run (an error, an interrupted campaign, a shard missing
+        // from a merge) wrote no files: what its folder holds is of an earlier run.
+        if (!s.error.empty()) continue;
         const std::string iface = joined_interface(s.index);
         const fs::path sdir = out / "scenarios" / s.name;
         const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
