@@ -28,8 +28,9 @@ add_test(NAME bench.layout_breach
 set_tests_properties(bench.layout_breach PROPERTIES
                      PASS_REGULAR_EXPRESSION "breach.hpp:4: error: nodes/ may not include \"bench/campaign/campaign.hpp\"")
 
-# hilbench under hostile conditions: a report set in the way, two runs racing into one
-# --out, a full disk (a small tmpfs), the umask's mode, path-like names in a summary.json.
+# hilbench under hostile conditions: a report set or a scenario's set in the way, two runs
+# racing into one --out, a full disk (a small tmpfs), the umask's mode, path-like names in a
+# summary.json, a partial merge over an earlier full one.
 add_test(NAME bench.hostile
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench.hostile PROPERTIES TIMEOUT 600)
