@@ -26,7 +26,14 @@ if(NOT AGV_BUILD_ANALYZER_ONLY)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench.sh $<TARGET_FILE:hilbench> $<TARGET_FILE:wheel_node>
                    $<TARGET_FILE:cananalyze> ${PROJECT_SOURCE_DIR}/fixtures/agv.dbc
                    ${PROJECT_SOURCE_DIR}/fixtures/campaigns/socketcan-wheel.yaml)
-  set_tests_properties(qemu.bench_socketcan PROPERTIES TIMEOUT 400 RESOURCE_LOCK qemu)
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    # Sanitized bench, firmware and analyzer on an emulated CPU: on a loaded 2-core host the
+    # guest took more than the default 300 s to finish its script.
+    set_tests_properties(qemu.bench_socketcan PROPERTIES TIMEOUT 800 RESOURCE_LOCK qemu
+                         ENVIRONMENT AGV_QEMU_TIMEOUT=700)
+  else()
+    set_tests_properties(qemu.bench_socketcan PROPERTIES TIMEOUT 400 RESOURCE_LOCK qemu)
+  endif()
 
   # Two real wheel nodes on one interface: two sample firmwares as nodes 2 and 3 on can1.
   # Not under the sanitizers: there the bench ran 165 s behind real time on an emulated
