@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # hilbench under hostile conditions (issue of hostile conditions, bench side): a report set
-# that cannot be put in place leaves the previous set whole; two runs into one --out race
+# that cannot be put in place leaves the previous set whole, and so does a scenario's set; two runs into one --out race
 # and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
 # error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
 # mode; scenario names read back from a summary.json are checked before they become paths;
-# a campaign without line ends and a catalogue without the nodes' messages are bad input.
+# a campaign without line ends and a catalogue without the nodes' messages are bad input; a
+# scenario that did not run is not joined from what its folder holds of an earlier run.
 #   hostile_test.sh HILBENCH SOURCE_DIR
 set -uo pipefail
 hilbench=$1
@@ -42,6 +43,43 @@ rmdir "$work/set/report.html"
 expect_exit 0 "set cleared" "$hilbench" run "$work/other.yaml" --out "$work/set" -q
 grep -q '"campaign": "other"' "$work/set/summary.json" || fail "set cleared: summary.json is not the new one"
 cmp -s "$work/set/trace.log" "$work/previous/trace.log" && fail "set cleared: trace.log is the old one"
+
+# 1b. A scenario's folder is one set too (trace.bench, trace.log, trace.pcapng,
+#     telemetry.lcmlog, requirements.yaml): with its last member in the way, none of the
+#     others is replaced and the message says the folder holds its previous set.
+scen_files="trace.bench trace.log trace.pcapng telemetry.lcmlog requirements.yaml"
+sdir=$work/set/scenarios/drive
+mkdir "$work/previous-drive"
+for f in $scen_files; do cp "$sdir/$f" "$work/previous-drive/$f" || fail "scenario set: no $f"; done
+scenario_in_the_way() {  # WHAT CAMPAIGN: a run with telemetry.lcmlog a directory fails, keeping the set
+  rm "$sdir/telemetry.lcmlog"
+  mkdir "$sdir/telemetry.lcmlog"
+  expect_exit 1 "$1" "$hilbench" run "$2" --out "$work/set" -q
+  expect_err "$1" "$sdir/telemetry.lcmlog: Is a directory"
+  expect_err "$1" "hilbench: $sdir holds the previous scenario set"
+  expect_err "$1" "no report written; the folder holds the previous report set"
+  for f in trace.bench trace.log trace.pcapng requirements.yaml; do
+    cmp -s "$sdir/$f" "$work/previous-drive/$f" || fail "$1: $f was replaced or removed"
+  done
+  grep -q '"campaign": "other"' "$work/set/summary.json" || fail "$1: summary.json was replaced"
+  [ -z "$(leftovers "$work/set")" ] || fail "$1: left $(leftovers "$work/set")"
+  rmdir "$sdir/telemetry.lcmlog"
+  cp "$work/previous-drive/telemetry.lcmlog" "$sdir/telemetry.lcmlog"
+}
+scenario_in_the_way "scenario set in the way" "$work/one.yaml"
+# Without bus criteria the new set has no requirements.yaml: a failure keeps the previous one
+# (checked above), a normal run removes it with the rest replaced (the checks can fail).
+sed -e '/bus_load_max_pct/d' -e '/no_error_passive/d' "$work/one.yaml" >"$work/no-bus.yaml"
+scenario_in_the_way "scenario set without requirements in the way" "$work/no-bus.yaml"
+expect_exit 0 "scenario set replaced" "$hilbench" run "$work/no-bus.yaml" --out "$work/set" -q
+for f in trace.bench trace.log trace.pcapng telemetry.lcmlog; do
+  [ -f "$sdir/$f" ] || fail "scenario set replaced: no $f"
+  cmp -s "$sdir/$f" "$work/previous-drive/$f" && fail "scenario set replaced: $f is the old one"
+done
+[ -e "$sdir/requirements.yaml" ] && fail "scenario set replaced: the old requirements.yaml stayed"
+sed 's/ agv / agv1 /' "$sdir/trace.log" | cmp -s - "$work/set/trace.log" ||
+  fail "scenario set replaced: the joined trace.log is not the scenario's"
+[ -z "$(leftovers "$work/set")" ] || fail "scenario set replaced: left $(leftovers "$work/set")"
 
 # 2. Two runs started together into one --out: one writes its whole set, the other fails
 #    at once naming the holder; every file of the set is of the winner; no temporary.
@@ -133,6 +171,21 @@ printf 'VERSION ""\n\nNS_ :\n\nBS_:\n\nBU_: A B\n\nBO_ 256 X: 8 A\n SG_ S : 0|8@
 expect_exit 1 "DBC without the nodes' messages" "$hilbench" run "$work/one.yaml" --dbc "$work/other.dbc" --out "$work/other-dbc" -q
 expect_err "DBC without the nodes' messages" "other.dbc: error: the catalogue lacks messages the bench's nodes send: TASK, IMU_MOTION"
 # ... and the shipped catalogue passes the same check (the run above, exit 0).
+
+# 7. A scenario that did not run has no frames in the joined traces, whatever its folder
+#    holds of an earlier run: a full merge of two shards, then a partial one into the same
+#    --out (supervisor-crash not run) joins only drive.
+for k in 1 2; do
+  expect_exit 0 "shard $k" "$hilbench" run "$src/fixtures/campaigns/smoke.yaml" --shard $k/2 --out "$work/shard$k" -q
+done
+expect_exit 0 "full merge" "$hilbench" merge "$work/shard1" "$work/shard2" --out "$work/merged"
+grep -q ' agv2 ' "$work/merged/trace.log" || fail "full merge: no frames of supervisor-crash (agv2) joined"
+[ -f "$work/merged/scenarios/supervisor-crash/trace.log" ] || fail "full merge: supervisor-crash's folder not copied"
+expect_exit 2 "partial merge" "$hilbench" merge "$work/shard1" --allow-partial --out "$work/merged"
+grep -q '"not run: shard 2/2 missing from the merge"' "$work/merged/summary.json" || fail "partial merge: not marked not run"
+grep -q ' agv2 ' "$work/merged/trace.log" && fail "partial merge: the earlier run's supervisor-crash frames were joined"
+grep -q ' agv1 ' "$work/merged/trace.log" || fail "partial merge: drive's frames are missing"
+[ -z "$(leftovers "$work/merged")" ] || fail "partial merge: left $(leftovers "$work/merged")"
 
 [ "$failures" -eq 0 ] && echo "bench hostile_test: all passed"
 exit "$failures"
