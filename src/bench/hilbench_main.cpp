@@ -156,6 +156,16 @@ void apply_rt(RunOptions& opt, const RtOptions& rt, bool quiet) {
   opt.rt_request = rt.request();
   opt.pacer.wait = parse_pacer_wait(rt.pacer_wait);
   const std::string got = apply_rt_scheduling(opt);
+  // The hybrid wait spins: under SCHED_OTHER the spin spends the bench's share of the CPU
+  // and is preempted in it (benchmarks/run pacing: later than the plain sleep), so without
+  // the real-time policy it was asked with, the pacer sleeps.
+  const bool policy_refused = std::any_of(opt.rt_outcome.refused.begin(), opt.rt_outcome.refused.end(),
+                                          [](const std::string& r) { return r.starts_with("SCHED_"); });
+  const bool no_policy = opt.rt_request.policy == RtPolicy::other || policy_refused;
+  if (opt.pacer.wait == PacerWait::hybrid && no_policy) {
+    opt.pacer.wait = PacerWait::sleep;
+    if (!quiet) fmt::print(stderr, "hilbench: pacer wait hybrid needs a real-time policy; sleeping instead\n");
+  }
   if (quiet) return;
   fmt::print(stderr, "hilbench: real-time scheduling: asked for {}; got {}; pacer wait {}\n", opt.rt_outcome.requested,
              got, pacer_wait_name(opt.pacer.wait));

@@ -32,6 +32,12 @@ grep -q "^hilbench: real-time scheduling: asked for SCHED_FIFO priority 10 (firm
 [ "$(field "$tmp/got/summary.json" pacer_wait)" = '"hybrid"' ] || { echo "FAIL: pacer_wait"; exit 1; }
 python3 -c 'import json,sys; h=json.load(open(sys.argv[1]))["scenarios"][0]["host_timing"]; sys.exit(0 if h["pacer_spin_ms"] > 0 and h["pacer_margin_us"] > 0 else 1)' \
   "$tmp/got/summary.json" || { echo "FAIL: the hybrid wait did not spin: $(field "$tmp/got/summary.json" pacer_spin_ms)"; exit 1; }
+# Without a real-time policy the hybrid wait would spin in a SCHED_OTHER share: it sleeps.
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/other" --pace 20 -j 2 --pacer-wait hybrid \
+  2>"$tmp/other.err" >/dev/null
+grep -qxF "hilbench: pacer wait hybrid needs a real-time policy; sleeping instead" "$tmp/other.err" \
+  || { echo "FAIL: no fallback line:"; cat "$tmp/other.err"; exit 1; }
+[ "$(field "$tmp/other/summary.json" pacer_wait)" = '"sleep"' ] || { echo "FAIL: hybrid without a policy"; exit 1; }
 rc=0
 "$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/bad" --pacer-wait spin 2>"$tmp/bad.err" >/dev/null || rc=$?
 [ $rc = 1 ] && grep -q "pacer-wait" "$tmp/bad.err" || { echo "FAIL: --pacer-wait spin exited $rc"; cat "$tmp/bad.err"; exit 1; }
