@@ -189,6 +189,7 @@ int run_analysis(const Options& o) {
   const auto started = std::chrono::steady_clock::now();
   std::uint64_t total = 0;
   std::vector<std::string> empty;  // inputs that gave no frame
+  std::optional<std::uint64_t> live_dropped;  // frames the kernel dropped on --interface
   std::vector<std::string> names = o.traces;
   if (!o.interface.empty()) names.push_back(o.interface);
   for (const std::string& path : names) {
@@ -211,13 +212,16 @@ int run_analysis(const Options& o) {
     }
     BusSet& set = *set_owner;
     std::unique_ptr<FrameSource> source;
+    SocketCanSource* live = nullptr;  // the --interface source, for its drop count
     if (!o.interface.empty() && &path == &names.back()) {
       struct sigaction sa {};
       sa.sa_handler = on_signal;
       if (::sigemptyset(&sa.sa_mask) != 0 || ::sigaction(SIGINT, &sa, nullptr) != 0 ||
           ::sigaction(SIGTERM, &sa, nullptr) != 0)
         throw std::system_error(errno, std::generic_category(), "sigaction");
-      source = std::make_unique<SocketCanSource>(path, static_cast<TimeNs>(o.duration_s * 1e9), &g_stop);
+      auto socket = std::make_unique<SocketCanSource>(path, static_cast<TimeNs>(o.duration_s * 1e9), &g_stop);
+      live = socket.get();
+      source = std::move(socket);
       if (!o.quiet) std::fprintf(stderr, "cananalyze: reading %s%s\n", path.c_str(),
                                  o.duration_s > 0 ? "" : " until Ctrl-C");
     } else {
@@ -247,6 +251,13 @@ int run_analysis(const Options& o) {
       }
     }
     if (show_progress) show(true);
+    if (live != nullptr) {
+      live_dropped = live->dropped_frames();
+      if (*live_dropped > 0)
+        std::fprintf(stderr, "cananalyze: warning: %s: the kernel dropped %llu frames (the socket's receive queue was "
+                     "full); the figures are of the frames received\n", path.c_str(),
+                     static_cast<unsigned long long>(*live_dropped));
+    }
     if (n == 0) empty.push_back(fmt::format("{}: error: no frames read: {}", path, source->why_empty()));
     total += n;
   }
@@ -305,6 +316,8 @@ int run_analysis(const Options& o) {
     br.name = buses[i];
     ReportContext& ctx = br.context;
     ctx.inputs = names;
+    if (live_dropped && (buses[i] == o.interface || bus_display_name(buses[i]) == o.interface))
+      ctx.dropped_by_kernel = live_dropped;
     ctx.dbc_path = o.dbc;
     ctx.requirements_path = req_paths;
     ctx.metrics = &metrics[i];

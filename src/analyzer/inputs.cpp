@@ -38,6 +38,7 @@ SocketCanSource::SocketCanSource(const std::string& interface, TimeNs duration_n
     : socket_(can::SocketCan::open(interface, [] {
         can::SocketCanOptions o;
         o.fd_frames = true;  // CAN FD frames as well as classical ones
+        o.receive_buffer_bytes = 4 << 20;  // a busy host may not read for a while
         return o;
       }())),
       stop_flag_(stop_flag) {
@@ -56,6 +57,7 @@ bool SocketCanSource::next(Record& out) {
     auto received = socket_.receive(wait_ms);
     if (!received) continue;
     if (received->own_frame) ++own_frames_;  // ours, but on the bus all the same
+    dropped_frames_ = received->dropped_total;  // the kernel's running count
     out.frame = received->frame;
     out.queued_ns = kNoTime;
     out.sof_ns = kNoTime;

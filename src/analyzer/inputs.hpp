@@ -90,7 +90,8 @@ bool is_bench_trace(can::InputFile& file);
 
 /// A live SocketCAN interface (raw socket, every error class, kernel timestamps), read for
 /// `duration_ns` (<= 0: until stop() or `*stop_flag` becomes non-zero). Frames carry the
-/// kernel's receive timestamp; latency is estimated.
+/// kernel's receive timestamp; latency is estimated. The socket asks for a 4 MiB receive
+/// queue and counts the frames the kernel still drops (SO_RXQ_OVFL).
 class SocketCanSource final : public FrameSource {
  public:
   SocketCanSource(const std::string& interface, TimeNs duration_ns, const volatile int* stop_flag = nullptr);
@@ -98,12 +99,16 @@ class SocketCanSource final : public FrameSource {
   std::string name() const override { return "socketcan:" + socket_.interface(); }
   const std::string& bus() const override { return socket_.interface(); }
   std::uint64_t own_frames() const { return own_frames_; }
+  /// Frames the kernel dropped before this program could read them (the socket's receive
+  /// queue was full): the analysis is of the frames received, these are missing.
+  std::uint64_t dropped_frames() const { return dropped_frames_; }
 
  private:
   can::SocketCan socket_;
   TimeNs deadline_ns_ = 0;  // CLOCK_MONOTONIC; 0 = none
   const volatile int* stop_flag_ = nullptr;
   std::uint64_t own_frames_ = 0;
+  std::uint64_t dropped_frames_ = 0;
 };
 
 /// Opens a trace by its content ("-": standard input); throws can::TraceParseError for an

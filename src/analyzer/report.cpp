@@ -127,6 +127,7 @@ json report_json(const ReportContext& c) {
   j["schema"] = kReportSchema;
   j["tool"] = {{"name", "cananalyze"}, {"version", "0.1.0"}};
   j["inputs"] = c.inputs;
+  if (c.dropped_by_kernel) j["dropped_by_kernel"] = *c.dropped_by_kernel;
   json windows_ms = json::array();
   for (const WindowSeries& w : b.windows) windows_ms.push_back(static_cast<double>(w.window_ns) / 1e6);
   j["config"] = {{"bitrate", b.bitrate_bps},

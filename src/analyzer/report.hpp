@@ -35,6 +35,8 @@ inline std::uint32_t message_key(std::uint32_t id, bool extended) {
 
 struct ReportContext {
   std::vector<std::string> inputs;
+  /// A live interface's frames the kernel dropped (SO_RXQ_OVFL); empty for files.
+  std::optional<std::uint64_t> dropped_by_kernel;
   std::string dbc_path;            // empty without a DBC
   std::string requirements_path;   // empty without requirements
   const Metrics* metrics = nullptr;

@@ -128,6 +128,19 @@ SocketCan SocketCan::open(const std::string& interface, const SocketCanOptions& 
     set(SOL_SOCKET, SO_TIMESTAMPING, &flags, sizeof flags, "setsockopt(SO_TIMESTAMPING)");
   }
 
+  if (options.count_drops) {
+    const int on = 1;
+    set(SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on, "setsockopt(SO_RXQ_OVFL)");
+  }
+  if (options.receive_buffer_bytes > 0) {
+    const int bytes = options.receive_buffer_bytes;
+    // Without CAP_NET_ADMIN the forced size is refused; the plain one is then capped.
+    if (calls.setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) < 0) {
+      if (errno != EPERM) fail(errno, interface, "setsockopt(SO_RCVBUFFORCE)");
+      set(SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes, "setsockopt(SO_RCVBUF)");
+    }
+  }
+
   sockaddr_can address{};
   address.can_family = AF_CAN;
   address.can_ifindex = index;
@@ -181,7 +194,7 @@ std::optional<ReceivedFrame> SocketCan::receive(int timeout_ms) {
 
   canfd_frame raw{};  // a struct can_frame fills its first CAN_MTU bytes
   iovec vector{&raw, sizeof raw};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(scm_timestamping))];
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(scm_timestamping)) + CMSG_SPACE(sizeof(std::uint32_t))];
   msghdr message{};
   message.msg_iov = &vector;
   message.msg_iovlen = 1;
@@ -205,7 +218,12 @@ std::optional<ReceivedFrame> SocketCan::receive(int timeout_ms) {
   }
   out.own_frame = (message.msg_flags & MSG_CONFIRM) != 0;
   for (cmsghdr* c = CMSG_FIRSTHDR(&message); c != nullptr; c = CMSG_NXTHDR(&message, c)) {
-    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SO_TIMESTAMPING) continue;
+    if (c->cmsg_level != SOL_SOCKET) continue;
+    if (c->cmsg_type == SO_RXQ_OVFL) {
+      std::memcpy(&out.dropped_total, CMSG_DATA(c), sizeof out.dropped_total);
+      continue;
+    }
+    if (c->cmsg_type != SO_TIMESTAMPING) continue;
     scm_timestamping stamps;
     std::memcpy(&stamps, CMSG_DATA(c), sizeof stamps);
     const auto to_ns = [](const timespec& t) {

@@ -5,7 +5,8 @@
 // The socket receives every error class (CAN_RAW_ERR_FILTER = CAN_ERR_MASK), gets its own
 // frames back as TX confirmations (CAN_RAW_RECV_OWN_MSGS, flagged MSG_CONFIRM), and carries
 // kernel receive timestamps (SO_TIMESTAMPING: the driver's hardware stamp where it has one,
-// else the kernel's software stamp; each frame says which). The handle is move-only and
+// else the kernel's software stamp; each frame says which) and the kernel's count of frames
+// dropped from a full receive queue (SO_RXQ_OVFL). The handle is move-only and
 // closes in its destructor. Every system call goes through SocketCanSyscalls, one seam that
 // tests replace to make each call fail.
 
@@ -66,12 +67,22 @@ struct SocketCanOptions {
   /// refuses the option (ENOPROTOOPT) only where it has no CAN FD support at all.
   bool fd_frames = false;
   std::vector<SocketCanFilter> filters;  // empty: receive everything
+  /// SO_RXQ_OVFL: each received frame carries the count of frames the kernel dropped for
+  /// this socket because its receive queue was full (ReceivedFrame::dropped_total).
+  bool count_drops = true;
+  /// Receive queue size to ask for, in bytes (0: the kernel's default). SO_RCVBUFFORCE
+  /// where permitted (CAP_NET_ADMIN), else SO_RCVBUF, which the kernel caps at
+  /// net.core.rmem_max; as candump -r does.
+  int receive_buffer_bytes = 0;
 };
 
 struct ReceivedFrame {
   TimedFrame frame;  // time_ns: kernel timestamp, CLOCK_REALTIME
   TimestampSource timestamp_source = TimestampSource::none;
   bool own_frame = false;  // our own transmission coming back: the TX confirmation
+  /// Frames the kernel dropped for this socket since it was opened (receive queue full),
+  /// as of this frame; 0 without SocketCanOptions::count_drops.
+  std::uint32_t dropped_total = 0;
 };
 
 class SocketCan {

@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include <cerrno>
@@ -42,6 +44,9 @@ struct Fake {
   bool incoming_confirm = false;
   timespec software_stamp{};
   timespec hardware_stamp{};
+  std::optional<std::uint32_t> drops;  // SO_RXQ_OVFL's count on the next frame, if any
+  int rcvbufforce_errno = 0;            // SO_RCVBUFFORCE refused with this errno
+  std::vector<std::pair<int, int>> socket_options;  // SOL_SOCKET (option, int value) set
 };
 Fake* fake = nullptr;
 
@@ -73,8 +78,17 @@ SocketCanSyscalls fake_calls() {
     }
     return 0;
   };
-  c.setsockopt = [](int, int level, int name, const void*, socklen_t) {
+  c.setsockopt = [](int, int level, int name, const void* value, socklen_t) {
     if (level == SOL_CAN_RAW) fake->raw_options.push_back(name);
+    if (level == SOL_SOCKET && name == SO_RCVBUFFORCE && fake->rcvbufforce_errno != 0) {
+      errno = fake->rcvbufforce_errno;
+      return -1;
+    }
+    if (level == SOL_SOCKET) {
+      int v = 0;
+      if (name != SO_TIMESTAMPING) std::memcpy(&v, value, sizeof v);
+      fake->socket_options.emplace_back(name, v);
+    }
     return 0;
   };
   c.write = [](int, const void* buffer, unsigned long size) -> long {
@@ -111,7 +125,16 @@ SocketCanSyscalls fake_calls() {
     stamps.ts[0] = fake->software_stamp;
     stamps.ts[2] = fake->hardware_stamp;
     std::memcpy(CMSG_DATA(header), &stamps, sizeof stamps);
-    m->msg_controllen = CMSG_SPACE(sizeof(scm_timestamping));
+    std::size_t used = CMSG_SPACE(sizeof(scm_timestamping));
+    if (fake->drops) {
+      cmsghdr* count = CMSG_NXTHDR(m, header);  // while msg_controllen is the whole buffer
+      count->cmsg_level = SOL_SOCKET;
+      count->cmsg_type = SO_RXQ_OVFL;
+      count->cmsg_len = CMSG_LEN(sizeof(std::uint32_t));
+      std::memcpy(CMSG_DATA(count), &*fake->drops, sizeof(std::uint32_t));
+      used += CMSG_SPACE(sizeof(std::uint32_t));
+    }
+    m->msg_controllen = used;
     m->msg_flags = fake->incoming_confirm ? MSG_CONFIRM : 0;
     return static_cast<long>(fd ? CANFD_MTU : CAN_MTU);
   };
@@ -228,6 +251,45 @@ TEST_F(SocketCanTest, ReceivePrefersHardwareStampsAndFlagsOwnFrames) {
   EXPECT_FALSE(got->own_frame);
   EXPECT_TRUE(got->frame.frame.is_error());
   EXPECT_EQ(got->frame.frame.id, static_cast<std::uint32_t>(CAN_ERR_BUSOFF));
+}
+
+TEST_F(SocketCanTest, FramesCarryTheKernelsDropCount) {
+  SocketCan s = SocketCan::open("can0", {}, calls);
+  EXPECT_NE(std::find(state.socket_options.begin(), state.socket_options.end(), std::pair{SO_RXQ_OVFL, 1}),
+            state.socket_options.end());
+  state.incoming.can_id = 0x123;
+  auto got = s.receive(0);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->dropped_total, 0u);  // no count sent: nothing dropped yet
+  state.drops = 21;
+  got = s.receive(0);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_EQ(got->dropped_total, 21u);
+  EXPECT_EQ(got->frame.frame.id, 0x123u);  // the timestamp and the frame still read beside it
+  EXPECT_EQ(got->timestamp_source, TimestampSource::none);
+}
+
+TEST_F(SocketCanTest, ReceiveBufferIsForcedWherePermittedElseAskedFor) {
+  SocketCanOptions options;
+  options.receive_buffer_bytes = 4 << 20;
+  { SocketCan forced = SocketCan::open("can0", options, calls); }
+  EXPECT_NE(std::find(state.socket_options.begin(), state.socket_options.end(), std::pair{SO_RCVBUFFORCE, 4 << 20}),
+            state.socket_options.end());
+  EXPECT_EQ(std::count_if(state.socket_options.begin(), state.socket_options.end(),
+                          [](const auto& o) { return o.first == SO_RCVBUF; }), 0);
+  state.socket_options.clear();
+  state.rcvbufforce_errno = EPERM;  // no CAP_NET_ADMIN: the plain request, capped by rmem_max
+  { SocketCan asked = SocketCan::open("can0", options, calls); }
+  EXPECT_NE(std::find(state.socket_options.begin(), state.socket_options.end(), std::pair{SO_RCVBUF, 4 << 20}),
+            state.socket_options.end());
+  state.rcvbufforce_errno = ENOMEM;  // any other refusal is an error, named
+  try {
+    SocketCan::open("can0", options, calls);
+    FAIL() << "SO_RCVBUFFORCE failing with ENOMEM was accepted";
+  } catch (const SocketCanError& e) {
+    EXPECT_EQ(e.code().value(), ENOMEM);
+    EXPECT_NE(std::string(e.what()).find("SO_RCVBUFFORCE"), std::string::npos);
+  }
 }
 
 TEST_F(SocketCanTest, CanFdFramesNeedTheOptionAndComeAsCanfdFrames) {

@@ -1,4 +1,4 @@
-# The verdict rule of a bench run in the guest, sourced by guest_bench.sh and
+# The verdict rule of a bench run in the guest, and the live capture's completeness, sourced by guest_bench.sh and
 # guest_bench_two.sh (boot-guest copies it to /work/bench_verdicts.sh). Both read the
 # verdicts from /tmp/verdicts.txt (one "PASS|FAIL|INCONCLUSIVE name: ..." line each) and
 # set fail=1 on a failure.
@@ -27,4 +27,21 @@ judge_bench_verdicts() {  # BENCH_EXIT_STATUS
     [ -z "$fails" ] && echo "ok   every verdict passed" || { echo "FAIL $fails"; fail=1; }
     check "hilbench exit" "$1" 0
   fi
+}
+
+# True when the live capture in LIVE_DIR holds every frame the kernel received: cananalyze
+# counts what the kernel dropped from its socket's full receive queue (SO_RXQ_OVFL,
+# report.json "dropped_by_kernel"; measured 21 of 20253 frames with the guest starved on a
+# host at load 15). Then only the count is judged, against candump's log in FILE_DIR: the
+# frames received plus the dropped ones are at least candump's.
+live_capture_whole() {  # LIVE_DIR FILE_DIR
+  dropped=$(sed -n 's/^  "dropped_by_kernel": \([0-9]*\),*$/\1/p' "$1/report.json")
+  [ "${dropped:-0}" -eq 0 ] && return 0
+  live_frames=$(sed -n 's/^    "frames": \([0-9]*\),*$/\1/p' "$1/report.json" | head -n1)
+  file_frames=$(sed -n 's/^    "frames": \([0-9]*\),*$/\1/p' "$2/report.json" | head -n1)
+  echo "note the kernel dropped $dropped frames of the live capture: compared by count only"
+  [ $((live_frames + dropped)) -ge "$file_frames" ] \
+    && echo "ok   live $live_frames frames + $dropped dropped >= candump's $file_frames" \
+    || { echo "FAIL live $live_frames frames + $dropped dropped < candump's $file_frames"; fail=1; }
+  return 1
 }

@@ -7,7 +7,12 @@ $IP link add dev vcan0 type vcan && $IP link set vcan0 up || { echo "FAIL vcan0"
 canbusload -e vcan0@125000 > /tmp/exact.txt & e=$!
 canbusload vcan0@125000 > /tmp/worst.txt & w=$!
 canbusload -i vcan0@125000 > /tmp/nostuff.txt & n=$!
-sleep 1.5
+# No traffic before the three canbusload sockets are open: on an emulated CPU of a loaded
+# host a fixed 1.5 s was not enough (they missed 18, 4 and 9 of the 300 frames).
+ready() { for f in /proc/$1/fd/*; do case "$(readlink "$f")" in socket:*) return 0 ;; esac; done; return 1; }
+for _ in $(seq 1 150); do ready $e && ready $w && ready $n && break; sleep 0.2; done
+ready $e && ready $w && ready $n || echo "FAIL canbusload opened no socket in 30 s"
+sleep 1
 canplayer -I /work/frames.log -t -g 2 vcan0=can0 || echo "FAIL canplayer"
 sleep 2.5
 kill -TERM $e $w $n; wait $e $w $n 2>/dev/null

@@ -58,16 +58,18 @@ TEST(RealtimePacer, RunsNoEventBeforeItsWallClockTimeAndMeasuresLateness) {
 }
 
 // Input handled while waiting is stamped at the wall clock: now() has moved up to it,
-// and an event the idle handler schedules at now() runs before the next planned one.
+// and an event the idle handler schedules at now() runs before the next planned one. The
+// planned event is 200 ms away so that a loaded host (a test process descheduled for
+// 20 ms was seen under the sanitizers) still calls the idle handler before it.
 TEST(RealtimePacer, IdleInputSeesWallClockTimeAndItsEventsRunFirst) {
   Scheduler s;
   RealtimePacer pacer(s);
   std::vector<int> order;
-  s.schedule_at(20'000'000, [&] { order.push_back(2); });
+  s.schedule_at(200'000'000, [&] { order.push_back(2); });
   bool injected = false;
   TimeNs stamped = -1;
   pacer.start();
-  pacer.run_until(25'000'000, [&](int) {
+  pacer.run_until(210'000'000, [&](int) {
     if (!injected && s.now() >= 5'000'000) {
       injected = true;
       stamped = s.now();
@@ -76,7 +78,7 @@ TEST(RealtimePacer, IdleInputSeesWallClockTimeAndItsEventsRunFirst) {
   });
   ASSERT_TRUE(injected);
   EXPECT_GE(stamped, 5'000'000);
-  EXPECT_LT(stamped, 20'000'000);  // the idle handler ran before the planned event
+  EXPECT_LT(stamped, 200'000'000);  // the idle handler ran before the planned event
   EXPECT_EQ(order, (std::vector<int>{1, 2}));
 }
 
