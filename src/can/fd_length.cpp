@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "can/stuff_count.hpp"
+
 namespace hil::can {
 namespace {
 
@@ -20,52 +22,10 @@ namespace {
 //             (1, 1): the prefix 1 1 0 leaves (0, 1) with no stuff bit, as SOF does.
 // The stuff bits SOF..BRS (nominal phase) are those of the bytes through RRS (extended)
 // or IDE (base): FDF after a dominant RRS/IDE or its stuff bit, the dominant res and BRS
-// can never complete a run of five.
+// can never complete a run of five. The counting loop is the one of classical frames
+// (stuff_count.hpp); its `trailing` flag says whether a stuff bit follows the last data
+// bit, which is not sent there.
 // ---------------------------------------------------------------------------------------
-
-// State: last bit on the wire (stuff bits included) and the length of its run, 1..4;
-// state = last_bit * 4 + (run - 1). One flat table of 8 x 256 entries, indexed by
-// state << 8 | byte; an entry holds the next state already shifted (bits 8..10, so the
-// next index is entry & 0x700 | byte: the only work on the critical path), the stuff bits
-// of the byte (bits 12..13) and, in bit 11, whether a stuff bit follows the byte's last
-// bit (none is sent there after the last data bit).
-struct FdStuffTable {
-  std::array<std::uint16_t, 8 * 256> next{};
-};
-
-constexpr FdStuffTable make_fd_stuff_table() {
-  FdStuffTable t;
-  for (int state = 0; state < 8; ++state) {
-    for (int byte = 0; byte < 256; ++byte) {
-      int last = state / 4;
-      int run = state % 4 + 1;
-      int stuffed = 0;
-      int trailing = 0;
-      for (int i = 7; i >= 0; --i) {
-        const int bit = (byte >> i) & 1;
-        if (bit == last) {
-          ++run;
-        } else {
-          last = bit;
-          run = 1;
-        }
-        trailing = 0;
-        if (run == 5) {
-          ++stuffed;
-          trailing = 1;
-          last = 1 - last;
-          run = 1;
-        }
-      }
-      t.next[static_cast<std::size_t>(state * 256 + byte)] =
-          static_cast<std::uint16_t>(((last * 4 + run - 1) << 8) | (trailing << 11) | (stuffed << 12));
-    }
-  }
-  return t;
-}
-
-constexpr FdStuffTable kFdStuff = make_fd_stuff_table();
-constexpr unsigned kStateMask = 0x700U;
 
 struct StuffCount {
   int nominal;  // stuff bits SOF..BRS
@@ -75,7 +35,7 @@ struct StuffCount {
 inline StuffCount count_fd_stuff(const Frame& frame, unsigned n) {
   std::uint8_t h[5];
   unsigned header;
-  unsigned state;  // shifted: state << 8
+  unsigned state;
   const unsigned ctrl = 0x80U | (frame.brs ? 0x20U : 0U) | (frame.esi ? 0x10U : 0U) |
                         (frame.dlc & 0xFU);  // FDF=1 res=0 BRS ESI DLC
   if (frame.extended) {
@@ -87,35 +47,22 @@ inline StuffCount count_fd_stuff(const Frame& frame, unsigned n) {
     h[3] = static_cast<std::uint8_t>((ext & 0x7FU) << 1);  // RRS = 0
     h[4] = static_cast<std::uint8_t>(ctrl);
     header = 5;
-    state = 0U << 8;  // (0, 1)
+    state = detail::stuff_state(0, 1);
   } else {
     const std::uint32_t id = frame.id & 0x7FFU;
     h[0] = static_cast<std::uint8_t>(0xC0U | (id >> 6));    // 110 ID10..ID6
     h[1] = static_cast<std::uint8_t>((id & 0x3FU) << 2);  // ID5..ID0 RRS=0 IDE=0
     h[2] = static_cast<std::uint8_t>(ctrl);
     header = 3;
-    state = 4U << 8;  // (1, 1)
+    state = detail::stuff_state(1, 1);
   }
-  unsigned stuffed = 0;
-  unsigned e = 0;
-  for (unsigned k = 0; k + 1 < header; ++k) {
-    e = kFdStuff.next[state | h[k]];
-    state = e & kStateMask;
-    stuffed += e >> 12;
-  }
-  const unsigned nominal = stuffed;
-  e = kFdStuff.next[state | h[header - 1]];
-  state = e & kStateMask;
-  stuffed += e >> 12;
-  const std::uint8_t* d = frame.data.data();
-  for (unsigned k = 0; k < n; ++k) {
-    e = kFdStuff.next[state | d[k]];
-    state = e & kStateMask;
-    stuffed += e >> 12;
-  }
+  detail::StuffCounter stuff{state};
+  stuff.feed(h, header - 1);
+  const unsigned nominal = stuff.stuffed;
+  stuff.feed(h[header - 1]);
+  stuff.feed(frame.data.data(), n);
   // No dynamic stuff bit after the last bit before the stuff count.
-  stuffed -= (e >> 11) & 1U;
-  return {static_cast<int>(nominal), static_cast<int>(stuffed)};
+  return {static_cast<int>(nominal), static_cast<int>(stuff.stuffed - stuff.trailing)};
 }
 
 }  // namespace

@@ -37,8 +37,8 @@ constexpr int frame_bits_worst_case(bool extended, int data_bytes) {
                   : 8 * data_bytes + 47 + (34 + 8 * data_bytes - 1) / 4;
 }
 
-/// Exact bits of a data or remote frame including the intermission. Table-driven (byte-wise
-/// CRC-15, byte-wise stuffing state machine), no allocation; equal to
+/// Exact bits of a data or remote frame including the intermission. Table-driven (CRC-15 by
+/// byte tables, stuff bits by the byte-wise counter of stuff_count.hpp), no allocation; equal to
 /// encode_frame(frame).stuffed_size + 13 for every frame. A classical DLC 9..15 is sent in
 /// the DLC field with 8 data bytes. Throws std::invalid_argument for error frames and CAN
 /// FD frames.
