@@ -18,7 +18,6 @@
 #include <cstdio>
 #include <ctime>
 #include <exception>
-#include <queue>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -29,7 +28,9 @@
 #include <linux/can/error.h>
 
 #include "analyzer/inputs.hpp"
+#include "common/analyzer_passes.hpp"
 #include "common/bench_stats.hpp"
+#include "common/periodic_log.hpp"
 #include "analyzer/metrics.hpp"
 #include "can/candump.hpp"
 #include "can/error_frame.hpp"
@@ -75,47 +76,32 @@ TimeNs frame_ns(const hil::can::Frame& f) {
 }
 
 int generate(const std::string& out, std::uint64_t frames, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  hil::can::CandumpWriter writer(out);
-  const TimeNs t0 = 1765623600LL * 1'000'000'000LL;
-  using Due = std::pair<TimeNs, std::size_t>;
-  std::priority_queue<Due, std::vector<Due>, std::greater<>> due;
-  for (std::size_t i = 0; i < kStreams.size(); ++i)
-    due.push({t0 + static_cast<TimeNs>(rng() % static_cast<std::uint64_t>(kStreams[i].cycle_ns)), i});
-  TimeNs bus_free = t0;
+  std::vector<TimeNs> cycles;
+  for (const Stream& s : kStreams) cycles.push_back(s.cycle_ns);
   std::array<std::uint8_t, 64> data{};
-  for (std::uint64_t n = 0; n < frames; ++n) {
-    auto [release, i] = due.top();
-    due.pop();
+  const auto make = [&](std::size_t i, std::mt19937_64& rng) {
     const Stream& s = kStreams[i];
-    const TimeNs jitter = static_cast<TimeNs>(rng() % static_cast<std::uint64_t>(s.cycle_ns / 20 + 1));
-    due.push({release + s.cycle_ns - s.cycle_ns / 40 + jitter, i});
     const std::uint64_t p = rng() % 10'000;
     for (std::size_t k = 0; k < s.bytes; k += 8) {
       const std::uint64_t d = rng();
       for (std::size_t b = 0; b < 8 && k + b < s.bytes; ++b) data[k + b] = static_cast<std::uint8_t>(d >> (8 * b));
     }
     const std::span<const std::uint8_t> payload(data.data(), s.bytes);
-    hil::can::TimedFrame tf;
     if (p == 0) {
       hil::can::ErrorInfo info;
       info.error_class = CAN_ERR_PROT | CAN_ERR_BUSERROR;
       info.protocol_type = CAN_ERR_PROT_STUFF;
-      tf.frame = info.to_frame();
-    } else if (p < 200) {
-      tf.frame = s.fd ? hil::can::Frame::make_fd(0x18DA0000U | s.id, payload, true, s.brs)
-                      : hil::can::Frame::make_data(0x18DA0000U | s.id, payload, true);
-    } else {
-      tf.frame = s.fd ? hil::can::Frame::make_fd(s.id, payload, false, s.brs) : hil::can::Frame::make_data(s.id, payload);
+      return info.to_frame();
     }
-    const TimeNs start = std::max(release, bus_free);
-    const TimeNs end = start + (tf.frame.is_error() ? 40'000 : frame_ns(tf.frame));
-    bus_free = end + 6'000;  // intermission at 500 kbit/s
-    tf.time_ns = end;
-    writer.write(tf, "can0");
-  }
-  writer.commit();
-  std::printf("wrote %llu frames to %s\n", static_cast<unsigned long long>(frames), out.c_str());
+    if (p < 200)
+      return s.fd ? hil::can::Frame::make_fd(0x18DA0000U | s.id, payload, true, s.brs)
+                  : hil::can::Frame::make_data(0x18DA0000U | s.id, payload, true);
+    return s.fd ? hil::can::Frame::make_fd(s.id, payload, false, s.brs) : hil::can::Frame::make_data(s.id, payload);
+  };
+  // The bus is free an intermission (6 us at 500 kbit/s) after a frame's end.
+  hil::bench::write_periodic_log(out, frames, seed, cycles, 6'000, make, [](const hil::can::Frame& f) {
+    return f.is_error() ? TimeNs{40'000} : frame_ns(f);
+  });
   return 0;
 }
 
@@ -127,27 +113,12 @@ hil::analyzer::MetricsConfig fd_config() {
 }
 
 int run(const std::string& path, int runs) {
-  std::vector<double> parse_s, all_s;
-  std::uint64_t frames = 0;
-  for (int r = 0; r < runs; ++r) {
-    {  // parse only (reference)
-      const double a = hil::bench::thread_cpu_s();
-      hil::analyzer::CandumpSource source(path);
-      hil::analyzer::Record rec;
-      std::uint64_t n = 0;
-      while (source.next(rec)) ++n;
-      parse_s.push_back(hil::bench::thread_cpu_s() - a);
-      frames = n;
-    }
-    {  // parse + every metric, finished figures included
-      const double cpu = hil::bench::thread_cpu_s();
-      hil::analyzer::MetricsEngine engine(fd_config());
-      for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
-      hil::analyzer::CandumpSource source(path);
-      engine.add_source(source);
-      const hil::analyzer::Metrics m = engine.finish();
-      all_s.push_back(hil::bench::thread_cpu_s() - cpu);
-      if (r == 0)
+  const hil::bench::AnalyzerPasses passes = hil::bench::time_analyzer_passes(
+      path, runs, fd_config(),
+      [](hil::analyzer::MetricsEngine& engine) {
+        for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
+      },
+      [](const hil::analyzer::Metrics& m) {
         std::printf("checked: %llu frames (%llu CAN FD, %llu with BRS), %llu error frames, %zu identifiers, "
                     "mean load %.1f %%, bits nominal %llu + data %llu\n",
                     static_cast<unsigned long long>(m.bus.frames), static_cast<unsigned long long>(m.bus.fd_frames),
@@ -155,12 +126,12 @@ int run(const std::string& path, int runs) {
                     static_cast<unsigned long long>(m.bus.error_frames), m.ids.size(), m.bus.load_mean * 100,
                     static_cast<unsigned long long>(m.bus.bits_nominal),
                     static_cast<unsigned long long>(m.bus.bits_data));
-    }
-  }
+      });
+  const std::uint64_t frames = passes.frames;
   using hil::bench::describe;
   const auto n = static_cast<double>(frames) / 1e6;
-  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(parse_s, n), "%.2f").c_str());
-  const hil::bench::Stats all = hil::bench::rates_of(all_s, n);
+  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(passes.parse_cpu, n), "%.2f").c_str());
+  const hil::bench::Stats all = hil::bench::rates_of(passes.all_cpu, n);
   std::printf("parse + metrics, Mframes/CPU s: %s\n", describe(all, "%.3f").c_str());
   std::printf("analyzer-fd rate: %.3f Mframes/s\n", all.median);
   return 0;

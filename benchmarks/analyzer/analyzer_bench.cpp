@@ -17,7 +17,6 @@
 #include <cstdio>
 #include <exception>
 #include <ctime>
-#include <queue>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -28,7 +27,9 @@
 #include <linux/can/error.h>
 
 #include "analyzer/inputs.hpp"
+#include "common/analyzer_passes.hpp"
 #include "common/bench_stats.hpp"
+#include "common/periodic_log.hpp"
 #include "analyzer/metrics.hpp"
 #include "can/candump.hpp"
 #include "can/error_frame.hpp"
@@ -54,83 +55,47 @@ const std::array<Stream, 20> kStreams{{
 // 8-byte frames at these cycles load a 125 kbit/s bus to about 60 %: realistic and dense.
 
 int generate(const std::string& out, std::uint64_t frames, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  hil::can::CandumpWriter writer(out);
-  const TimeNs t0 = 1765623600LL * 1'000'000'000LL;
-  using Due = std::pair<TimeNs, std::size_t>;
-  std::priority_queue<Due, std::vector<Due>, std::greater<>> due;
-  for (std::size_t i = 0; i < kStreams.size(); ++i)
-    due.push({t0 + static_cast<TimeNs>(rng() % static_cast<std::uint64_t>(kStreams[i].cycle_ns)), i});
+  std::vector<TimeNs> cycles;
+  for (const Stream& s : kStreams) cycles.push_back(s.cycle_ns);
   std::uniform_int_distribution<int> percent(0, 9999), length(0, 8), byte(0, 255);
-  TimeNs bus_free = t0;
   std::array<std::uint8_t, 8> data{};
-  for (std::uint64_t n = 0; n < frames; ++n) {
-    auto [release, i] = due.top();
-    due.pop();
+  const auto make = [&](std::size_t i, std::mt19937_64& rng) {
     const Stream& s = kStreams[i];
-    const TimeNs jitter = static_cast<TimeNs>(rng() % static_cast<std::uint64_t>(s.cycle_ns / 20 + 1));
-    due.push({release + s.cycle_ns - s.cycle_ns / 40 + jitter, i});
     const int p = percent(rng);
-    hil::can::TimedFrame tf;
     if (p == 0) {
       hil::can::ErrorInfo info;
       info.error_class = CAN_ERR_PROT | CAN_ERR_BUSERROR;
       info.protocol_type = CAN_ERR_PROT_STUFF;
-      tf.frame = info.to_frame();
-    } else if (p < 100) {
-      tf.frame = hil::can::Frame::make_remote(s.id, static_cast<std::uint8_t>(length(rng)));
-    } else if (p < 300) {
-      const int n_bytes = length(rng);
-      for (int k = 0; k < n_bytes; ++k) data[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(byte(rng));
-      tf.frame = hil::can::Frame::make_data(0x18DA0000U | s.id, std::span<const std::uint8_t>(data.data(), static_cast<std::size_t>(n_bytes)), true);
-    } else {
-      const int n_bytes = length(rng);
-      for (int k = 0; k < n_bytes; ++k) data[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(byte(rng));
-      tf.frame = hil::can::Frame::make_data(s.id, std::span<const std::uint8_t>(data.data(), static_cast<std::size_t>(n_bytes)));
+      return info.to_frame();
     }
-    // The frame ends about one frame time (~1 ms at 125 kbit/s) after it starts; frames
-    // queued while the bus is busy go back-to-back.
-    const TimeNs start = std::max(release, bus_free);
-    const TimeNs end = start + 1'000'000;
-    bus_free = end + 24'000;
-    tf.time_ns = end;
-    writer.write(tf, "can0");
-  }
-  writer.commit();
-  std::printf("wrote %llu frames to %s\n", static_cast<unsigned long long>(frames), out.c_str());
+    if (p < 100) return hil::can::Frame::make_remote(s.id, static_cast<std::uint8_t>(length(rng)));
+    const int n_bytes = length(rng);
+    for (int k = 0; k < n_bytes; ++k) data[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(byte(rng));
+    const std::span<const std::uint8_t> payload(data.data(), static_cast<std::size_t>(n_bytes));
+    return p < 300 ? hil::can::Frame::make_data(0x18DA0000U | s.id, payload, true)
+                   : hil::can::Frame::make_data(s.id, payload);
+  };
+  // A frame ends about one frame time (~1 ms at 125 kbit/s) after it starts; frames queued
+  // while the bus is busy go back-to-back.
+  hil::bench::write_periodic_log(out, frames, seed, cycles, 24'000, make,
+                                 [](const hil::can::Frame&) { return TimeNs{1'000'000}; });
   return 0;
 }
 
 int run(const std::string& path, int runs) {
   using hil::bench::describe;
-  std::vector<double> parse_cpu, all_cpu, all_wall, metrics_cpu;
-  std::uint64_t frames = 0;
-  for (int r = 0; r < runs; ++r) {
-    {  // parse only (reference)
-      const double a = hil::bench::thread_cpu_s();
-      hil::analyzer::CandumpSource source(path);
-      hil::analyzer::Record rec;
-      std::uint64_t n = 0;
-      while (source.next(rec)) ++n;
-      parse_cpu.push_back(hil::bench::thread_cpu_s() - a);
-      frames = n;
-    }
-    {  // parse + every metric, finished figures included
-      const double wall = hil::bench::wall_s();
-      const double cpu = hil::bench::thread_cpu_s();
-      hil::analyzer::MetricsEngine engine;
-      for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
-      hil::analyzer::CandumpSource source(path);
-      engine.add_source(source);
-      const hil::analyzer::Metrics m = engine.finish();
-      all_cpu.push_back(hil::bench::thread_cpu_s() - cpu);
-      all_wall.push_back(hil::bench::wall_s() - wall);
-      if (r == 0)
+  std::vector<double> metrics_cpu;
+  const hil::bench::AnalyzerPasses passes = hil::bench::time_analyzer_passes(
+      path, runs, hil::analyzer::MetricsConfig{},
+      [](hil::analyzer::MetricsEngine& engine) {
+        for (const Stream& s : kStreams) engine.set_cycle_time(s.id, false, s.cycle_ns);
+      },
+      [](const hil::analyzer::Metrics& m) {
         std::printf("checked: %llu frames, %llu error frames, %zu identifiers, mean load %.1f %%\n",
                     static_cast<unsigned long long>(m.bus.frames), static_cast<unsigned long long>(m.bus.error_frames),
                     m.ids.size(), m.bus.load_mean * 100);
-    }
-  }
+      });
+  const std::uint64_t frames = passes.frames;
   // The metrics alone, over up to 2 million records held in memory.
   std::vector<hil::analyzer::Record> records;
   {
@@ -148,11 +113,11 @@ int run(const std::string& path, int runs) {
     if (m.bus.frames == 0) std::printf("no frames\n");
   }
   const auto n = static_cast<double>(frames);
-  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(parse_cpu, n / 1e6), "%.2f").c_str());
+  std::printf("parse only, Mframes/CPU s: %s\n", describe(hil::bench::rates_of(passes.parse_cpu, n / 1e6), "%.2f").c_str());
   std::printf("metrics only (%zu records in memory), Mframes/CPU s: %s\n", records.size(),
               describe(hil::bench::rates_of(metrics_cpu, static_cast<double>(records.size()) / 1e6), "%.2f").c_str());
-  std::printf("parse + metrics, Mframes/wall s: %s\n", describe(hil::bench::rates_of(all_wall, n / 1e6), "%.2f").c_str());
-  const hil::bench::Stats all = hil::bench::rates_of(all_cpu, n / 1e6);
+  std::printf("parse + metrics, Mframes/wall s: %s\n", describe(hil::bench::rates_of(passes.all_wall, n / 1e6), "%.2f").c_str());
+  const hil::bench::Stats all = hil::bench::rates_of(passes.all_cpu, n / 1e6);
   std::printf("parse + metrics, Mframes/CPU s: %s\n", describe(all, "%.2f").c_str());
   std::printf("analyzer rate: %.3f Mframes/s\n", all.median);
   return 0;

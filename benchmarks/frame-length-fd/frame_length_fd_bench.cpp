@@ -17,6 +17,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/bench_stats.hpp"
+#include "common/length_passes.hpp"
 
 #include "can/fd_bitstream.hpp"
 #include "can/fd_length.hpp"
@@ -47,30 +48,6 @@ std::vector<Frame> make_frames(std::size_t count, std::uint64_t seed) {
   return frames;
 }
 
-
-struct Passes {
-  hil::bench::Stats cpu_ns;   // per frame, thread CPU time
-  hil::bench::Stats wall_ns;  // per frame, wall clock
-};
-
-template <class F>
-Passes passes(const std::vector<Frame>& frames, int runs, F&& bits, long& sink) {
-  std::vector<double> cpu, wall;
-  const auto n = static_cast<double>(frames.size());
-  for (int r = 0; r < runs; ++r) {
-    const double c0 = hil::bench::thread_cpu_s();
-    const double t0 = hil::bench::wall_s();
-    long sum = 0;
-    for (const Frame& f : frames) sum += bits(f);
-    const double t1 = hil::bench::wall_s();
-    const double c1 = hil::bench::thread_cpu_s();
-    sink += sum;
-    cpu.push_back((c1 - c0) * 1e9 / n);
-    wall.push_back((t1 - t0) * 1e9 / n);
-  }
-  return {hil::bench::stats_of(cpu), hil::bench::stats_of(wall)};
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -85,9 +62,9 @@ int main(int argc, char** argv) {
 
   const std::vector<Frame> frames = make_frames(count, seed);
   long sink = 0;
-  const auto fast = passes(frames, runs, [](const Frame& f) { return hil::can::fd_frame_bits_exact(f).total(); }, sink);
+  const auto fast = hil::bench::time_length_passes(frames, runs, [](const Frame& f) { return hil::can::fd_frame_bits_exact(f).total(); }, sink);
   const std::vector<Frame> sample(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, 200'000)));
-  const auto reference = passes(sample, 5, [](const Frame& f) { return hil::can::encode_fd_frame(f).total_bits(); }, sink);
+  const auto reference = hil::bench::time_length_passes(sample, 5, [](const Frame& f) { return hil::can::encode_fd_frame(f).total_bits(); }, sink);
   std::printf("frames per pass: %zu, runs: %d, checksum %ld\n", count, runs, sink);
   std::printf("reference encode_fd_frame (%zu frames), ns/frame CPU: %s\n", sample.size(),
               hil::bench::describe(reference.cpu_ns, "%.1f").c_str());

@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "common/bench_stats.hpp"
+#include "common/length_passes.hpp"
 
 #include "can/bitstuff.hpp"
 #include "can/frame_length.hpp"
@@ -44,29 +45,6 @@ std::vector<Frame> make_frames(std::size_t count, std::uint64_t seed) {
   return frames;
 }
 
-struct Timing {
-  hil::bench::Stats cpu_ns;   // per frame, thread CPU time, over the passes
-  hil::bench::Stats wall_ns;  // per frame, wall clock
-};
-
-template <class F>
-Timing ns_per_frame(const std::vector<Frame>& frames, int passes, F&& bits, long& sink) {
-  std::vector<double> cpu, wall;
-  const auto n = static_cast<double>(frames.size());
-  for (int r = 0; r < passes; ++r) {
-    const double c0 = hil::bench::thread_cpu_s();
-    const double t0 = hil::bench::wall_s();
-    long sum = 0;
-    for (const Frame& f : frames) sum += bits(f);
-    const double t1 = hil::bench::wall_s();
-    const double c1 = hil::bench::thread_cpu_s();
-    sink += sum;
-    cpu.push_back((c1 - c0) * 1e9 / n);
-    wall.push_back((t1 - t0) * 1e9 / n);
-  }
-  return {hil::bench::stats_of(cpu), hil::bench::stats_of(wall)};
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -81,9 +59,9 @@ int main(int argc, char** argv) {
 
   const std::vector<Frame> frames = make_frames(count, seed);
   long sink = 0;
-  const Timing fast = ns_per_frame(frames, repeats, hil::can::frame_bits_exact, sink);
+  const hil::bench::LengthPasses fast = hil::bench::time_length_passes(frames, repeats, hil::can::frame_bits_exact, sink);
   const std::vector<Frame> sample(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, 200'000)));
-  const Timing reference = ns_per_frame(
+  const hil::bench::LengthPasses reference = hil::bench::time_length_passes(
       sample, hil::bench::kMinRuns, [](const Frame& f) { return hil::can::encode_frame(f).stuffed_size + 13; }, sink);
   std::printf("frames per pass: %zu, passes: %d, checksum %ld\n", count, repeats, sink);
   std::printf("reference encode_frame (%zu frames), ns/frame CPU: %s\n", sample.size(), hil::bench::describe(reference.cpu_ns, "%.1f").c_str());

@@ -6,15 +6,6 @@
 
 namespace hil::analyzer {
 
-int DurationHistogram::bucket_of(std::int64_t value_ns) {
-  if (value_ns < kSub) return value_ns < 0 ? 0 : static_cast<int>(value_ns);
-  const auto v = static_cast<std::uint64_t>(value_ns);
-  int exponent = 63 - std::countl_zero(v);  // >= kSubBits
-  if (exponent > kMaxExponent) return kBuckets - 1;
-  const int mantissa = static_cast<int>((v >> (exponent - kSubBits)) & (kSub - 1));
-  return (exponent - kSubBits + 1) * kSub + mantissa;
-}
-
 std::int64_t DurationHistogram::bucket_low(int bucket) {
   if (bucket < kSub) return bucket;
   const int exponent = bucket / kSub - 1 + kSubBits;
@@ -28,22 +19,6 @@ std::int64_t DurationHistogram::bucket_high(int bucket) {
   return bucket_low(bucket) + (std::int64_t{1} << (exponent - kSubBits));
 }
 
-void DurationHistogram::add(std::int64_t value_ns) {
-  if (value_ns < 0) value_ns = 0;
-  const int b = bucket_of(value_ns);
-  auto& chunk = chunks_[static_cast<std::size_t>(b / kSub)];
-  if (chunk.empty()) chunk.assign(kSub, 0);
-  ++chunk[static_cast<std::size_t>(b % kSub)];
-  if (count_ == 0) {
-    min_ = max_ = value_ns;
-  } else {
-    min_ = std::min(min_, value_ns);
-    max_ = std::max(max_, value_ns);
-  }
-  ++count_;
-  sum_ += value_ns;
-}
-
 void DurationHistogram::merge(const DurationHistogram& other) {
   if (other.count_ == 0) return;
   for (std::size_t c = 0; c < chunks_.size(); ++c) {
@@ -51,13 +26,8 @@ void DurationHistogram::merge(const DurationHistogram& other) {
     if (chunks_[c].empty()) chunks_[c].assign(kSub, 0);
     for (std::size_t i = 0; i < chunks_[c].size(); ++i) chunks_[c][i] += other.chunks_[c][i];
   }
-  if (count_ == 0) {
-    min_ = other.min_;
-    max_ = other.max_;
-  } else {
-    min_ = std::min(min_, other.min_);
-    max_ = std::max(max_, other.max_);
-  }
+  min_ = std::min(min_, other.min_);
+  max_ = std::max(max_, other.max_);
   count_ += other.count_;
   sum_ += other.sum_;
 }

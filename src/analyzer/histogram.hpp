@@ -7,8 +7,11 @@
 // what its samples' range needs, about 1 KB empty, so one per identifier stays small.
 // Written by hand: no Debian package offers an HDR-style histogram for C++.
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace hil::analyzer {
@@ -24,19 +27,37 @@ class DurationHistogram {
   static constexpr int kMaxExponent = 46;  // 2^46 ns = 19.5 h; larger values saturate
   static constexpr int kBuckets = (kMaxExponent - kSubBits + 2) * kSub;
 
-  void add(std::int64_t value_ns);
+  /// Inline: three or more samples per frame go through it.
+  void add(std::int64_t value_ns) {
+    if (value_ns < 0) value_ns = 0;
+    const int b = bucket_of(value_ns);
+    auto& chunk = chunks_[static_cast<std::size_t>(b / kSub)];
+    if (chunk.empty()) [[unlikely]] chunk.assign(kSub, 0);
+    ++chunk[static_cast<std::size_t>(b % kSub)];
+    min_ = std::min(min_, value_ns);
+    max_ = std::max(max_, value_ns);
+    ++count_;
+    sum_ += value_ns;
+  }
   /// Adds every sample of `other` (bucket by bucket; min, max, count and sum exact).
   void merge(const DurationHistogram& other);
 
   std::uint64_t count() const { return count_; }
-  std::int64_t min() const { return min_; }
-  std::int64_t max() const { return max_; }
+  std::int64_t min() const { return count_ ? min_ : 0; }
+  std::int64_t max() const { return count_ ? max_ : 0; }
   double mean() const { return count_ ? static_cast<double>(sum_) / static_cast<double>(count_) : 0.0; }
   /// The p-quantile (0 <= p <= 1) by the nearest-rank rule, as the midpoint of its bucket
   /// clamped to [min, max]; 0 when empty.
   std::int64_t quantile(double p) const;
 
-  static int bucket_of(std::int64_t value_ns);
+  static int bucket_of(std::int64_t value_ns) {
+    if (value_ns < kSub) return value_ns < 0 ? 0 : static_cast<int>(value_ns);
+    const auto v = static_cast<std::uint64_t>(value_ns);
+    const int exponent = 63 - std::countl_zero(v);  // >= kSubBits
+    if (exponent > kMaxExponent) return kBuckets - 1;
+    const int mantissa = static_cast<int>((v >> (exponent - kSubBits)) & (kSub - 1));
+    return (exponent - kSubBits + 1) * kSub + mantissa;
+  }
   static std::int64_t bucket_low(int bucket);
   static std::int64_t bucket_high(int bucket);  // exclusive
 
@@ -51,8 +72,9 @@ class DurationHistogram {
   std::array<std::vector<std::uint64_t>, kChunks> chunks_{};
   std::uint64_t count_ = 0;
   Int128 sum_ = 0;  // exact: histograms merged in any order give the same mean
-  std::int64_t min_ = 0;
-  std::int64_t max_ = 0;
+  // Of the samples so far; the identities of min and max while there is none.
+  std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
+  std::int64_t max_ = std::numeric_limits<std::int64_t>::min();
 };
 
 /// Samples regrouped into equal bins from the smallest to the largest (each fine bucket

@@ -22,6 +22,16 @@ constexpr int kErrorSignalBitsWorst = kErrorSignalBits + can::kMaxErrorSuperposi
 
 TimeNs floor_div(TimeNs a, TimeNs b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
+// floor(load x 2^64) for 0 <= load < 2^20, exactly as a conversion of
+// std::ldexp(load, 64) to 128 bits gives it, in two 32-bit halves of double arithmetic
+// (every step exact) instead of a library call per window.
+UInt128 fixed_point_64(float load) {
+  const double high = static_cast<double>(load) * 4294967296.0;  // x 2^32, < 2^52
+  const auto whole = static_cast<std::uint64_t>(high);
+  const auto low = static_cast<std::uint64_t>((high - static_cast<double>(whole)) * 4294967296.0);
+  return (static_cast<UInt128>(whole) << 32) + low;
+}
+
 LatencyStats stats_of(const DurationHistogram& h, LatencyStats::Method method) {
   LatencyStats s;
   if (h.count() == 0) return s;
@@ -108,8 +118,12 @@ struct MetricsEngine::LoadSummary {
   double sum_large = 0;
   float peak = 0;
   std::int64_t peak_index = -1;
-  std::vector<std::uint64_t> bins = std::vector<std::uint64_t>(kBins + 1, 0);
-  std::vector<float> bin_max = std::vector<float>(kBins + 1, 0.0F);
+  // Count and largest load of each bin side by side: one cache line per window counted.
+  struct Bin {
+    std::uint64_t count = 0;
+    float max = 0;
+  };
+  std::vector<Bin> bins = std::vector<Bin>(kBins + 1);
   // The best-covered window left out (covered less than half): the statistics of a trace
   // shorter than half a window are those of the window covering most of it.
   TimeNs best_cover = -1;
@@ -135,15 +149,15 @@ struct MetricsEngine::LoadSummary {
 
   void count(float load, std::uint64_t n, std::int64_t index) {
     const auto bin = static_cast<std::size_t>(std::clamp(static_cast<double>(load) * kBins, 0.0, double{kBins}));
-    bins[bin] += n;
-    bin_max[bin] = std::max(bin_max[bin], load);
+    bins[bin].count += n;
+    bins[bin].max = std::max(bins[bin].max, load);
     if (counted == 0 || load > peak) {
       peak = load;
       peak_index = index;
     }
     counted += n;
     if (load < 1048576.0F) {
-      sum_fixed += static_cast<UInt128>(std::ldexp(static_cast<double>(load), 64)) * n;
+      sum_fixed += fixed_point_64(load) * n;
     } else {
       sum_large += static_cast<double>(load) * static_cast<double>(n);
     }
@@ -166,8 +180,8 @@ struct MetricsEngine::LoadSummary {
   void absorb(const LoadSummary& b) {
     idle_until(b.first);
     for (std::size_t i = 0; i < bins.size(); ++i) {
-      bins[i] += b.bins[i];
-      bin_max[i] = std::max(bin_max[i], b.bin_max[i]);
+      bins[i].count += b.bins[i].count;
+      bins[i].max = std::max(bins[i].max, b.bins[i].max);
     }
     if (b.counted > 0 && (counted == 0 || b.peak > peak)) {
       peak = b.peak;
@@ -219,8 +233,8 @@ struct MetricsEngine::LoadSummary {
     rank = std::clamp<std::uint64_t>(rank, 1, counted);
     std::uint64_t seen = 0;
     for (std::size_t b = 0; b < bins.size(); ++b) {
-      seen += bins[b];
-      if (seen >= rank) return bin_max[b];
+      seen += bins[b].count;
+      if (seen >= rank) return bins[b].max;
     }
     return peak;
   }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <exception>
 #include <map>
@@ -57,7 +58,8 @@ std::uint64_t read_range(const std::string& path, std::uint64_t begin, std::uint
 }  // namespace
 
 ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
-                                        const std::function<std::unique_ptr<BusSet>()>& make) {
+                                        const std::function<std::unique_ptr<BusSet>()>& make,
+                                        const ParallelOptions& options) {
   ParallelResult result;
   if (jobs < 2) {
     result.why_not = "one job";
@@ -73,13 +75,18 @@ ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
     return result;
   }
   const auto size = static_cast<std::uint64_t>(st.st_size);
+  // More chunks than threads (ParallelOptions): with one chunk per thread the slowest
+  // thread decides. Not too small: every chunk costs an engine and a merge.
+  const std::uint64_t wanted = static_cast<std::uint64_t>(jobs) * static_cast<std::uint64_t>(std::max(1, options.chunks_per_job));
+  const std::uint64_t pieces = std::max<std::uint64_t>(
+      static_cast<std::uint64_t>(jobs), std::min<std::uint64_t>(wanted, size / std::max<std::uint64_t>(1, options.min_chunk_bytes)));
   std::vector<std::uint64_t> cuts{0};
   {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot open '" + path + "'");
     try {
-      for (int k = 1; k < jobs; ++k) {
-        const std::uint64_t at = next_line_start(path, fd, size * static_cast<std::uint64_t>(k) / static_cast<std::uint64_t>(jobs), size);
+      for (std::uint64_t k = 1; k < pieces; ++k) {
+        const std::uint64_t at = next_line_start(path, fd, size / pieces * k + size % pieces * k / pieces, size);
         if (at > cuts.back() && at < size) cuts.push_back(at);
       }
     } catch (...) {
@@ -118,9 +125,14 @@ ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
       errors[k] = std::current_exception();
     }
   };
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t k = next++; k < chunks; k = next++) work(k);
+  };
   std::vector<std::thread> threads;
-  for (std::size_t k = 1; k < chunks; ++k) threads.emplace_back(work, k);
-  work(0);
+  const std::size_t helpers = std::min(chunks, static_cast<std::size_t>(jobs)) - 1;
+  for (std::size_t t = 0; t < helpers; ++t) threads.emplace_back(worker);
+  worker();
   for (std::thread& t : threads) t.join();
   for (std::size_t k = 0; k < chunks; ++k) {
     if (errors[k]) {

@@ -1,7 +1,8 @@
 #pragma once
-// Parallel analysis of one candump log file (cananalyze -j N): the file is cut into N
-// chunks at line boundaries, each chunk is read by its own thread into its own BusSet,
-// and the sets are merged in file order (BusSet::merge, MetricsEngine::merge) into
+// Parallel analysis of one candump log file (cananalyze -j N): the file is cut into
+// chunks at line boundaries (a few per thread, ParallelOptions), each chunk is read into
+// its own BusSet by whichever of the N threads is free, and the sets are merged in file
+// order (BusSet::merge, MetricsEngine::merge) into
 // exactly the figures of one pass. Where a merge cannot be exact (records of a chunk
 // earlier than the chunk before, a node not error-active at a cut, queue-time records,
 // a bus whose window grid a later chunk cannot know), or a chunk fails to parse, the
@@ -24,9 +25,19 @@ struct ParallelResult {
   std::string why_not;          // why the result was refused (set null)
 };
 
+/// How a file is cut. The file is cut into up to chunks_per_job x jobs chunks of at least
+/// min_chunk_bytes (at least `jobs` chunks); each thread takes the next chunk when it is
+/// done with one, so a thread that gets less of its core (a machine shared with other
+/// work) reads fewer chunks instead of holding the merge up.
+struct ParallelOptions {
+  int chunks_per_job = 4;
+  std::uint64_t min_chunk_bytes = std::uint64_t{1} << 22;  // 4 MiB, ~100 000 lines
+};
+
 /// Reads candump log `path` with `jobs` threads. `make` makes an empty set configured as
 /// for one pass (bitrates, buses, cycle times).
 ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
-                                        const std::function<std::unique_ptr<BusSet>()>& make);
+                                        const std::function<std::unique_ptr<BusSet>()>& make,
+                                        const ParallelOptions& options = {});
 
 }  // namespace hil::analyzer

@@ -291,14 +291,22 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   // Interface name, after one or more blanks (candump right-aligns names with "%*s").
   if (p == end || !is_blank(*p)) fail(begin, p, "expected a blank after the timestamp");
   while (p < end && is_blank(*p)) ++p;
-  const char* name_begin = p;
-  while (p < end && !is_blank(*p) && *p != '\n') ++p;
-  if (p == name_begin) fail(begin, p, "expected an interface name");
-  if (static_cast<std::size_t>(p - name_begin) > kMaxInterfaceName) {
-    fail(begin, name_begin, "interface name longer than 15 characters");
+  std::size_t interface_index;
+  if (const std::size_t k = last_name_size_;
+      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && std::memcmp(p, last_name_, k) == 0 &&
+      is_blank(p[k])) {
+    p += k;  // the interface of the line before, as most lines have it
+    interface_index = last_name_index_;
+  } else {
+    const char* name_begin = p;
+    while (p < end && !is_blank(*p) && *p != '\n') ++p;
+    if (p == name_begin) fail(begin, p, "expected an interface name");
+    if (static_cast<std::size_t>(p - name_begin) > kMaxInterfaceName) {
+      fail(begin, name_begin, "interface name longer than 15 characters");
+    }
+    const std::string_view name(name_begin, static_cast<std::size_t>(p - name_begin));
+    interface_index = same_name(name) ? last_name_index_ : intern(name);
   }
-  const std::string_view name(name_begin, static_cast<std::size_t>(p - name_begin));
-  const std::size_t interface_index = same_name(name) ? last_name_index_ : intern(name);
   while (p < end && is_blank(*p)) ++p;
   if (*p == '\n') fail(begin, p, "expected a frame after the interface name");
 

@@ -135,6 +135,26 @@ TEST(Parallel, ChunksMergeIntoTheReportOfOnePassOnSeededTraffic) {
   fs::remove(path);
 }
 
+// More chunks than threads, taken by whichever thread is free: still the report of one
+// pass, whatever order the chunks were read in.
+TEST(Parallel, MoreChunksThanThreadsMergeIntoTheReportOfOnePass) {
+  const fs::path path = write_traffic("many_chunks", 11, 30'000);
+  const std::string expected = one_pass(path.string());
+  ParallelOptions options;
+  options.min_chunk_bytes = 1;
+  for (int jobs : {2, 3}) {
+    ParallelResult p = analyse_candump_parallel(path.string(), jobs, make_set, options);
+    ASSERT_TRUE(p.set) << p.why_not;
+    EXPECT_EQ(p.chunks, 4 * jobs);
+    EXPECT_EQ(report_of(*p.set, path.string()), expected) << jobs << " jobs";
+  }
+  // The default keeps chunks of at least 4 MiB: this 1 MB file is one chunk per thread.
+  int chunks = 0;
+  EXPECT_EQ(parallel(path.string(), 2, &chunks), expected);
+  EXPECT_EQ(chunks, 2);
+  fs::remove(path);
+}
+
 // Where one pass would see what a chunk cannot (a record earlier than the chunk before
 // it), the merge is refused and cananalyze reads the file in one pass.
 TEST(Parallel, ARecordEarlierThanTheChunkBeforeIsRefused) {
