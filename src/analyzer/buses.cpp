@@ -64,8 +64,18 @@ BusSet::BusSet(MetricsConfig base, BitrateOptions bitrates, std::vector<std::str
 
 BusSet::~BusSet() = default;
 
+namespace {
+// Inline (no library call per record): bus names are short.
+bool same_name(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i] != b[i]) return false;
+  return true;
+}
+}  // namespace
+
 void BusSet::add(const std::string& bus, const Record& record) {
-  if (last_ < buses_.size() && buses_[last_].name == bus) {
+  if (last_ < buses_.size() && same_name(buses_[last_].name, bus)) {
     buses_[last_].engine->add(record);
     return;
   }

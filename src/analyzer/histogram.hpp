@@ -69,12 +69,13 @@ class DurationHistogram {
 
  private:
   static constexpr int kChunks = kBuckets / kSub;
-  std::array<std::vector<std::uint64_t>, kChunks> chunks_{};
+  // The figures every add() updates first, in one cache line.
   std::uint64_t count_ = 0;
   Int128 sum_ = 0;  // exact: histograms merged in any order give the same mean
   // Of the samples so far; the identities of min and max while there is none.
   std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
   std::int64_t max_ = std::numeric_limits<std::int64_t>::min();
+  std::array<std::vector<std::uint64_t>, kChunks> chunks_{};
 };
 
 /// Samples regrouped into equal bins from the smallest to the largest (each fine bucket

@@ -293,8 +293,8 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   while (p < end && is_blank(*p)) ++p;
   std::size_t interface_index;
   if (const std::size_t k = last_name_size_;
-      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && std::memcmp(p, last_name_, k) == 0 &&
-      is_blank(p[k])) {
+      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) &&
+      same_name(std::string_view(p, k))) {
     p += k;  // the interface of the line before, as most lines have it
     interface_index = last_name_index_;
   } else {
