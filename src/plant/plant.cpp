@@ -106,9 +106,11 @@ void Plant::step_ns(std::int64_t dt_ns) {
   const Eigen::Vector3d origin = motion_.position_m + motion_.rotation * config_.laser.position_body_m;
   // Rays reach a little past the range so that noise around it still sees the target.
   const double reach = laser_->max_range_m() + std::max(0.01, 4 * config_.laser.noise_m);
+  bool fan = false;  // the obstacles within reach, found at the step's first beam
   laser_->advance(t0, time_ns_, [&](int beam) {
-    const Eigen::Vector3d dir = motion_.rotation * laser_->beam_direction(beam);
-    const double d = world_->ray_distance_m(origin, origin + dir * reach);
+    if (!fan) world_->begin_fan(origin, reach);
+    fan = true;
+    const double d = world_->fan_distance_m(motion_.rotation * laser_->beam_direction(beam));
     if (d < 0) return -1.0;
     return config_.laser.noise_m > 0 ? std::max(0.0, d + config_.laser.noise_m * laser_noise_(*rng_)) : d;
   });

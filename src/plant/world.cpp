@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <btBulletDynamicsCommon.h>
@@ -21,7 +22,16 @@ constexpr int kRayGroup = 1 << 9;  // broadphase ray tests, if any
 }  // namespace
 
 struct World::Bullet {
-  btDefaultCollisionConfiguration config;
+  // One moving body meets a handful of static ones: small pools (Bullet falls back to the
+  // heap beyond them) instead of the default 4096 entries each, which cost more to set up
+  // than a scenario's whole collision detection.
+  static btDefaultCollisionConstructionInfo pools() {
+    btDefaultCollisionConstructionInfo info;
+    info.m_defaultMaxPersistentManifoldPoolSize = 64;
+    info.m_defaultMaxCollisionAlgorithmPoolSize = 64;
+    return info;
+  }
+  btDefaultCollisionConfiguration config{pools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
@@ -38,13 +48,19 @@ struct World::Bullet {
   std::vector<std::unique_ptr<btCollisionObject>> rough_objects;
   btCollisionObject* floor = nullptr;
   // Sensor rays test the obstacles directly: a slab test against each obstacle's
-  // bounding box, then Bullet's ray test against the boxes the ray enters before its
-  // closest hit so far. For the few dozen obstacles of a floor this is several times
-  // cheaper than the broadphase walk or one BVH over all of them (measured with
-  // callgrind on benchmarks/plant).
+  // bounding box, then the exact test against the box the ray enters before its closest
+  // hit so far: analytically against the oriented box in its own frame (ray_distance_m),
+  // or Bullet's ray test against its triangle mesh (bullet_ray_distance_m, the reference).
+  // For the few dozen obstacles of a floor this is cheaper than a broadphase walk or one
+  // BVH over all of them.
   struct RayTarget {
-    Eigen::Vector3d min_m;
+    Eigen::Vector3d min_m;     // bounding box in the world frame, exact
     Eigen::Vector3d max_m;
+    Eigen::Vector3d centre_m;  // the box: centre, half sizes, yaw about z
+    Eigen::Vector3d half_m;
+    double cos_yaw;
+    double sin_yaw;
+    bool axis_aligned;         // the bounding box is the box
     btRigidBody* body;
   };
   std::vector<RayTarget> ray_targets;
@@ -71,6 +87,9 @@ struct World::Bullet {
 World::World(const WorldDescription& description, const VehicleParams& vehicle, std::mt19937_64& rng)
     : description_(description), vehicle_(vehicle), b_(std::make_unique<Bullet>()) {
   b_->world.setGravity(btVector3(0, 0, bs(-9.81)));
+  // Only the chassis moves: the static objects' bounding boxes are computed once, when
+  // they are added, not again every step.
+  b_->world.setForceUpdateAllAabbs(false);
 
   // Floor: the plane z = 0. Obstacles: boxes as triangle meshes. Both because Bullet's
   // ray tests against them are exact ray/triangle intersections, whereas rays against
@@ -101,9 +120,18 @@ World::World(const WorldDescription& description, const VehicleParams& vehicle, 
     auto shape = std::make_unique<btBvhTriangleMeshShape>(mesh.get(), false);
     b_->meshes.push_back(std::move(mesh));
     btRigidBody* body = b_->add_static(std::move(shape), tf, kObstacleGroup, kChassisGroup | kRayGroup);
-    btVector3 lo, hi;
-    body->getCollisionShape()->getAabb(tf, lo, hi);
-    b_->ray_targets.push_back({to_eigen(lo), to_eigen(hi), body});
+    Bullet::RayTarget target;
+    target.centre_m = Eigen::Vector3d(o.center_m.x(), o.center_m.y(), o.size_m.z() / 2);
+    target.half_m = o.size_m / 2;
+    target.cos_yaw = std::cos(o.yaw_rad);
+    target.sin_yaw = std::sin(o.yaw_rad);
+    target.axis_aligned = o.yaw_rad == 0.0;
+    const double ex = std::abs(target.cos_yaw) * target.half_m.x() + std::abs(target.sin_yaw) * target.half_m.y();
+    const double ey = std::abs(target.sin_yaw) * target.half_m.x() + std::abs(target.cos_yaw) * target.half_m.y();
+    target.min_m = target.centre_m - Eigen::Vector3d(ex, ey, target.half_m.z());
+    target.max_m = target.centre_m + Eigen::Vector3d(ex, ey, target.half_m.z());
+    target.body = body;
+    b_->ray_targets.push_back(target);
   }
 
   // Chassis: a box, inertia from its dimensions; starts with the springs at static load.
@@ -216,8 +244,140 @@ double World::yaw_rad() const {
   return std::atan2(r(1, 0), r(0, 0));
 }
 
+namespace {
+
+// Entry fraction of the ray from + t dir (t in [0, leave]) into the axis-aligned box
+// [lo, hi], or a value above `leave` when it misses or enters only beyond it.
+double slab_enter(const Eigen::Vector3d& from, const Eigen::Vector3d& dir, const Eigen::Vector3d& lo,
+                  const Eigen::Vector3d& hi, double leave) {
+  double enter = 0.0;
+  for (int k = 0; k < 3 && enter <= leave; ++k) {
+    if (std::abs(dir[k]) < 1e-12) {
+      if (from[k] < lo[k] || from[k] > hi[k]) return 2.0;
+      continue;
+    }
+    double t0 = (lo[k] - from[k]) / dir[k];
+    double t1 = (hi[k] - from[k]) / dir[k];
+    if (t0 > t1) std::swap(t0, t1);
+    enter = std::max(enter, t0);
+    leave = std::min(leave, t1);
+  }
+  return enter <= leave ? enter : 2.0;
+}
+
+// First crossing of the box's surface by the ray o + t d (box frame, centred, half sizes
+// h): the entry when o is outside, the exit when inside (two-sided faces); negative when
+// the line misses the box, the box lies behind, or the crossing lies beyond `limit`.
+double box_surface_fraction(const double o[3], const double d[3], const Eigen::Vector3d& h, double limit) {
+  double near = -std::numeric_limits<double>::infinity();
+  double far = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (o[k] < -h[k] || o[k] > h[k]) return -1.0;
+      continue;
+    }
+    double t0 = (-h[k] - o[k]) / d[k];
+    double t1 = (h[k] - o[k]) / d[k];
+    if (t0 > t1) std::swap(t0, t1);
+    near = std::max(near, t0);
+    far = std::min(far, t1);
+    if (near > far || near > limit) return -1.0;
+  }
+  const double t = near >= 0 ? near : far;
+  return t <= limit ? t : -1.0;
+}
+
+// Crossing of the plane z = 0 by from + t dir with t in [0, limit], or negative.
+double floor_fraction(double from_z, double dir_z, double limit) {
+  if (dir_z == 0.0) return -1.0;
+  const double t = -from_z / dir_z;
+  return t >= 0 && t <= limit ? t : -1.0;
+}
+
+}  // namespace
+
 double World::ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                              bool include_floor) const {
+  const Eigen::Vector3d dir = to - from;
+  double best = 1.0;  // fraction of the ray of the closest hit so far
+  bool hit = false;
+  // The floor is the plane z = 0 (two-sided, as Bullet's): a ray that stays above it
+  // cannot hit it.
+  if (include_floor) {
+    const double t = floor_fraction(from.z(), dir.z(), best);
+    if (t >= 0) {
+      best = t;
+      hit = true;
+    }
+  }
+  for (const auto& target : b_->ray_targets) {
+    const double enter = slab_enter(from, dir, target.min_m, target.max_m, best);
+    if (enter > best) continue;
+    double t = enter;
+    if (!target.axis_aligned || enter == 0.0) {
+      // In the box's frame: rotate by -yaw about z around its centre.
+      const Eigen::Vector3d rel = from - target.centre_m;
+      const double c = target.cos_yaw;
+      const double s = target.sin_yaw;
+      const double o[3] = {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()};
+      const double d[3] = {c * dir.x() + s * dir.y(), -s * dir.x() + c * dir.y(), dir.z()};
+      t = box_surface_fraction(o, d, target.half_m, best);
+    }
+    if (t >= 0) {
+      best = t;
+      hit = true;
+    }
+  }
+  return hit ? best * dir.norm() : -1.0;
+}
+
+void World::begin_fan(const Eigen::Vector3d& origin, double reach_m, bool include_floor) {
+  fan_origin_ = origin;
+  fan_reach_m_ = reach_m;
+  fan_floor_ = include_floor;
+  fan_.clear();
+  for (std::size_t i = 0; i < b_->ray_targets.size(); ++i) {
+    const auto& target = b_->ray_targets[i];
+    // Squared distance from the origin to the bounding box.
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double gap = std::max({target.min_m[k] - origin[k], 0.0, origin[k] - target.max_m[k]});
+      d2 += gap * gap;
+    }
+    if (d2 > reach_m * reach_m) continue;
+    const Eigen::Vector3d rel = origin - target.centre_m;
+    const double c = target.cos_yaw;
+    const double s = target.sin_yaw;
+    fan_.push_back({i, {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}});
+  }
+}
+
+double World::fan_distance_m(const Eigen::Vector3d& dir) const {
+  double best = fan_reach_m_;  // metres: dir is a unit vector
+  bool hit = false;
+  if (fan_floor_) {
+    const double t = floor_fraction(fan_origin_.z(), dir.z(), best);
+    if (t >= 0) {
+      best = t;
+      hit = true;
+    }
+  }
+  for (const FanTarget& f : fan_) {
+    const auto& target = b_->ray_targets[f.target];
+    const double c = target.cos_yaw;
+    const double s = target.sin_yaw;
+    const double d[3] = {c * dir.x() + s * dir.y(), -s * dir.x() + c * dir.y(), dir.z()};
+    const double t = box_surface_fraction(f.origin_local, d, target.half_m, best);
+    if (t >= 0) {
+      best = t;
+      hit = true;
+    }
+  }
+  return hit ? best : -1.0;
+}
+
+double World::bullet_ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                    bool include_floor) const {
   const btVector3 f = to_bt(from);
   const btVector3 t = to_bt(to);
   btTransform from_tf;
@@ -226,30 +386,16 @@ double World::ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d&
   btTransform to_tf;
   to_tf.setIdentity();
   to_tf.setOrigin(t);
-  // The callback keeps the closest hit over both calls (m_closestHitFraction shrinks).
+  // The callback keeps the closest hit over all calls (m_closestHitFraction shrinks).
   btCollisionWorld::ClosestRayResultCallback hit(f, t);
-  // The floor is the plane z = 0: a ray that stays above it cannot hit it.
   if (include_floor && (from.z() <= 0 || to.z() <= 0))
     btCollisionWorld::rayTestSingle(from_tf, to_tf, b_->floor, b_->floor->getCollisionShape(),
                                     b_->floor->getWorldTransform(), hit);
   const Eigen::Vector3d dir = to - from;
   for (const auto& target : b_->ray_targets) {
-    // Slab test: entry fraction of the ray into the box, skip if it misses or enters
-    // only beyond the closest hit so far.
-    double enter = 0.0;
-    double leave = static_cast<double>(hit.m_closestHitFraction);
-    for (int k = 0; k < 3 && enter <= leave; ++k) {
-      if (std::abs(dir[k]) < 1e-12) {
-        if (from[k] < target.min_m[k] || from[k] > target.max_m[k]) leave = -1.0;
-        continue;
-      }
-      double t0 = (target.min_m[k] - from[k]) / dir[k];
-      double t1 = (target.max_m[k] - from[k]) / dir[k];
-      if (t0 > t1) std::swap(t0, t1);
-      enter = std::max(enter, t0);
-      leave = std::min(leave, t1);
-    }
-    if (enter > leave) continue;
+    if (slab_enter(from, dir, target.min_m, target.max_m, static_cast<double>(hit.m_closestHitFraction)) >
+        static_cast<double>(hit.m_closestHitFraction))
+      continue;
     btCollisionWorld::rayTestSingle(from_tf, to_tf, target.body, target.body->getCollisionShape(),
                                     target.body->getWorldTransform(), hit);
   }

@@ -6,8 +6,10 @@
 // Mecanum or normal-wheel friction forces; why this model: docs/plant.md.
 
 #include <array>
+#include <cstddef>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -90,9 +92,23 @@ class World {
   double yaw_rad() const;
 
   /// Closest hit of a ray against floor and obstacles (not the chassis): distance from
-  /// `from` in metres, or a negative value when nothing is hit before `to`.
+  /// `from` in metres, or a negative value when nothing is hit before `to`. Computed
+  /// analytically in double precision: the plane z = 0 and each obstacle as an oriented
+  /// box (slab test in its own frame), after a bounding-box test. A ray that starts inside
+  /// a box hits its far side, as Bullet's two-sided triangles do.
   double ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                         bool include_floor = true) const;
+  /// Rays from one origin, none longer than `reach_m` (a laser scan's beams of one step):
+  /// keeps the obstacles whose bounding box comes within reach, for fan_distance_m.
+  void begin_fan(const Eigen::Vector3d& origin, double reach_m, bool include_floor = true);
+  /// ray_distance_m(origin, origin + dir * reach) of the last begin_fan, `dir` a unit
+  /// vector, tested only against the obstacles begin_fan kept.
+  double fan_distance_m(const Eigen::Vector3d& dir) const;
+  /// The same through Bullet's ray tests against the floor plane and the obstacles'
+  /// triangle meshes (single precision): the reference the analytic rays are tested
+  /// against (tests/plant/test_world.cpp).
+  double bullet_ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                               bool include_floor = true) const;
 
   /// True when the chassis touched an obstacle during the last step.
   bool chassis_collision() const { return collision_; }
@@ -109,6 +125,16 @@ class World {
   VehicleParams vehicle_;
   std::unique_ptr<Bullet> b_;
   bool collision_ = false;
+  // The fan of begin_fan: origin, reach, and per obstacle within reach its index and the
+  // origin in the obstacle's frame.
+  struct FanTarget {
+    std::size_t target;
+    double origin_local[3];
+  };
+  Eigen::Vector3d fan_origin_ = Eigen::Vector3d::Zero();
+  double fan_reach_m_ = 0.0;
+  bool fan_floor_ = true;
+  std::vector<FanTarget> fan_;
 };
 
 }  // namespace hil::plant
