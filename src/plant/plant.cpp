@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -107,13 +108,15 @@ void Plant::step_ns(std::int64_t dt_ns) {
   // Rays reach a little past the range so that noise around it still sees the target.
   const double reach = laser_->max_range_m() + std::max(0.01, 4 * config_.laser.noise_m);
   bool fan = false;  // the obstacles within reach, found at the step's first beam
-  laser_->advance(t0, time_ns_, [&](int beam) {
+  auto range = [&](int beam) {
     if (!fan) world_->begin_fan(origin, reach);
     fan = true;
     const double d = world_->fan_distance_m(motion_.rotation * laser_->beam_direction(beam));
     if (d < 0) return -1.0;
     return config_.laser.noise_m > 0 ? std::max(0.0, d + config_.laser.noise_m * laser_noise_(*rng_)) : d;
-  });
+  };
+  // By reference: a std::function holding the lambda itself would allocate every step.
+  laser_->advance(t0, time_ns_, std::ref(range));
 }
 
 std::int64_t Plant::encoder_counts(int wheel) const {

@@ -82,8 +82,16 @@ void LmsScanner::advance(std::int64_t t0, std::int64_t t1, const std::function<d
     // The field lies within the first half of the mirror turn: skip turns already past.
     if (static_cast<double>(start) + period_ns / 2 + 1 < static_cast<double>(t0)) continue;
     const int sub = static_cast<int>(turn % interleave_);
-    // Beams of this turn: sub, sub + interleave, ... fired as the mirror passes them.
-    for (int beam = sub; beam < beams_; beam += interleave_) {
+    // Beams of this turn: sub, sub + interleave, ... fired as the mirror passes them. Those
+    // the mirror passed a beam or more before t0 fired in an earlier step: start after them.
+    int first = sub;
+    const double passed_qdeg = static_cast<double>(t0 - start) * 1440.0 / period_ns;
+    const double passed_beams = (passed_qdeg - start_qdeg_) / c_.resolution_qdeg;
+    if (passed_beams > 1.0) {
+      const int last_fired = std::min(beams_, static_cast<int>(passed_beams)) - 1;
+      if (last_fired > sub) first = sub + (last_fired - sub) / interleave_ * interleave_;
+    }
+    for (int beam = first; beam < beams_; beam += interleave_) {
       const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
       const std::int64_t at = start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * period_ns));
       if (at <= t0) continue;

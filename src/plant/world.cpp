@@ -149,9 +149,10 @@ World::World(const WorldDescription& description, const VehicleParams& vehicle, 
   start.setIdentity();
   start.setOrigin(btVector3(bs(description_.start.x_m), bs(description_.start.y_m), bs(z0)));
   start.setRotation(btQuaternion(btVector3(0, 0, 1), bs(description_.start.yaw_rad)));
-  b_->motion_states.push_back(std::make_unique<btDefaultMotionState>(start));
-  btRigidBody::btRigidBodyConstructionInfo info(bs(c.mass_kg), b_->motion_states.back().get(),
-                                                 shape.get(), inertia);
+  // No motion state: the plant reads the body's transform itself, and Bullet then has
+  // nothing to synchronise after each step.
+  btRigidBody::btRigidBodyConstructionInfo info(bs(c.mass_kg), nullptr, shape.get(), inertia);
+  info.m_startWorldTransform = start;
   info.m_linearDamping = 0;
   info.m_angularDamping = 0;
   info.m_friction = bs(0.5);

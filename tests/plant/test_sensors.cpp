@@ -1,6 +1,10 @@
 #include "plant/sensors.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -79,6 +83,47 @@ TEST_P(LmsTiming, ScansPerSecondAndEveryBeamFilled) {
   for (int b = 0; b < s.beam_count(); ++b) EXPECT_EQ(s.latest().values[b], 10 * b);  // mm
   // Each beam fires once per complete scan (plus possibly once in the scan under way).
   for (int f : fired) EXPECT_GE(f, static_cast<int>(GetParam().scans_in_1s));
+}
+
+TEST_P(LmsTiming, EachBeamFiresOnceInTheStepHoldingItsTime) {
+  // Beam i of turn k fires at floor(k T) + floor(angle_i / 360 deg T) (T = 1 s / 75, angle
+  // from the scanner's 0 deg, the beams of turn k those with i = k mod interleave), derived
+  // here independently; whatever the step lengths, the scanner fires exactly these, in
+  // order, each in the step (t0, t1] that holds its time.
+  LaserConfig c;
+  c.field_deg = GetParam().field;
+  c.resolution_qdeg = GetParam().qdeg;
+  LmsScanner s(c);
+  const double period = 1e9 / c.mirror_hz;
+  const int interleave = 4 / c.resolution_qdeg;
+  const int start_qdeg = (180 - c.field_deg) * 2;
+  const std::int64_t end = 1'000'000'000;
+  std::vector<std::pair<std::int64_t, int>> expected;  // (time, beam)
+  for (std::int64_t k = 0;; ++k) {
+    const auto turn = static_cast<std::int64_t>(std::floor(static_cast<double>(k) * period));
+    if (turn > end) break;
+    for (int b = static_cast<int>(k % interleave); b < s.beam_count(); b += interleave) {
+      const auto at = turn + static_cast<std::int64_t>(std::floor((start_qdeg + b * c.resolution_qdeg) / 1440.0 * period));
+      if (at > 0 && at <= end) expected.emplace_back(at, b);
+    }
+  }
+  std::mt19937_64 rng(17);
+  std::uniform_int_distribution<std::int64_t> step(1, 2'700'000);  // 1 ns to 2.7 ms
+  std::vector<std::pair<std::int64_t, int>> fired;
+  std::size_t misplaced = 0;
+  for (std::int64_t t = 0; t < end;) {
+    const std::int64_t t1 = std::min(end, t + step(rng));
+    s.advance(t, t1, [&](int beam) {
+      const std::size_t i = fired.size();
+      if (i >= expected.size() || expected[i].first <= t || expected[i].first > t1) ++misplaced;
+      fired.emplace_back(i < expected.size() ? expected[i].first : -1, beam);
+      return 1.0;
+    });
+    t = t1;
+  }
+  ASSERT_EQ(fired.size(), expected.size());
+  for (std::size_t i = 0; i < fired.size(); ++i) ASSERT_EQ(fired[i].second, expected[i].second) << "beam call " << i;
+  EXPECT_EQ(misplaced, 0U);
 }
 
 INSTANTIATE_TEST_SUITE_P(Configs, LmsTiming,
