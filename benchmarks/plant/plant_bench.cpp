@@ -1,7 +1,7 @@
 // Real-time factor of the full plant: 1 kHz physics, LMS291 at 75 Hz with 181 beams
 // (180 deg at 1 deg), IMU, ultrasonic and RF wire sampled as the nodes would, in the
 // warehouse world, on one core. Prints "plant: VALUE x realtime": simulated seconds per
-// wall-clock second of the fastest repeat (the least disturbed on a shared machine), after
+// wall-clock second, the median of the repeats (min and max beside it), after
 // the per-CPU-second figure of this thread. Then the same drive on the world's first rough
 // area (start moved to its centre), its figure printed on its own line before the last:
 // "rough floor: VALUE x realtime", with the share of wheel contacts that were on it.
