@@ -45,28 +45,14 @@ void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
     const btVector3 from = tf * hardpoint_body_[n];
     const btVector3 to = from + down * bs(ray_len);
     btCollisionWorld::ClosestRayResultCallback hit(from, to);
-    // The floor is the plane z = 0: its hit computed directly (what Bullet's ray test
-    // against the two-sided plane gives, in double precision), the normal facing the ray.
-    const double fz = static_cast<double>(from.z());
-    const double tz = static_cast<double>(to.z());
-    double floor_fraction = -1.0;
-    if ((fz <= 0 || tz <= 0) && fz != tz) {
-      const double t = fz / (fz - tz);
-      if (t >= 0 && t <= 1) {
-        floor_fraction = t;
-        hit.m_closestHitFraction = bs(t);
-        hit.m_collisionObject = floor_;
-        hit.m_hitNormalWorld = btVector3(0, 0, fz >= 0 ? 1 : -1);
-        hit.m_hitPointWorld = from + (to - from) * bs(t);
-        hit.m_hitPointWorld.setZ(0);
-      }
-    }
+    btTransform from_tf(btMatrix3x3::getIdentity(), from);
+    btTransform to_tf(btMatrix3x3::getIdentity(), to);
+    btCollisionWorld::rayTestSingle(from_tf, to_tf, const_cast<btCollisionObject*>(floor_),
+                                    floor_->getCollisionShape(), floor_->getWorldTransform(), hit);
     // Rough ground: the same callback keeps the closer hit, the bumps above the plane.
     for (const RoughGround& g : rough_) {
       if (g.ground == nullptr || !g.area->contains(static_cast<double>(to.x()), static_cast<double>(to.y())))
         continue;
-      const btTransform from_tf(btMatrix3x3::getIdentity(), from);
-      const btTransform to_tf(btMatrix3x3::getIdentity(), to);
       btCollisionWorld::rayTestSingle(from_tf, to_tf, const_cast<btCollisionObject*>(g.ground),
                                       g.ground->getCollisionShape(), g.ground->getWorldTransform(), hit);
     }
@@ -79,8 +65,7 @@ void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
       w.rate_rad_s += dt * w.drive_torque_nm / inertia;
       continue;
     }
-    const double dist =
-        (hit.m_collisionObject == floor_ ? floor_fraction : static_cast<double>(hit.m_closestHitFraction)) * ray_len;
+    const double dist = static_cast<double>(hit.m_closestHitFraction) * ray_len;
     const btVector3 normal = hit.m_hitNormalWorld.normalized();
     const btVector3 contact = hit.m_hitPointWorld;
     const btVector3 rel = contact - chassis_->getCenterOfMassPosition();
