@@ -38,6 +38,7 @@ int Mcp2515::check_tx(int buffer) {
 }
 
 void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns) {
+  bus_.request_gone(*this, slot);  // the babble slot is loaded over its request
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
   s.frame = frame;
   s.arb_key = arbitration_key(frame);
@@ -102,6 +103,7 @@ void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
   if (!s.pending) return;
   if (slot == kBabbleSlot && outcome == TxOutcome::sent) return;  // babbles on
+  bus_.request_gone(*this, slot);
   s.pending = false;
   bus_.hot(index_).slot_serial[slot] = 0;
   if (slot < kTxBufferCount) {
@@ -138,7 +140,7 @@ void Mcp2515::set_one_shot(bool on) {
   bus_.sync_hot(*this);
 }
 
-int Mcp2515::lost_rounds(int buffer) const { return bus_.hot(index_).slot_lost[check_tx(buffer)]; }
+int Mcp2515::lost_rounds(int buffer) const { return bus_.lost_rounds(index_, check_tx(buffer)); }
 
 void Mcp2515::set_firmware_silent(bool silent) {
   if (silent && !silent_) {

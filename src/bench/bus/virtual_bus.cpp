@@ -138,6 +138,7 @@ Mcp2515& VirtualBus::add_controller(ControllerConfig config) {
   segments_[0].members.push_back(controllers_.back().get());
   segments_[0].ids.push_back(index);
   hot_.emplace_back();
+  tree_.resize(size());
   sync_hot(*controllers_.back());
   if ((controllers_.size() + 63) / 64 != accept_words_) {
     rebuild_accept_table();
@@ -162,7 +163,8 @@ void VirtualBus::offer_changed(Mcp2515& c) {
   if (s.active && s.node != c.index_ && c.offered_ >= 0 &&
       c.state_ != can::ControllerState::bus_off && c.earliest_sof_ns_ <= s.sof_ns &&
       c.offer_key_ > s.key) {
-    // Cheap path: it joins the coming arbitration and loses.
+    // Cheap path: it joins the coming arbitration and loses; the tree counts its own.
+    if (seg == 0 && hot(c.index_).place == Hot::Place::tree) return;
     const auto& slot = c.tx_[static_cast<std::size_t>(c.offered_)];
     for (Loser& l : s.losers) {
       if (l.node == c.index_) {
@@ -213,18 +215,25 @@ void VirtualBus::choose(int seg) {
     }
     return best;
   };
-  TimeNs later = INT64_MAX;
-  int best = collect(sof, later);
-  if (best < 0 && later != INT64_MAX) {
-    sof = later;
-    best = collect(sof, later);
+  Loser w{-1, -1, 0};
+  if (seg == 0) {
+    const bool any = choose_bus(s, sof, alive, w);
+    if (busoff_nodes_ > 0) schedule_recoveries(seg, any ? sof : INT64_MAX);
+    if (!any) return;
+  } else {
+    // A node's own wire: one member at most, scanned.
+    TimeNs later = INT64_MAX;
+    int best = collect(sof, later);
+    if (best < 0 && later != INT64_MAX) {
+      sof = later;
+      best = collect(sof, later);
+    }
+    if (busoff_nodes_ > 0) schedule_recoveries(seg, best < 0 ? INT64_MAX : sof);
+    if (best < 0) return;
+    w = s.losers[static_cast<std::size_t>(best)];
+    s.losers[static_cast<std::size_t>(best)] = s.losers.back();
+    s.losers.pop_back();
   }
-  if (busoff_nodes_ > 0) schedule_recoveries(seg, best < 0 ? INT64_MAX : sof);
-  if (best < 0) return;
-
-  const Loser w = s.losers[static_cast<std::size_t>(best)];
-  s.losers[static_cast<std::size_t>(best)] = s.losers.back();
-  s.losers.pop_back();
   Mcp2515* winner = controllers_[static_cast<std::size_t>(w.node)].get();
   const Mcp2515::TxSlot& slot = winner->tx_[static_cast<std::size_t>(w.slot)];
   s.active = true;
@@ -246,6 +255,148 @@ void VirtualBus::choose(int seg) {
   const int bits = s.has_error && !s.plan.tx_success ? s.plan.end_bits : slot.bits - can::kIntermissionBits;
   s.event_ns = sof + static_cast<TimeNs>(bits) * bit_ns_;
   s.event = scheduler_.schedule_at(s.event_ns, [this, seg] { finish(seg); });
+}
+
+bool VirtualBus::choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner) {
+  const TimeNs now = scheduler_.now();
+  s.losers.clear();
+  if (busoff_nodes_ == 0) {
+    alive = static_cast<int>(s.ids.size());
+  } else {
+    alive = 0;
+    for (const int id : s.ids) alive += hot(id).bus_off ? 0 : 1;
+  }
+  std::uint64_t best = tree_.best();
+  // The scanned controllers: an offer whose wait is over moves into the tree; the others
+  // contend if they may start at `sof`.
+  candidates_.clear();
+  TimeNs later = INT64_MAX;
+  for (std::size_t i = 0; i < scanned_.size();) {
+    const int id = scanned_[i];
+    Hot& h = hot(id);
+    if (!h.one_shot && h.earliest_sof_ns <= now) {
+      scanned_.erase(scanned_.begin() + static_cast<std::ptrdiff_t>(i));
+      join_tree(id);
+      best = std::min(best, ContenderTree::pack(h.offer_key, id));
+      continue;
+    }
+    ++i;
+    if (h.earliest_sof_ns > sof) {
+      later = std::min(later, h.earliest_sof_ns);
+      continue;
+    }
+    candidates_.push_back(Loser{id, h.offered, h.offer_serial});
+    best = std::min(best, ContenderTree::pack(h.offer_key, id));
+  }
+  if (best == ContenderTree::kNone) {
+    // Nobody may start now (the tree is empty): the first whose wait ends.
+    if (later == INT64_MAX) return false;
+    sof = later;
+    for (const int id : scanned_) {
+      const Hot& h = hot(id);
+      if (h.earliest_sof_ns > sof) continue;
+      candidates_.push_back(Loser{id, h.offered, h.offer_serial});
+      best = std::min(best, ContenderTree::pack(h.offer_key, id));
+    }
+  }
+  const int w = ContenderTree::index_of(best);
+  const Hot& wh = hot(w);
+  winner = Loser{w, wh.offered, wh.offer_serial};
+  if (!candidates_.empty()) {
+    const auto it = std::find_if(candidates_.begin(), candidates_.end(),
+                                 [w](const Loser& l) { return l.node == w; });
+    if (it != candidates_.end()) candidates_.erase(it);
+  }
+  if (!candidates_.empty()) {
+    // The order in which finish() visits losers (one-shot failures report in it): every
+    // contender by index, the winner's place taken by the highest index.
+    const int last = candidates_.back().node;
+    if (last > w && last > tree_.highest()) {
+      const Loser moved = candidates_.back();
+      candidates_.pop_back();
+      const auto at = std::lower_bound(candidates_.begin(), candidates_.end(), w,
+                                       [](const Loser& l, int id) { return l.node < id; });
+      candidates_.insert(at, moved);
+    }
+    s.losers.assign(candidates_.begin(), candidates_.end());
+  }
+  return true;
+}
+
+void VirtualBus::place(int node) {
+  using Place = Hot::Place;
+  Hot& h = hot(node);
+  Place want = Place::none;
+  if (h.seg == 0 && !h.bus_off && h.offered >= 0) {
+    want = h.one_shot || h.earliest_sof_ns > scheduler_.now() ? Place::scanned : Place::tree;
+  }
+  if (want == h.place && (want != Place::tree || h.open_serial == h.offer_serial)) return;
+  if (h.place == Place::tree) leave_tree(node);
+  if (h.place == Place::scanned) {
+    scanned_.erase(std::find(scanned_.begin(), scanned_.end(), node));
+    h.place = Place::none;
+  }
+  if (want == Place::tree) {
+    join_tree(node);
+  } else if (want == Place::scanned) {
+    scanned_.insert(std::upper_bound(scanned_.begin(), scanned_.end(), node), node);
+    h.place = Place::scanned;
+    // Scanned now, in the tree before: it is in the coming arbitration (not on the wire
+    // yet) as the tree's member was.
+    Segment& s = segments_[0];
+    if (s.active && !bus_on_wire() && s.node != node && h.earliest_sof_ns <= s.sof_ns &&
+        std::none_of(s.losers.begin(), s.losers.end(), [node](const Loser& l) { return l.node == node; })) {
+      s.losers.push_back(Loser{node, h.offered, h.offer_serial});
+    }
+  }
+}
+
+void VirtualBus::leave_tree(int node) {
+  Hot& h = hot(node);
+  tree_.clear(node);
+  h.place = Hot::Place::none;
+  if (h.settled || h.slot_serial[h.open_slot] != h.open_serial) return;
+  Segment& s = segments_[0];
+  if (s.started > h.since) h.slot_lost[h.open_slot] += static_cast<std::int32_t>(s.started - h.since);
+  // It was in the arbitration of the frame on the wire: finish() counts that round.
+  if (bus_on_wire() && h.since <= s.started && s.node != node) {
+    s.losers.push_back(Loser{node, h.open_slot, h.open_serial});
+  }
+}
+
+void VirtualBus::join_tree(int node) {
+  Hot& h = hot(node);
+  Segment& s = segments_[0];
+  const bool wire = bus_on_wire();
+  h.place = Hot::Place::tree;
+  h.open_slot = h.offered;
+  h.open_serial = h.offer_serial;
+  h.settled = false;
+  h.since = s.started + (wire ? 1 : 0);
+  tree_.set(node, h.offer_key);
+  if (s.active && !wire) {
+    // Before the SOF: the tree counts this round; no loser entry of its own.
+    const auto it = std::find_if(s.losers.begin(), s.losers.end(), [node](const Loser& l) { return l.node == node; });
+    if (it != s.losers.end()) s.losers.erase(it);
+  }
+}
+
+void VirtualBus::request_gone(const Mcp2515& c, int slot) {
+  Hot& h = hot(c.index_);
+  if (h.place != Hot::Place::tree || h.settled || h.open_slot != slot || h.open_serial != h.slot_serial[slot]) return;
+  const std::int64_t k = segments_[0].started;
+  if (k > h.since) h.slot_lost[slot] += static_cast<std::int32_t>(k - h.since);
+  h.settled = true;
+}
+
+int VirtualBus::lost_rounds(int node, int slot) const {
+  const Hot& h = hot(node);
+  int n = h.slot_lost[slot];
+  if (h.place == Hot::Place::tree && !h.settled && h.open_slot == slot && h.open_serial == h.slot_serial[slot]) {
+    const std::int64_t k = segments_[0].started;
+    if (k > h.since) n += static_cast<int>(k - h.since);
+  }
+  return n;
 }
 
 void VirtualBus::plan_faults(int seg, Mcp2515& tx) {
@@ -354,6 +505,16 @@ void VirtualBus::finish(int seg) {
   Mcp2515::TxSlot& slot = tx.tx_[static_cast<std::size_t>(s.slot)];
   ++s.started;
   ++stats_.arbitrations;
+  if (seg == 0) {
+    // The winner lost every round of its contention before this one.
+    Hot& th = hot(tx.index_);
+    const std::int64_t round = s.started - 1;
+    if (th.place == Hot::Place::tree && !th.settled && th.since <= round &&
+        th.slot_serial[th.open_slot] == th.open_serial) {
+      th.slot_lost[th.open_slot] += static_cast<std::int32_t>(round - th.since);
+      th.since = round + 1;
+    }
+  }
   if (s.rule >= 0) ++rules_[static_cast<std::size_t>(s.rule)].hits;
 
   // Bus-off controllers counted recessive runs up to this SOF.
@@ -438,6 +599,7 @@ void VirtualBus::finish(int seg) {
     s.idle_at_ns = now + can::kIntermissionBits * bit_ns_;
     const TxOutcome outcome = TxOutcome::sent;
     if (s.slot == Mcp2515::kBabbleSlot) {
+      request_gone(tx, s.slot);
       slot.queued_ns = s.idle_at_ns;  // the babbler has its next copy ready at once
       slot.attempts = 0;
       slot.serial = tx.next_serial_++;
@@ -537,6 +699,7 @@ void VirtualBus::sync_hot(const Mcp2515& c) {
   h.rec_nonzero = c.rec_ > 0;
   h.one_shot = c.one_shot_;
   h.seg = c.segment_;
+  place(c.index_);
 }
 
 void VirtualBus::set_accept_bits(const Mcp2515& c) {
@@ -590,6 +753,7 @@ void VirtualBus::set_babbling(int node, const can::Frame& frame) {
 
 void VirtualBus::stop_babbling(int node) {
   Mcp2515& c = controller(node);
+  request_gone(c, Mcp2515::kBabbleSlot);
   c.tx_[Mcp2515::kBabbleSlot].pending = false;
   hot(node).slot_serial[Mcp2515::kBabbleSlot] = 0;
   c.update_offer();

@@ -22,6 +22,14 @@
 // Requests for transmission made at time t join an arbitration whose SOF is >= t; a
 // request made after a SOF waits for the next idle. Two controllers offering the same
 // arbitration field would collide on the wire; the model lets the lower index win.
+//
+// Cost: a frame does not look at every controller. The controllers of the bus whose
+// offer may start now are kept in a tournament tree (contenders.hpp), updated when an
+// offer, a state or a segment changes; the few whose offer waits (an error-passive
+// transmitter's suspend time) or that are in one-shot mode are looked at one by one.
+// Arbitration losses (MLOA, the trace's `lost`) are counted lazily for the controllers
+// of the tree: a request that contends since round r has lost every round from r on that
+// it did not win, and the count is settled when its contention ends.
 
 #include <cstdint>
 #include <functional>
@@ -30,6 +38,7 @@
 #include <random>
 #include <vector>
 
+#include "bench/bus/contenders.hpp"
 #include "bench/bus/error_model.hpp"
 #include "bench/bus/mcp2515.hpp"
 #include "bench/scheduler.hpp"
@@ -129,6 +138,9 @@ class VirtualBus {
     TimeNs idle_at_ns = 0;    // earliest next SOF
     TimeNs run_start_ns = 0;  // start of the current run of recessive bits
     std::int64_t started = 0; // transmissions started on this segment
+    // The coming transmission's losers whose loss finish() counts one by one: on the bus
+    // the scanned controllers and those that left the tree while the frame was on the
+    // wire (the tree's own count the rest); on a node's own wire everybody.
     std::vector<Loser> losers;
     std::vector<Mcp2515*> members;  // controllers on this wire, in index order
     std::vector<int> ids;           // their indices
@@ -146,9 +158,21 @@ class VirtualBus {
     bool rec_nonzero = false;
     bool one_shot = false;
     // Per TX slot (3 buffers + the babble slot): the pending request's serial (0 = none)
-    // and the arbitration rounds it lost. slot_lost is the count itself, not a copy.
+    // and the arbitration rounds it lost. slot_lost is the count itself, not a copy,
+    // except for the rounds of the open contention below (lost_rounds()).
     std::uint64_t slot_serial[kTxBufferCount + 1] = {};
     std::int32_t slot_lost[kTxBufferCount + 1] = {};
+    // Where the bus's arbitration finds this controller (the bus, segment 0, only).
+    enum class Place : std::uint8_t { none, tree, scanned };
+    Place place = Place::none;
+    // In the tree: the request in contention (slot, serial) since round `since` of the
+    // bus (Segment::started); since > started when it joined while a frame was on the
+    // wire. open_slot = -1: that request is gone and its count settled.
+    // settled: that request is gone (request_gone()) and its count is in slot_lost.
+    std::int32_t open_slot = -1;
+    std::uint64_t open_serial = 0;
+    std::int64_t since = 0;
+    bool settled = false;
     // Acceptance of standard frames, from the controller's RxConfig (compile_rx()).
     bool accept_all[2] = {true, true};
     std::uint8_t std_filters = 0;  // bit f: RXFf is a standard-frame filter
@@ -167,6 +191,21 @@ class VirtualBus {
     }
   };
   void sync_hot(const Mcp2515& c);
+  // Arbitration bookkeeping for the bus (segment 0), called by sync_hot().
+  void place(int node);
+  void leave_tree(int node);
+  void join_tree(int node);
+  /// A request leaves its slot (sent, aborted, replaced): settle its lost rounds.
+  void request_gone(const Mcp2515& c, int slot);
+  /// Lost rounds of the request in `slot`, the open contention included.
+  int lost_rounds(int node, int slot) const;
+  bool bus_on_wire() const {
+    const Segment& s = segments_[0];
+    return s.active && scheduler_.now() > s.sof_ns;
+  }
+  /// choose() for the bus: the winner at `sof` (or later) from the tree and the scanned
+  /// controllers; fills losers with the scanned ones. Returns false if nobody offers.
+  bool choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner);
   void compile_rx(const Mcp2515& c);
   Hot& hot(int node) { return hot_[static_cast<std::size_t>(node)]; }
   const Hot& hot(int node) const { return hot_[static_cast<std::size_t>(node)]; }
@@ -205,6 +244,9 @@ class VirtualBus {
   TimeNs bit_ns_;
   std::vector<std::unique_ptr<Mcp2515>> controllers_;
   std::vector<Hot> hot_;  // by node index
+  ContenderTree tree_;    // the bus's controllers whose offer may start now
+  std::vector<int> scanned_;  // the bus's other controllers with an offer, by index
+  std::vector<Loser> candidates_;  // choose_bus(): scanned offers that may start at SOF
   std::vector<Segment> segments_;  // [0] the bus, [n+1] node n's own wire when disconnected
   std::vector<Rule> rules_;
   std::vector<BusTraceSink*> sinks_;
