@@ -9,10 +9,12 @@
 // (stuff counts from can::encode_frame, cross-checked with an independent bit-level
 // encoder in Python while writing these tests; the tests assert them too.)
 #include "bench/bus/virtual_bus.hpp"
-#include "bus_recorder.hpp"
+#include "bus_rig.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <climits>
 #include <random>
 #include <vector>
 
@@ -27,17 +29,9 @@ can::Frame data(std::uint32_t id, std::vector<std::uint8_t> bytes = {}, bool ext
   return can::Frame::make_data(id, bytes, ext);
 }
 
-using testing::Recorder;
-
-struct Bench {
-  Scheduler sched;
-  std::mt19937_64 rng{12345};
-  VirtualBus bus{sched, rng};
-  Recorder rec;
-  explicit Bench(int nodes) {
-    for (int i = 0; i < nodes; ++i) bus.add_controller();
-    bus.add_sink(&rec);
-  }
+// The rig of these tests: its generator seeded with 12345.
+struct Bench : testing::BusRig {
+  explicit Bench(int nodes) : BusRig(nodes, 12345) {}
 };
 
 TEST(Bus, FrameLengthsUsedInTheseTests) {
@@ -150,6 +144,180 @@ TEST(Bus, ARequestDuringIntermissionJoinsTheNextArbitration) {
   EXPECT_EQ(f[1].sof_ns, 408000);
   EXPECT_EQ(f[2].frame.id, 0x300U);
   EXPECT_EQ(f[2].lost, 2);
+}
+
+// Arbitration against a plain reference scan. Random seeded requests (identifiers from a
+// small range, so equal fields on different nodes occur; standard, extended and remote;
+// random TXP), aborts, one-shot mode switched on and off, on 12 controllers at 1 Mbit/s.
+// The reference keeps every request's life (queued, ended by its TX callback) and, for
+// each frame at its end, looks at every buffer of every node as it was at the frame's
+// SOF: each node offers its request of highest TXP, then highest buffer; the lowest
+// arbitration field wins, then the lowest index. Each other offer lost a round, and a
+// one-shot node's loser fails at that frame's end. Checked: the winner and its buffer,
+// its lost rounds, every one-shot failure, and at random moments tx_pending() and
+// lost_rounds() of every buffer.
+struct RefRequest {
+  int node = 0;
+  int buffer = 0;
+  int txp = 0;
+  std::uint64_t key = 0;
+  TimeNs queued_ns = 0;
+  TimeNs ended_ns = INT64_MAX;
+  TxOutcome outcome = TxOutcome::sent;
+  int lost = 0;
+};
+
+struct ReferenceScan : BusTraceSink {
+  static constexpr int kNodes = 12;
+  VirtualBus* bus = nullptr;
+  std::vector<RefRequest> requests;
+  std::array<std::array<int, kTxBufferCount>, kNodes> current{};  // request of each buffer, -1 none
+  std::array<bool, kNodes> one_shot{};
+  std::int64_t rounds = 0;
+  std::int64_t one_shot_failures = 0;
+  std::int64_t checked_failures = 0;
+
+  ReferenceScan() {
+    for (auto& n : current) n.fill(-1);
+  }
+  bool pending(int node, int buffer) const {
+    const int r = current[static_cast<std::size_t>(node)][static_cast<std::size_t>(buffer)];
+    return r >= 0 && requests[static_cast<std::size_t>(r)].ended_ns == INT64_MAX;
+  }
+  // The node's offer at `t`: pending then, highest TXP, then highest buffer.
+  int offer_at(int node, TimeNs t) const {
+    int best = -1;
+    for (std::size_t i = 0; i < requests.size(); ++i) {
+      const RefRequest& r = requests[i];
+      if (r.node != node || r.queued_ns > t || r.ended_ns <= t) continue;
+      if (best < 0 || r.txp > requests[static_cast<std::size_t>(best)].txp ||
+          (r.txp == requests[static_cast<std::size_t>(best)].txp &&
+           r.buffer > requests[static_cast<std::size_t>(best)].buffer)) {
+        best = static_cast<int>(i);
+      }
+    }
+    return best;
+  }
+  void on_event(const can::BenchEvent& e) override {
+    const auto* f = std::get_if<can::BenchFrameEvent>(&e);
+    ASSERT_EQ(std::get_if<can::BenchErrorEvent>(&e), nullptr) << "no errors in this test";
+    if (f == nullptr) return;
+    ++rounds;
+    std::array<int, kNodes> offers{};
+    int winner = -1;
+    for (int n = 0; n < kNodes; ++n) {
+      offers[static_cast<std::size_t>(n)] = offer_at(n, f->sof_ns);
+      const int o = offers[static_cast<std::size_t>(n)];
+      if (o >= 0 && (winner < 0 || requests[static_cast<std::size_t>(o)].key <
+                                       requests[static_cast<std::size_t>(winner)].key)) {
+        winner = o;
+      }
+    }
+    ASSERT_GE(winner, 0) << "a frame with nothing pending at its SOF " << f->sof_ns;
+    const RefRequest& w = requests[static_cast<std::size_t>(winner)];
+    ASSERT_EQ(f->node, w.node) << "SOF " << f->sof_ns;
+    ASSERT_EQ(f->buffer, w.buffer) << "SOF " << f->sof_ns;
+    EXPECT_EQ(f->queued_ns, w.queued_ns);
+    EXPECT_EQ(f->lost, w.lost) << "SOF " << f->sof_ns << " node " << w.node;
+    for (int n = 0; n < kNodes; ++n) {
+      const int o = offers[static_cast<std::size_t>(n)];
+      if (o < 0 || o == winner) continue;
+      RefRequest& r = requests[static_cast<std::size_t>(o)];
+      // Gone while this frame was on the wire (aborted): that round is not its.
+      if (r.ended_ns < f->eof_ns) continue;
+      const bool failed_now = r.outcome == TxOutcome::one_shot_failed && r.ended_ns == f->eof_ns;
+      if (r.ended_ns != INT64_MAX && !failed_now) continue;
+      ++r.lost;
+      if (one_shot[static_cast<std::size_t>(n)]) {
+        EXPECT_TRUE(failed_now) << "one-shot loser of node " << n << " at " << f->eof_ns;
+        ++checked_failures;
+      } else {
+        EXPECT_EQ(r.ended_ns, INT64_MAX) << "node " << n << " at " << f->eof_ns;
+      }
+    }
+  }
+};
+
+TEST(BusArbitration, WinnerAndLostRoundsMatchAPlainScanOnRandomQueuesAndAborts) {
+  constexpr int kNodes = ReferenceScan::kNodes;
+  for (const std::uint64_t seed : {1U, 2U, 3U, 4U}) {
+    testing::BusRig rig(kNodes, seed, BusConfig{1000000});
+    ReferenceScan ref;
+    ref.bus = &rig.bus;
+    rig.bus.add_sink(&ref);
+    std::mt19937_64 ops(seed * 7919U);  // the test's own draws, apart from the bus's
+    for (int n = 0; n < kNodes; ++n) {
+      rig.node(n).on_tx([&ref, n](const TxResult& r) {
+        const int i = ref.current[static_cast<std::size_t>(n)][static_cast<std::size_t>(r.buffer)];
+        ASSERT_GE(i, 0);
+        RefRequest& q = ref.requests[static_cast<std::size_t>(i)];
+        ASSERT_EQ(q.ended_ns, INT64_MAX);
+        q.ended_ns = r.time_ns;
+        q.outcome = r.outcome;
+        if (r.outcome == TxOutcome::one_shot_failed) ++ref.one_shot_failures;
+      });
+      if (n % 4 == 3) {
+        rig.node(n).set_one_shot(true);
+        ref.one_shot[static_cast<std::size_t>(n)] = true;
+      }
+    }
+    TimeNs t = 0;
+    for (int step = 0; step < 6000; ++step) {
+      t += static_cast<TimeNs>(ops() % 40000) + 1;  // 1 ns .. 40 us apart
+      const int node = static_cast<int>(ops() % kNodes);
+      const int buffer = static_cast<int>(ops() % kTxBufferCount);
+      const unsigned what = static_cast<unsigned>(ops() % 16);
+      const std::uint32_t id = 0x120 + static_cast<std::uint32_t>(ops() % 24);
+      const int txp = static_cast<int>(ops() % 4);
+      const unsigned form = static_cast<unsigned>(ops() % 5);
+      rig.sched.schedule_at(t, [&rig, &ref, node, buffer, what, id, txp, form] {
+        Mcp2515& c = rig.node(node);
+        for (int n = 0; n < kNodes; ++n) {
+          for (int b = 0; b < kTxBufferCount; ++b) {
+            ASSERT_EQ(rig.node(n).tx_pending(b), ref.pending(n, b)) << "node " << n << " buffer " << b;
+            const int i = ref.current[static_cast<std::size_t>(n)][static_cast<std::size_t>(b)];
+            if (ref.pending(n, b)) {
+              EXPECT_EQ(rig.node(n).lost_rounds(b), ref.requests[static_cast<std::size_t>(i)].lost)
+                  << "node " << n << " buffer " << b << " at " << rig.sched.now();
+            }
+          }
+        }
+        if (what < 10) {
+          const std::uint8_t payload[2] = {static_cast<std::uint8_t>(node), static_cast<std::uint8_t>(buffer)};
+          can::Frame f = form == 0   ? can::Frame::make_remote(id)
+                         : form == 1 ? can::Frame::make_data(id << 18, payload, true)
+                                     : can::Frame::make_data(id, payload);
+          const bool free = !ref.pending(node, buffer);
+          ASSERT_EQ(c.submit(buffer, f, txp), free);
+          if (!free) return;
+          RefRequest r;
+          r.node = node;
+          r.buffer = buffer;
+          r.txp = txp;
+          r.key = arbitration_key(f) << 8 | static_cast<std::uint64_t>(node);  // then the lower index
+          r.queued_ns = rig.sched.now();
+          ref.requests.push_back(r);
+          ref.current[static_cast<std::size_t>(node)][static_cast<std::size_t>(buffer)] =
+              static_cast<int>(ref.requests.size()) - 1;
+        } else if (what < 15) {
+          c.abort(buffer);  // on the wire it stays; the TX callback tells
+        } else {
+          const bool on = !ref.one_shot[static_cast<std::size_t>(node)];
+          c.set_one_shot(on);
+          ref.one_shot[static_cast<std::size_t>(node)] = on;
+        }
+      });
+    }
+    rig.sched.run_until(t + 1'000'000'000);
+    for (int n = 0; n < kNodes; ++n) {
+      for (int b = 0; b < kTxBufferCount; ++b) EXPECT_FALSE(ref.pending(n, b));
+    }
+    EXPECT_EQ(static_cast<std::uint64_t>(ref.rounds), rig.bus.stats().frames);
+    EXPECT_GT(ref.rounds, 1500) << "seed " << seed;
+    // Every one-shot failure was a loser the reference expected, and there were many.
+    EXPECT_EQ(ref.one_shot_failures, ref.checked_failures) << "seed " << seed;
+    EXPECT_GT(ref.checked_failures, 100) << "seed " << seed;
+  }
 }
 
 }  // namespace

@@ -13,14 +13,12 @@
 //     error at 19, flags 20..25 (dominant), so the passive flag sees dominant (TEC +8,
 //     not the ACK exception) and ends with 6 equal bits at 25. Delimiter 26..33: error ends
 //     at bit 34; intermission to 37; suspend transmission 8 bits: next SOF at bit 45.
-#include "bench/bus/trace_writer.hpp"
 #include "bench/bus/virtual_bus.hpp"
-#include "bus_recorder.hpp"
+#include "bus_rig.hpp"
 
 #include <gtest/gtest.h>
 
 #include <random>
-#include <sstream>
 #include <vector>
 
 #include "can/frame_length.hpp"
@@ -30,7 +28,7 @@ namespace {
 
 constexpr TimeNs kBit = 8000;
 
-using testing::Recorder;
+using testing::BusRig;
 
 TEST(ErrorModel, BitErrorPlanMatchesTheHandDerivation) {
   const auto enc = can::encode_frame(can::Frame::make_data(0x100, {}));
@@ -100,27 +98,19 @@ TEST(ErrorModel, AckErrorsAndThePassiveException) {
 //     error-active with TEC = REC = 0 and sends its frame at once: EOF 2725 + 48 = 2773 bits
 //     = 22 184 000 ns.
 TEST(BusErrors, WarningPassiveBusOffAndRecoveryAtExactTimes) {
-  Scheduler sched;
-  std::mt19937_64 rng(7);
-  VirtualBus bus(sched, rng);
-  bus.add_controller();
-  bus.add_controller();
-  Recorder rec;
-  std::ostringstream trace;
-  BenchTraceWriter writer(trace, bus.bit_ns());
-  bus.add_sink(&rec);
-  bus.add_sink(&writer);
+  BusRig rig(2, 7);
+  rig.with_trace();
   FaultRule rule;
   rule.kind = ErrorKind::bit;
   rule.node = 0;
   rule.max_hits = 32;
-  bus.add_fault(rule);
+  rig.bus.add_fault(rule);
   std::vector<ErrorStatus> changes;
-  bus.controller(0).on_state_change([&](const ErrorStatus& s) { changes.push_back(s); });
-  ASSERT_TRUE(bus.controller(0).submit(0, can::Frame::make_data(0x100, {})));
-  sched.run_until(100'000'000);
+  rig.node(0).on_state_change([&](const ErrorStatus& s) { changes.push_back(s); });
+  ASSERT_TRUE(rig.node(0).submit(0, can::Frame::make_data(0x100, {})));
+  rig.sched.run_until(100'000'000);
 
-  const auto states = rec.all<can::BenchStateEvent>();
+  const auto states = rig.rec.all<can::BenchStateEvent>();
   ASSERT_EQ(states.size(), 4U);
   EXPECT_EQ(states[0].to, can::ControllerState::error_warning);
   EXPECT_EQ(states[0].time_ns, 453 * kBit);
@@ -143,7 +133,7 @@ TEST(BusErrors, WarningPassiveBusOffAndRecoveryAtExactTimes) {
   EXPECT_EQ(states[3].error_frame.id, static_cast<std::uint32_t>(CAN_ERR_RESTARTED | CAN_ERR_CNT));
   EXPECT_EQ(changes.size(), 4U);
 
-  const auto errors = rec.all<can::BenchErrorEvent>();
+  const auto errors = rig.rec.all<can::BenchErrorEvent>();
   ASSERT_EQ(errors.size(), 32U);
   EXPECT_EQ(errors[0].sof_ns, 0);
   EXPECT_EQ(errors[0].flag_ns, 15 * kBit);
@@ -159,15 +149,15 @@ TEST(BusErrors, WarningPassiveBusOffAndRecoveryAtExactTimes) {
   EXPECT_EQ(errors[16].sof_ns, 616 * kBit);
   EXPECT_EQ(errors[17].sof_ns, (616 + 45) * kBit);
 
-  const auto frames = rec.all<can::BenchFrameEvent>();
+  const auto frames = rig.rec.all<can::BenchFrameEvent>();
   ASSERT_EQ(frames.size(), 1U);
   EXPECT_EQ(frames[0].sof_ns, 2725 * kBit);
   EXPECT_EQ(frames[0].eof_ns, 2773 * kBit);
   EXPECT_EQ(frames[0].errors, 32);
   EXPECT_EQ(frames[0].response_time_ns(), 2773 * kBit);
   // The receiver counted one error per attempt and one success: 32 - 1.
-  EXPECT_EQ(bus.controller(1).error_status().rec, 31);
-  EXPECT_EQ(bus.controller(0).error_status().tec, 0);
+  EXPECT_EQ(rig.node(1).error_status().rec, 31);
+  EXPECT_EQ(rig.node(0).error_status().tec, 0);
 }
 
 // A node alone on its wire (disconnected) sending 0x100: every attempt is an ACK error.
@@ -176,36 +166,29 @@ TEST(BusErrors, WarningPassiveBusOffAndRecoveryAtExactTimes) {
 //   16 attempts: TEC 128 at E_16 = 15*57 + 54 = 909 bits: error-passive.
 //   Then TEC stays 128: passive ACK errors without dominant bits do not count.
 TEST(BusErrors, DisconnectedNodeStopsAtErrorPassive) {
-  Scheduler sched;
-  std::mt19937_64 rng(7);
-  VirtualBus bus(sched, rng);
-  bus.add_controller();
-  bus.add_controller();
-  bus.add_controller();
-  Recorder rec;
-  bus.add_sink(&rec);
-  bus.disconnect(0);
-  ASSERT_TRUE(bus.controller(0).submit(0, can::Frame::make_data(0x100, {})));
-  ASSERT_TRUE(bus.controller(1).submit(0, can::Frame::make_data(0x200, {})));
-  sched.run_until(50'000'000);
-  const auto states = rec.all<can::BenchStateEvent>();
+  BusRig rig(3, 7);
+  rig.bus.disconnect(0);
+  ASSERT_TRUE(rig.node(0).submit(0, can::Frame::make_data(0x100, {})));
+  ASSERT_TRUE(rig.node(1).submit(0, can::Frame::make_data(0x200, {})));
+  rig.sched.run_until(50'000'000);
+  const auto states = rig.rec.all<can::BenchStateEvent>();
   ASSERT_EQ(states.size(), 2U);
   EXPECT_EQ(states[1].to, can::ControllerState::error_passive);
   EXPECT_EQ(states[1].time_ns, 909 * kBit);
-  EXPECT_EQ(bus.controller(0).error_status().tec, 128);
-  EXPECT_EQ(bus.controller(0).error_status().state, can::ControllerState::error_passive);
+  EXPECT_EQ(rig.node(0).error_status().tec, 128);
+  EXPECT_EQ(rig.node(0).error_status().state, can::ControllerState::error_passive);
   // Node 1 sent its frame at t = 0 on the bus, unseen by node 0.
-  const auto frames = rec.all<can::BenchFrameEvent>();
+  const auto frames = rig.rec.all<can::BenchFrameEvent>();
   ASSERT_EQ(frames.size(), 1U);
   EXPECT_EQ(frames[0].node, 1);
   EXPECT_EQ(frames[0].sof_ns, 0);
-  EXPECT_EQ(bus.controller(0).frames_received(), 0U);
-  for (const auto& e : rec.all<can::BenchErrorEvent>()) EXPECT_EQ(e.segment, 1);
+  EXPECT_EQ(rig.node(0).frames_received(), 0U);
+  for (const auto& e : rig.rec.all<can::BenchErrorEvent>()) EXPECT_EQ(e.segment, 1);
   // Reconnected, it is heard again and its frame goes through.
-  bus.reconnect(0);
-  sched.run_until(60'000'000);
-  ASSERT_EQ(rec.all<can::BenchFrameEvent>().size(), 2U);
-  EXPECT_EQ(rec.all<can::BenchFrameEvent>()[1].node, 0);
+  rig.bus.reconnect(0);
+  rig.sched.run_until(60'000'000);
+  ASSERT_EQ(rig.rec.all<can::BenchFrameEvent>().size(), 2U);
+  EXPECT_EQ(rig.rec.all<can::BenchFrameEvent>()[1].node, 0);
 }
 
 }  // namespace
@@ -221,26 +204,20 @@ namespace {
 // its identifier is lower in priority: EOF 653 + 47 = 700. Node 0 follows at 703, EOF
 // 703 + 48 = 751, without having lost an arbitration.
 TEST(BusErrors, PassiveTransmitterSuspendsAndAnotherNodeGoesFirst) {
-  Scheduler sched;
-  std::mt19937_64 rng(7);
-  VirtualBus bus(sched, rng);
-  bus.add_controller();
-  bus.add_controller();
-  Recorder rec;
-  bus.add_sink(&rec);
+  BusRig rig(2, 7);
   FaultRule rule;
   rule.kind = ErrorKind::bit;
   rule.node = 0;
   rule.max_hits = 17;
-  bus.add_fault(rule);
-  bus.controller(0).submit(0, can::Frame::make_data(0x100, {}));
-  sched.schedule_at(650 * kBit, [&] { bus.controller(1).submit(0, can::Frame::make_data(0x7FF, {})); });
-  sched.run_until(100'000'000);
-  const auto errors = rec.all<can::BenchErrorEvent>();
+  rig.bus.add_fault(rule);
+  rig.node(0).submit(0, can::Frame::make_data(0x100, {}));
+  rig.sched.schedule_at(650 * kBit, [&] { rig.node(1).submit(0, can::Frame::make_data(0x7FF, {})); });
+  rig.sched.run_until(100'000'000);
+  const auto errors = rig.rec.all<can::BenchErrorEvent>();
   ASSERT_EQ(errors.size(), 17U);
   EXPECT_EQ(errors[16].end_ns, 650 * kBit);
   EXPECT_EQ(errors[16].tec, 136);
-  const auto frames = rec.all<can::BenchFrameEvent>();
+  const auto frames = rig.rec.all<can::BenchFrameEvent>();
   ASSERT_EQ(frames.size(), 2U);
   EXPECT_EQ(frames[0].node, 1);
   EXPECT_EQ(frames[0].sof_ns, 653 * kBit);

@@ -4,7 +4,7 @@
 // 125 kbit/s: 1 bit = 8000 ns.
 #include "bench/bus/trace_writer.hpp"
 #include "bench/bus/virtual_bus.hpp"
-#include "bus_recorder.hpp"
+#include "bus_rig.hpp"
 
 #include <gtest/gtest.h>
 
@@ -30,7 +30,7 @@ can::Frame data(std::uint32_t id, std::vector<std::uint8_t> bytes = {}) {
   return can::Frame::make_data(id, bytes);
 }
 
-using testing::Recorder;
+using testing::BusRig;
 
 // Three frames queued at 0: 0x100 (51 bits), 0x200 (51 bits, 38 stuffed bits SOF..CRC),
 // 0x300. The rule corrupts transmission #1 (0-based), 0x200 at SOF 51 bits, with a CRC
@@ -38,21 +38,16 @@ using testing::Recorder;
 // into the frame, the receivers' CRC flags 41..46, delimiter to 55: the error ends at
 // 51 + 55 = 106 bits. 0x200 wins again at 109 bits (EOF 109 + 48 = 157), 0x300 at 160.
 TEST(BusFaults, CorruptFrameKWithACrcError) {
-  Scheduler sched;
-  std::mt19937_64 rng(3);
-  VirtualBus bus(sched, rng);
-  for (int i = 0; i < 3; ++i) bus.add_controller();
-  Recorder rec;
-  bus.add_sink(&rec);
+  BusRig rig(3);
   FaultRule rule;
   rule.kind = ErrorKind::crc;
   rule.frame_index = 1;
-  bus.add_fault(rule);
-  bus.controller(0).submit(0, data(0x100));
-  bus.controller(1).submit(0, data(0x200));
-  bus.controller(2).submit(0, data(0x300));
-  sched.run_until(1'000'000'000);
-  const auto errors = rec.all<can::BenchErrorEvent>();
+  rig.bus.add_fault(rule);
+  rig.node(0).submit(0, data(0x100));
+  rig.node(1).submit(0, data(0x200));
+  rig.node(2).submit(0, data(0x300));
+  rig.sched.run_until(1'000'000'000);
+  const auto errors = rig.rec.all<can::BenchErrorEvent>();
   ASSERT_EQ(errors.size(), 1U);
   EXPECT_EQ(errors[0].node, 1);
   EXPECT_EQ(errors[0].kind, "crc");
@@ -63,7 +58,7 @@ TEST(BusFaults, CorruptFrameKWithACrcError) {
   const auto info = can::ErrorInfo::from_frame(errors[0].error_frame);
   EXPECT_NE(info.error_class & CAN_ERR_ACK, 0U);
   EXPECT_EQ(info.protocol_location, CAN_ERR_PROT_LOC_ACK);
-  const auto frames = rec.all<can::BenchFrameEvent>();
+  const auto frames = rig.rec.all<can::BenchFrameEvent>();
   ASSERT_EQ(frames.size(), 3U);
   EXPECT_EQ(frames[1].frame.id, 0x200U);
   EXPECT_EQ(frames[1].sof_ns, 109 * kBit);
@@ -72,25 +67,20 @@ TEST(BusFaults, CorruptFrameKWithACrcError) {
   EXPECT_EQ(frames[1].lost, 1);  // lost to 0x100 at SOF 0
   EXPECT_EQ(frames[2].sof_ns, 160 * kBit);
   // Receivers: REC +1 for the CRC error, -1 for each later frame they received.
-  EXPECT_EQ(bus.controller(0).error_status().rec, 0);
-  EXPECT_EQ(bus.controller(0).error_status().tec, 0);
-  EXPECT_EQ(bus.controller(1).error_status().tec, 7);  // +8, then -1 on success
+  EXPECT_EQ(rig.node(0).error_status().rec, 0);
+  EXPECT_EQ(rig.node(0).error_status().tec, 0);
+  EXPECT_EQ(rig.node(1).error_status().tec, 7);  // +8, then -1 on success
 }
 
 TEST(BusFaults, BabblingNodeStarvesTheBusUntilStopped) {
-  Scheduler sched;
-  std::mt19937_64 rng(3);
-  VirtualBus bus(sched, rng);
-  for (int i = 0; i < 3; ++i) bus.add_controller();
-  Recorder rec;
-  bus.add_sink(&rec);
-  bus.set_babbling(2, data(0x000, {0xFF}));
-  sched.schedule_at(kMs, [&] { bus.controller(0).submit(0, data(0x100)); });
-  sched.schedule_at(20 * kMs, [&] { bus.stop_babbling(2); });
-  sched.run_until(30 * kMs);
+  BusRig rig(3);
+  rig.bus.set_babbling(2, data(0x000, {0xFF}));
+  rig.sched.schedule_at(kMs, [&] { rig.node(0).submit(0, data(0x100)); });
+  rig.sched.schedule_at(20 * kMs, [&] { rig.bus.stop_babbling(2); });
+  rig.sched.run_until(30 * kMs);
   // A 1-byte frame is at most 55 + 10 = 65 bits = 520 us: from 1 ms to 20 ms at least
   // 19 ms / 520 us > 36 babbled frames while 0x100 waits.
-  const auto frames = rec.all<can::BenchFrameEvent>();
+  const auto frames = rig.rec.all<can::BenchFrameEvent>();
   ASSERT_GT(frames.size(), 36U);
   std::size_t i = 0;
   while (i < frames.size() && frames[i].frame.id == 0) ++i;
@@ -106,30 +96,23 @@ TEST(BusFaults, BabblingNodeStarvesTheBusUntilStopped) {
 }
 
 TEST(BusFaults, SilentNodeStillAcknowledges) {
-  Scheduler sched;
-  std::mt19937_64 rng(3);
-  VirtualBus bus(sched, rng);
-  bus.add_controller();
-  bus.add_controller();
+  BusRig rig(2);
   int callbacks = 0;
-  bus.controller(1).on_rx([&](const RxMessage&) { ++callbacks; });
-  bus.set_silent(1, true);
-  EXPECT_FALSE(bus.controller(1).submit(0, data(0x200)));
-  bus.controller(0).submit(0, data(0x100));
-  sched.run_until(kMs);
-  EXPECT_EQ(bus.stats().frames, 1U);
-  EXPECT_EQ(bus.stats().errors, 0U);  // acknowledged by the silent node's controller
+  rig.node(1).on_rx([&](const RxMessage&) { ++callbacks; });
+  rig.bus.set_silent(1, true);
+  EXPECT_FALSE(rig.node(1).submit(0, data(0x200)));
+  rig.node(0).submit(0, data(0x100));
+  rig.sched.run_until(kMs);
+  EXPECT_EQ(rig.bus.stats().frames, 1U);
+  EXPECT_EQ(rig.bus.stats().errors, 0U);  // acknowledged by the silent node's controller
   EXPECT_EQ(callbacks, 0);
-  EXPECT_EQ(bus.controller(1).rx_pending(), 1);
+  EXPECT_EQ(rig.node(1).rx_pending(), 1);
 }
 
 TEST(BusFaults, ProbabilityRuleUsesTheRunsGenerator) {
   auto run = [](std::uint64_t seed) {
-    Scheduler sched;
-    std::mt19937_64 rng(seed);
-    VirtualBus bus(sched, rng);
-    bus.add_controller();
-    bus.add_controller();
+    BusRig rig(2, seed);
+    auto& bus = rig.bus;
     FaultRule rule;
     rule.kind = ErrorKind::stuff;
     rule.id = 0x123;
@@ -141,7 +124,7 @@ TEST(BusFaults, ProbabilityRuleUsesTheRunsGenerator) {
       if (++sent < 1000) c.submit(0, r.frame);
     });
     c.submit(0, data(0x123, {1, 2, 3}));
-    sched.run_until(10'000 * kMs);
+    rig.sched.run_until(10'000 * kMs);
     return std::pair<std::uint64_t, std::uint64_t>(bus.stats().frames, bus.stats().errors);
   };
   const auto a = run(42);
@@ -158,15 +141,13 @@ TEST(BusFaults, ProbabilityRuleUsesTheRunsGenerator) {
 }
 
 TEST(BusFaults, ClockDriftScalesLocalDurations) {
-  Scheduler sched;
-  std::mt19937_64 rng(3);
-  VirtualBus bus(sched, rng);
-  auto& c = bus.add_controller();
+  BusRig rig(1);
+  auto& c = rig.node(0);
   EXPECT_EQ(c.local_to_bus_ns(1'000'000'000), 1'000'000'000);
-  bus.set_clock_drift_ppm(0, 100.0);
+  rig.bus.set_clock_drift_ppm(0, 100.0);
   // Fast by 100 ppm: 1 s of its clock is 1e9 / (1 + 1e-4) = 999 900 009.999 ns.
   EXPECT_EQ(c.local_to_bus_ns(1'000'000'000), 999'900'010);
-  bus.set_clock_drift_ppm(0, -50.0);
+  rig.bus.set_clock_drift_ppm(0, -50.0);
   // Slow by 50 ppm: 10 ms / (1 - 5e-5) = 10 000 500.025 ns.
   EXPECT_EQ(c.local_to_bus_ns(10 * kMs), 10'000'500);
 }
@@ -199,16 +180,10 @@ PeriodicSet make_set(std::mt19937_64& rng, bool synchronous) {
 std::map<std::uint32_t, TimeNs> run_set(const PeriodicSet& set, std::mt19937_64& rng,
                                         TimeNs duration, std::ostream* trace,
                                         double fault_p = 0.0, int* misses = nullptr) {
-  Scheduler sched;
-  VirtualBus bus(sched, rng);
-  for (int i = 0; i < 4; ++i) bus.add_controller();
-  Recorder rec;
-  bus.add_sink(&rec);
-  std::unique_ptr<BenchTraceWriter> writer;
-  if (trace) {
-    writer = std::make_unique<BenchTraceWriter>(*trace, bus.bit_ns());
-    bus.add_sink(writer.get());
-  }
+  BusRig rig(4, rng);
+  if (trace) rig.with_trace();
+  auto& bus = rig.bus;
+  auto& sched = rig.sched;
   if (fault_p > 0) {
     FaultRule rule;
     rule.kind = ErrorKind::bit;
@@ -232,9 +207,10 @@ std::map<std::uint32_t, TimeNs> run_set(const PeriodicSet& set, std::mt19937_64&
     tasks.push_back(task);
   }
   sched.run_until(duration);
+  if (trace) *trace << rig.trace.str();
   if (misses) *misses = missed;
   std::map<std::uint32_t, TimeNs> worst;
-  for (const auto& f : rec.all<can::BenchFrameEvent>()) {
+  for (const auto& f : rig.rec.all<can::BenchFrameEvent>()) {
     worst[f.frame.id] = std::max(worst[f.frame.id], f.response_time_ns());
   }
   return worst;
@@ -301,20 +277,16 @@ TEST(BusDeterminism, SameSeedGivesAByteIdenticalTrace) {
 }
 
 TEST(BusTrace, CandumpLogOfFramesAndErrorFrames) {
-  Scheduler sched;
-  std::mt19937_64 rng(3);
-  VirtualBus bus(sched, rng);
-  bus.add_controller();
-  bus.add_controller();
+  BusRig rig(2);
   std::ostringstream log;
   CandumpTraceSink sink(log);
-  bus.add_sink(&sink);
+  rig.bus.add_sink(&sink);
   FaultRule rule;
   rule.kind = ErrorKind::bit;
   rule.max_hits = 1;
-  bus.add_fault(rule);
-  bus.controller(0).submit(0, data(0x100));
-  sched.run_until(kMs);
+  rig.bus.add_fault(rule);
+  rig.node(0).submit(0, data(0x100));
+  rig.sched.run_until(kMs);
   // Bit error at IDE: the error ends at 35 bits = 280 us; the retransmission at SOF 38
   // bits ends its EOF at 38 + 48 = 86 bits = 688 us. Error frame: class PROT|BUSERROR|CNT
   // = 0x288 with CAN_ERR_FLAG; bytes: 00 00 (BIT0 0x08 | TX 0x80 = 0x88) (IDE = 0x05) 00 00 (TEC 08)

@@ -4,7 +4,7 @@
 // and asserted below): 0x050 50 bits, 0x300 51, 0x301 50, 0x302 50, 0x100 51, 0x101 49,
 // 0x102 51.
 #include "bench/bus/virtual_bus.hpp"
-#include "bus_recorder.hpp"
+#include "bus_rig.hpp"
 
 #include <gtest/gtest.h>
 
