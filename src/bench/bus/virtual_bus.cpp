@@ -331,6 +331,13 @@ void VirtualBus::place(int node) {
     want = h.one_shot || h.earliest_sof_ns > scheduler_.now() ? Place::scanned : Place::tree;
   }
   if (want == h.place && (want != Place::tree || h.open_serial == h.offer_serial)) return;
+  if (h.place == Place::tree && want == Place::tree) {
+    // Another request of the same controller (the common case: the next frame after a
+    // confirmation): its leaf is overwritten, one pass up the tree.
+    settle_open(node);
+    join_tree(node);
+    return;
+  }
   if (h.place == Place::tree) leave_tree(node);
   if (h.place == Place::scanned) {
     scanned_.erase(std::find(scanned_.begin(), scanned_.end(), node));
@@ -352,9 +359,13 @@ void VirtualBus::place(int node) {
 }
 
 void VirtualBus::leave_tree(int node) {
-  Hot& h = hot(node);
   tree_.clear(node);
-  h.place = Hot::Place::none;
+  hot(node).place = Hot::Place::none;
+  settle_open(node);
+}
+
+void VirtualBus::settle_open(int node) {
+  Hot& h = hot(node);
   if (h.settled || h.slot_serial[h.open_slot] != h.open_serial) return;
   Segment& s = segments_[0];
   if (s.started > h.since) h.slot_lost[h.open_slot] += static_cast<std::int32_t>(s.started - h.since);

@@ -194,6 +194,9 @@ class VirtualBus {
   // Arbitration bookkeeping for the bus (segment 0), called by sync_hot().
   void place(int node);
   void leave_tree(int node);
+  /// The open contention of a tree member ends now: its lost rounds into slot_lost, and
+  /// the round on the wire, if it was in it, to the frame's losers.
+  void settle_open(int node);
   void join_tree(int node);
   /// A request leaves its slot (sent, aborted, replaced): settle its lost rounds.
   void request_gone(const Mcp2515& c, int slot);
