@@ -25,6 +25,7 @@
 #include "bench/io/schedstat.hpp"
 #include "can/atomic_file.hpp"
 #include "can/candump.hpp"
+#include "can/file_io.hpp"
 #include "can/pcapng.hpp"
 
 namespace hil::bench {
@@ -162,6 +163,42 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   return result;
 }
 
+void copy_scenario_files(const std::string& from, const std::string& to) {
+  {
+    std::error_code ec;
+    fs::create_directories(to, ec);
+    if (ec) throw OutputError(fmt::format("{}: cannot create the folder: {}", to, ec.message()));
+  }
+  can::AtomicFileSet set;
+  try {
+    char buffer[1 << 16];
+    for (const char* name : kScenarioFiles) {
+      const fs::path source = fs::path(from) / name;
+      const std::string dest = (fs::path(to) / name).string();
+      std::error_code ec;
+      if (!fs::is_regular_file(source, ec)) {
+        if (ec && ec != std::errc::no_such_file_or_directory) throw std::system_error(ec, source.string());
+        set.leave_out(dest);
+        continue;
+      }
+      can::InputFile in(source.string());
+      can::AtomicFile& out = set.add(dest);
+      while (const std::size_t n = in.read(buffer, sizeof buffer)) out.write(std::string_view(buffer, n));
+    }
+  } catch (const std::system_error& e) {
+    try {
+      set.abandon(e);
+    } catch (const can::AtomicFileSetError& a) {
+      throw OutputError(a.what(), a.holds_text("scenario set", to));
+    }
+  }
+  try {
+    set.commit();
+  } catch (const can::AtomicFileSetError& e) {
+    throw OutputError(e.what(), e.holds_text("scenario set", to));
+  }
+}
+
 std::string joined_interface(int index) { return fmt::format("{}{}", kInterface, index + 1); }
 
 void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
@@ -203,6 +240,9 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
       for (const auto& s : result.scenarios) pw.declare_interface(joined_interface(s.index));
       for (const auto& s : result.scenarios) {
         if (!scenario_name_problem(s.name).empty()) throw std::invalid_argument("an unchecked scenario name");
+        // A scenario that did not run (an error, an interrupted campaign, a shard missing
+        // from a merge) wrote no files: what its folder holds is of an earlier run.
+        if (!s.error.empty()) continue;
         const std::string iface = joined_interface(s.index);
         const fs::path sdir = out / "scenarios" / s.name;
         const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
