@@ -1,3 +1,6 @@
+// Above 800 lines: the engine's per-frame accumulation (add), the exact merge of parallel
+// chunks (merge) and the final figures (finish) work on the same private state (IdState,
+// NodeState, WindowAcc, LoadSummary), defined here so that it stays out of metrics.hpp.
 #include "analyzer/metrics.hpp"
 
 #include <algorithm>
