@@ -64,15 +64,28 @@ BusSet::BusSet(MetricsConfig base, BitrateOptions bitrates, std::vector<std::str
 
 BusSet::~BusSet() = default;
 
+void BusSet::record_signals(const can::Database& db, SignalChoice which) {
+  signal_db_ = &db;
+  signal_choice_ = std::move(which);
+}
+
+const SignalRecorder* BusSet::signals(const std::string& bus) const {
+  for (const Bus& b : buses_)
+    if (b.name == bus) return b.signals.get();
+  return nullptr;
+}
+
 void BusSet::add(const std::string& bus, const Record& record) {
   if (last_ < buses_.size() && buses_[last_].name == bus) {
     buses_[last_].engine->add(record);
+    if (buses_[last_].signals) buses_[last_].signals->add(record);
     return;
   }
   for (std::size_t i = 0; i < buses_.size(); ++i) {
     if (buses_[i].name == bus) {
       last_ = i;
       buses_[i].engine->add(record);
+      if (buses_[i].signals) buses_[i].signals->add(record);
       return;
     }
   }
@@ -88,14 +101,19 @@ void BusSet::add(const std::string& bus, const Record& record) {
   }
   last_ = buses_.size() - 1;
   buses_[last_].engine->add(record);
+  if (buses_[last_].signals) buses_[last_].signals->add(record);
 }
 
 BusSet::Bus& BusSet::create(const std::string& bus) {
   MetricsConfig config = base_;
   config.bitrate_bps = bitrates_.for_bus(bus);
   config.data_bitrate_bps = bitrates_.data_for_bus(bus);
-  Bus b{bus, std::make_unique<MetricsEngine>(config)};
+  Bus b{bus, std::make_unique<MetricsEngine>(config), nullptr};
   if (setup_) setup_(bus, *b.engine);
+  if (signal_db_ && signal_choice_) {
+    const std::vector<SignalName> names = signal_choice_(bus);
+    if (!names.empty()) b.signals = std::make_unique<SignalRecorder>(*signal_db_, names);
+  }
   buses_.push_back(std::move(b));
   return buses_.back();
 }
@@ -121,6 +139,7 @@ bool BusSet::merge(BusSet& next) {
       if (b.name == theirs.name) mine = &b;
     if (!mine) mine = &create(theirs.name);
     if (!mine->engine->merge(*theirs.engine)) return false;
+    if (mine->signals && theirs.signals) mine->signals->merge(*theirs.signals);
   }
   for (const std::string& name : next.skipped_names_)
     if (std::find(skipped_names_.begin(), skipped_names_.end(), name) == skipped_names_.end())

@@ -27,6 +27,7 @@
 
 #include "analyzer/metrics.hpp"
 #include "analyzer/report.hpp"
+#include "analyzer/signals.hpp"
 
 namespace hil::analyzer {
 
@@ -69,6 +70,14 @@ class BusSet {
   BusSet(const BusSet&) = delete;
   BusSet& operator=(const BusSet&) = delete;
 
+  /// The DBC signals each bus's report plots (`which` gives them for a bus when its first
+  /// record arrives; none: no recorder), decoded from its data frames as they pass.
+  /// Call before the first record; `db` outlives the set.
+  using SignalChoice = std::function<std::vector<SignalName>(const std::string& bus)>;
+  void record_signals(const can::Database& db, SignalChoice which);
+  /// The signals recorded of bus `bus`; null when none were chosen for it.
+  const SignalRecorder* signals(const std::string& bus) const;
+
   /// Adds a record of bus `bus` (skipped, and counted, if that bus is not selected).
   void add(const std::string& bus, const Record& record);
   /// The buses in order of first appearance (names as the trace gives them).
@@ -96,11 +105,14 @@ class BusSet {
   struct Bus {
     std::string name;
     std::unique_ptr<MetricsEngine> engine;
+    std::unique_ptr<SignalRecorder> signals;  // null: no signal plotted on this bus
   };
   MetricsConfig base_;
   BitrateOptions bitrates_;
   std::vector<std::string> selected_;
   Setup setup_;
+  const can::Database* signal_db_ = nullptr;
+  SignalChoice signal_choice_;
   std::vector<Bus> buses_;
   std::vector<std::string> skipped_names_;
   std::size_t last_ = 0;

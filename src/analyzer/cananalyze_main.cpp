@@ -182,7 +182,21 @@ int run_analysis(const Options& o) {
     for (const Requirements& r : reqs)
       if (applies(r, bus)) apply_cycle_times(r, engine);
   };
-  const auto make_set = [&] { return std::make_unique<BusSet>(config, rates, o.buses, setup); };
+  // The signals each bus's report plots: those the requirements that apply to it name,
+  // else the defaults the DBC holds (an AGV catalogue: the bench's defaults).
+  const auto plotted = [&](const std::string& bus) {
+    std::vector<SignalName> names;
+    for (const Requirements& r : reqs)
+      if (applies(r, bus))
+        for (const SignalName& n : r.plot_signals)
+          if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    return names.empty() && db ? default_plot_signals(*db) : names;
+  };
+  const auto make_set = [&] {
+    auto s = std::make_unique<BusSet>(config, rates, o.buses, setup);
+    if (db) s->record_signals(*db, plotted);
+    return s;
+  };
   std::unique_ptr<BusSet> set_owner = make_set();
 
   const bool show_progress = o.progress || ::isatty(STDERR_FILENO) == 1;
@@ -310,6 +324,10 @@ int run_analysis(const Options& o) {
     ctx.metrics = &metrics[i];
     ctx.rta = rtas[i] ? &*rtas[i] : nullptr;
     if (bus_cat) ctx.catalogue = bus_cat->info;
+    if (const SignalRecorder* rec = set.signals(buses[i])) {
+      ctx.plot_signals = rec->names();
+      ctx.signals = rec->series(metrics[i].bus.start_ns);
+    }
     for (const Requirements& r : reqs)
       if (applies(r, buses[i])) {
         auto checks = evaluate(r, metrics[i], ctx.rta);

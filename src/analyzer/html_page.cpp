@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -152,6 +153,51 @@ std::string render(const ZoomData& d) {
   for (std::size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at + 3)) text.replace(at, 2, "<\\/");
   return fmt::format("<script type=\"application/json\" class=\"zoom-data\" data-plot=\"{}\">{}</script>\n",
                      escape(d.plot_id), text);
+}
+
+std::string render_signal_plots(const std::string& id_prefix, const std::string& title_prefix,
+                                const std::vector<SignalSeries>& signals, const std::vector<Marker>& markers,
+                                const Axis& x) {
+  std::vector<std::vector<const SignalSeries*>> groups;
+  std::map<std::string, std::size_t> by_unit;
+  for (const SignalSeries& t : signals) {
+    if (t.step) {
+      groups.push_back({&t});
+      continue;
+    }
+    const auto [it, fresh] = by_unit.emplace(t.unit, groups.size());
+    if (fresh) groups.emplace_back();
+    groups[it->second].push_back(&t);
+  }
+  std::string o;
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    LinePlot p;
+    p.id = fmt::format("{}-{}", id_prefix, g);
+    std::string names;
+    for (const SignalSeries* t : groups[g]) names += (names.empty() ? "" : ", ") + t->name;
+    p.title = title_prefix + names;
+    p.x = x;
+    const SignalSeries& first = *groups[g].front();
+    p.y = {groups[g].size() == 1 ? first.signal : first.unit.empty() ? "value" : "signal", first.unit};
+    p.height = first.step ? 180 : 240;
+    ZoomData z{p.id, {"time [s]"}, {}, x.text(), p.y.text()};
+    for (const SignalSeries* t : groups[g]) {
+      p.series.push_back({t->name, "", t->points, t->step, t->name});
+      z.labels.push_back(t->name);
+    }
+    // Zoom rows: every time of any series, the others' values empty there.
+    for (std::size_t k = 0; k < groups[g].size(); ++k)
+      for (const auto& [t, v] : groups[g][k]->points) {
+        std::vector<double> row(groups[g].size() + 1, std::nan(""));
+        row[0] = t;
+        row[k + 1] = v;
+        z.rows.push_back(std::move(row));
+      }
+    std::stable_sort(z.rows.begin(), z.rows.end(), [](const auto& a, const auto& b) { return a[0] < b[0]; });
+    p.markers = markers;
+    o += render(p) + render(z);
+  }
+  return o;
 }
 
 }  // namespace hil::analyzer::html

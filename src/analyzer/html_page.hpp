@@ -8,7 +8,10 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include "analyzer/html_plot.hpp"
 
 namespace hil::analyzer::html {
 
@@ -68,5 +71,20 @@ struct ZoomData {
   std::string x_label, y_label;
 };
 std::string render(const ZoomData& data);
+
+/// A DBC signal decoded from a trace over time (s since the start, physical value).
+struct SignalSeries {
+  std::string name;  // "WHEEL1_STATUS.EncoderPulseRate"
+  std::string signal, unit;
+  bool step = false;  // an integer signal (a task, a flag): drawn as held steps
+  std::vector<std::pair<double, double>> points;
+};
+/// The signal plots of both reports: one plot per unit for the continuous signals (the
+/// four wheel speeds share one, with a legend), one per held signal; each with `markers`
+/// and a zoomable view. Figure k is `id_prefix-k`, its caption `title_prefix` and the
+/// signals' names; `x` is the time axis.
+std::string render_signal_plots(const std::string& id_prefix, const std::string& title_prefix,
+                                const std::vector<SignalSeries>& signals, const std::vector<Marker>& markers,
+                                const Axis& x);
 
 }  // namespace hil::analyzer::html

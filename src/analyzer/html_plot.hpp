@@ -21,8 +21,9 @@
 
 namespace hil::analyzer::html {
 
-/// Text for HTML and SVG: & < > " ' escaped, control characters other than tab and line
-/// ends replaced by '?'.
+/// Text for HTML, SVG and XML (both reports' junit.xml too): & < > " ' escaped (the
+/// apostrophe as &#39;, which HTML 4 reads as well as XML), control characters other than
+/// tab and line ends (which XML 1.0 does not allow) replaced by '?'.
 std::string escape(std::string_view text);
 
 /// Ticks of an axis from lo to hi at a step of 1, 2 or 5 times a power of ten (the

@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "analyzer/html_plot.hpp"
 #include "can/atomic_file.hpp"
 #include "can/folder_lock.hpp"
 
@@ -18,6 +19,8 @@ namespace hil::analyzer {
 namespace {
 
 using nlohmann::json;
+// The one escape of every markup file (JUnit XML as the HTML pages): html_plot.hpp.
+using html::escape;
 
 std::string hex_id(std::uint32_t id, bool extended) {
   return extended ? fmt::format("0x{:08X}", id) : fmt::format("0x{:03X}", id);
@@ -62,28 +65,6 @@ std::optional<bool> exceeds(const ReportContext& c, const IdMetrics& m) {
   const auto bound = rta_bound(c, m);
   if (!bound || m.response.samples == 0) return std::nullopt;
   return m.response.max_ns > *bound;
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char ch : s) {
-    switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default:
-        // Control characters are not allowed in XML 1.0 text.
-        if (static_cast<unsigned char>(ch) < 0x20 && ch != '\n' && ch != '\t' && ch != '\r') {
-          out += '?';
-        } else {
-          out += ch;
-        }
-    }
-  }
-  return out;
 }
 
 std::string ms(double ns) { return fmt::format("{:.3f}", ns / 1e6); }
@@ -339,22 +320,22 @@ std::string junit_xml(const ReportContext& c) {
       c.checks.size(), failures, stamp);
   out += "    <properties>\n";
   for (const std::string& in : c.inputs)
-    out += fmt::format("      <property name=\"input\" value=\"{}\"/>\n", xml_escape(in));
-  if (!c.dbc_path.empty()) out += fmt::format("      <property name=\"dbc\" value=\"{}\"/>\n", xml_escape(c.dbc_path));
+    out += fmt::format("      <property name=\"input\" value=\"{}\"/>\n", escape(in));
+  if (!c.dbc_path.empty()) out += fmt::format("      <property name=\"dbc\" value=\"{}\"/>\n", escape(c.dbc_path));
   if (!c.requirements_path.empty())
-    out += fmt::format("      <property name=\"requirements\" value=\"{}\"/>\n", xml_escape(c.requirements_path));
+    out += fmt::format("      <property name=\"requirements\" value=\"{}\"/>\n", escape(c.requirements_path));
   out += "    </properties>\n";
   for (const Check& ch : c.checks) {
-    out += fmt::format("    <testcase name=\"{}\" classname=\"cananalyze.{}\" time=\"0\"", xml_escape(ch.name),
-                       xml_escape(ch.group));
+    out += fmt::format("    <testcase name=\"{}\" classname=\"cananalyze.{}\" time=\"0\"", escape(ch.name),
+                       escape(ch.group));
     if (ch.passed && ch.warning) {
-      out += fmt::format(">\n      <system-out>WARNING: {}</system-out>\n    </testcase>\n", xml_escape(ch.detail));
+      out += fmt::format(">\n      <system-out>WARNING: {}</system-out>\n    </testcase>\n", escape(ch.detail));
     } else if (ch.passed) {
       out += "/>\n";
     } else {
       const std::string where = ch.mark.line ? fmt::format(" ({}:{})", c.requirements_path, ch.mark.line) : "";
       out += fmt::format(">\n      <failure message=\"{}\" type=\"limit\">{}{}</failure>\n    </testcase>\n",
-                         xml_escape(ch.detail), xml_escape(ch.detail), xml_escape(where));
+                         escape(ch.detail), escape(ch.detail), escape(where));
     }
   }
   out += "    <system-out/>\n    <system-err/>\n  </testsuite>\n</testsuites>\n";

@@ -18,6 +18,7 @@
 #include "analyzer/metrics.hpp"
 #include "analyzer/requirements.hpp"
 #include "analyzer/rta.hpp"
+#include "analyzer/signals.hpp"
 
 namespace hil::analyzer {
 
@@ -41,6 +42,11 @@ struct ReportContext {
   const RtaReport* rta = nullptr;  // null without a DBC
   std::vector<Check> checks;
   std::map<std::uint32_t, MessageInfo> catalogue;  // by message_key()
+  /// The DBC signals chosen for report.html's signal plots (requirements' plot_signals or
+  /// the defaults the DBC holds) and their series decoded from the trace (SignalRecorder,
+  /// times in s since the first frame); empty without a DBC.
+  std::vector<SignalName> plot_signals;
+  std::vector<html::SignalSeries> signals;
 
   bool passed() const;
   const MessageInfo* info(std::uint32_t id, bool extended) const;

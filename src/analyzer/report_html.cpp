@@ -69,15 +69,33 @@ std::string evidence_of(const ReportContext& c, const Check& ch) {
 
 const char* verdict_word(const Check& ch) { return !ch.passed ? "FAIL" : ch.warning ? "warning" : "pass"; }
 
-// State changes and bus-off as markers on every time axis (s since the start).
-std::vector<html::Marker> error_markers(const Metrics& m) {
+// The markers of every time axis (s since the first frame): controller state changes,
+// the start of each bus-off episode and the error frames (one marker for those within
+// each 1/200 of the trace, so a storm of them stays readable), all faults.
+std::vector<html::Marker> time_markers(const Metrics& m) {
   std::vector<html::Marker> out;
-  const double t0 = static_cast<double>(m.bus.start_ns);
-  for (const StateTransition& t : m.errors.transitions)
-    out.push_back({(static_cast<double>(t.time_ns) - t0) / 1e9,
-                   fmt::format("{} {} -> {}", t.node < 0 ? "bus" : fmt::format("node {}", t.node), can::to_string(t.from),
-                               can::to_string(t.to)),
+  const ErrorMetrics& e = m.errors;
+  const double t0 = static_cast<double>(m.bus.frames ? m.bus.start_ns : e.events.empty() ? 0 : e.events.front().time_ns);
+  const auto at = [&](TimeNs t) { return (static_cast<double>(t) - t0) / 1e9; };
+  const auto who = [](int node) { return node < 0 ? std::string("bus") : fmt::format("node {}", node); };
+  for (const StateTransition& t : e.transitions)
+    out.push_back({at(t.time_ns), fmt::format("{} {} -> {}", who(t.node), can::to_string(t.from), can::to_string(t.to)),
                    html::Marker::Kind::fault});
+  for (const BusOffEpisode& o : e.bus_off)
+    out.push_back({at(o.start_ns),
+                   fmt::format("{} bus-off for {} ms{}", who(o.node), ms_text(static_cast<double>(o.duration_ns())),
+                               o.open ? " (still at the end)" : ""),
+                   html::Marker::Kind::fault});
+  const double span = std::max(1e-9, static_cast<double>(m.bus.duration_ns) / 1e9) / 200;
+  for (std::size_t i = 0; i < e.events.size();) {
+    const double x = at(e.events[i].time_ns);
+    std::size_t j = i + 1;
+    while (j < e.events.size() && at(e.events[j].time_ns) - x < span) ++j;
+    out.push_back({x, j - i == 1 ? fmt::format("error frame ({})", who(e.events[i].node))
+                                 : fmt::format("{} error frames from here", j - i),
+                   html::Marker::Kind::fault});
+    i = j;
+  }
   return out;
 }
 
@@ -113,7 +131,7 @@ std::string load_section(const ReportContext& c) {
     if (ch.group != "bus") continue;
     p.y_limits.push_back({ch.limit * 100, fmt::format("{} limit {} %", ch.name.substr(4), html::format_fixed(ch.limit * 100, 1))});
   }
-  p.markers = error_markers(m);
+  p.markers = time_markers(m);
   html::ZoomData z{p.id, {"time [s]", "load [%]"}, {}, "time since start [s]", "bus load [%]"};
   for (const auto& [x, y] : load.points) z.rows.push_back({x, y});
   return html::render(p) + html::render(z);
@@ -254,6 +272,25 @@ std::string ids_section(const ReportContext& c, const std::map<std::string, std:
   return out + "</section>\n";
 }
 
+// The DBC signals chosen (requirements' plot_signals or the defaults the DBC holds),
+// decoded from the trace over time, with the markers of every time axis.
+std::string signals_section(const ReportContext& c) {
+  if (c.plot_signals.empty()) return "";
+  std::string h = "<section id=\"signals\"><h2>Signals</h2>\n";
+  std::vector<html::SignalSeries> seen;
+  std::string missing;
+  for (const html::SignalSeries& s : c.signals) {
+    if (s.points.empty()) missing += (missing.empty() ? "" : ", ") + s.name;
+    else seen.push_back(s);
+  }
+  if (!missing.empty()) h += "<p>Not on the bus: " + escape(missing) + ".</p>\n";
+  const double end = std::max(1e-3, static_cast<double>(c.metrics->bus.duration_ns) / 1e9);
+  if (!seen.empty())
+    h += html::render_signal_plots("plot-signals", "Decoded from the trace: ", seen, time_markers(*c.metrics),
+                                   {"time since start", "s", 0, end, true});
+  return h + "</section>\n";
+}
+
 std::string errors_section(const ReportContext& c) {
   const Metrics& m = *c.metrics;
   const ErrorMetrics& e = m.errors;
@@ -304,12 +341,7 @@ std::string errors_section(const ReportContext& c) {
     p.series.push_back(std::move(s));
   }
   if (p.series.empty()) p.series.push_back({"error frames", "", {{0.0, 0.0}, {end, 0.0}}, true, ""});
-  p.markers = error_markers(m);
-  for (const BusOffEpisode& o : e.bus_off)
-    p.markers.push_back({(static_cast<double>(o.start_ns) - t0) / 1e9,
-                         fmt::format("{} bus-off for {} ms{}", o.node < 0 ? "bus" : fmt::format("node {}", o.node),
-                                     ms_text(static_cast<double>(o.duration_ns())), o.open ? " (still at the end)" : ""),
-                         html::Marker::Kind::fault});
+  p.markers = time_markers(m);
   return h + html::render(p) + "</section>\n";
 }
 
@@ -382,6 +414,7 @@ std::string report_html_body(const ReportContext& c) {
     windows.rows.push_back(std::move(r));
   }
   h += html::render(windows) + load_section(c) + "</section>\n";
+  h += signals_section(c);
 
   h += ids_section(c, failed_by_group);
 

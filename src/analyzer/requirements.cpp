@@ -251,6 +251,21 @@ class Parser {
     return in;
   }
 
+  // MESSAGE.Signal names, each resolved against the DBC as the campaign file's are.
+  std::vector<SignalName> plot_signals(const YAML::Node& v) const {
+    if (!v.IsSequence()) fail(v, "'plot_signals' expects a list of MESSAGE.Signal names");
+    if (db_ == nullptr) fail(v, "'plot_signals' names DBC signals: give the DBC (--dbc) to resolve them");
+    std::vector<SignalName> out;
+    for (const YAML::Node& e : v) {
+      const std::optional<SignalName> n = e.IsScalar() ? parse_signal_name(e.Scalar()) : std::nullopt;
+      if (!n) fail(e, fmt::format("'plot_signals' expects MESSAGE.Signal, got '{}'", yaml_input::scalar_text(e)));
+      if (const std::string why = signal_name_problem(*db_, *n); !why.empty()) fail(e, "plot_signals: " + why);
+      if (std::find(out.begin(), out.end(), *n) != out.end()) fail(e, fmt::format("plot_signals: {} is listed twice", n->text()));
+      out.push_back(*n);
+    }
+    return out;
+  }
+
   Requirements parse(const YAML::Node& root) const {
     if (const auto d = yaml_input::find_duplicate_key(root)) {
       throw RequirementsError(fmt::format("{}: error: {}", yaml_input::where(name_, d->second),
@@ -334,13 +349,16 @@ class Parser {
         r.interface = v.Scalar();
       } else if (key == "rta") {
         r.rta = rta_inputs(v);
+      } else if (key == "plot_signals") {
+        r.plot_signals = plot_signals(v);
       } else {
-        fail(it.first, fmt::format("unknown key '{}'; expected interface, bus, errors, ids, all_ids or rta", key));
+        fail(it.first, fmt::format("unknown key '{}'; expected interface, bus, errors, ids, all_ids, rta or plot_signals",
+                                   key));
       }
     }
     if (purpose_ == RequirementsUse::checks && !has_limit(r))
-      fail(root, "no limit: the file sets no bus, errors, ids or all_ids limit (cycle_ms and rta are inputs, not "
-                 "checks), so it would check nothing");
+      fail(root, "no limit: the file sets no bus, errors, ids or all_ids limit (cycle_ms, rta and plot_signals are "
+                 "inputs, not checks), so it would check nothing");
     return r;
   }
 

@@ -32,6 +32,8 @@
 //       - {node: WHEEL1, tx_buffers: 3, policy: buffer-order, abort: false, txp_by_id: false}
 //     estimate_over_bound: warn      # warn (default) or fail: an estimated response above
 //                                    # the bound (a trace without queue times)
+//   plot_signals: [WHEEL1_STATUS.EncoderPulseRate, TASK.Task]   # DBC signals report.html
+//                                    # plots over time (needs the DBC; not a check)
 //
 // Every check is a verdict with the measured value and the limit. A bad file gives a
 // RequirementsError naming file:line:col and the key.
@@ -43,6 +45,7 @@
 
 #include "analyzer/metrics.hpp"
 #include "analyzer/rta.hpp"
+#include "analyzer/signals.hpp"
 #include "can/dbc.hpp"
 
 namespace hil::analyzer {
@@ -107,6 +110,9 @@ struct Requirements {
   std::vector<IdRequirement> ids;
   std::optional<IdLimits> all_ids;
   RtaInputs rta;
+  /// DBC signals report.html plots (`plot_signals`), resolved against the DBC; empty:
+  /// the defaults the DBC holds (signals.hpp).
+  std::vector<SignalName> plot_signals;
 };
 
 /// What a requirements file is read for: its checks (it must set a limit), or only the

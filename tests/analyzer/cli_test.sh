@@ -26,6 +26,9 @@ expect_exit 0 "passing requirements" "$tool" "$trace" --dbc "$dbc" \
   --requirements "$src/fixtures/requirements/agv-short.yaml" --out "$work/pass"
 for f in report.json junit.xml report.html; do [ -s "$work/pass/$f" ] || fail "pass: $f missing"; done
 grep -q "^verdict: PASS" "$work/out" || fail "pass: no PASS verdict in the summary"
+# The requirements' plot_signals are plotted over time, decoded from the trace.
+grep -q 'id="plot-signals-0"' "$work/pass/report.html" || fail "pass: no signal plot in report.html"
+grep -q 'HEARTBEAT_N2.HeartbeatCounter' "$work/pass/report.html" || fail "pass: the chosen signal is not plotted"
 xmllint --noout --schema "$src/tests/analyzer/junit.xsd" "$work/pass/junit.xml" 2>"$work/xml" ||
   { fail "junit.xml does not validate"; cat "$work/xml" >&2; }
 python3 - "$work/pass/report.json" "$trace" <<'PY' || fail "report.json content"

@@ -2,6 +2,7 @@
 // escaping, atomic writing. (Schema validation of both files runs in cli_test.sh.)
 
 #include "analyzer/report.hpp"
+#include "can/error_frame.hpp"
 
 #include <gtest/gtest.h>
 
@@ -138,6 +139,11 @@ TEST(Report, JunitOneTestcasePerCheckWithEscaping) {
   EXPECT_NE(x.find("value=\"a&amp;b.log\""), std::string::npos);
   EXPECT_NE(x.find("limit 100 us &lt;&amp;&gt;"), std::string::npos);
   EXPECT_EQ(x.find("<&>"), std::string::npos);
+  // The pages' escape: the apostrophe as &#39;, control characters (not XML) as '?'.
+  ctx.inputs = {"it's\x02.log"};
+  const std::string y = junit_xml(ctx);
+  EXPECT_NE(y.find("value=\"it&#39;s?.log\""), std::string::npos) << y;
+  EXPECT_EQ(y.find("&apos;"), std::string::npos);
   EXPECT_FALSE(ctx.passed());
   EXPECT_EQ(report_json(ctx)["verdict"], "fail");
 }
@@ -229,6 +235,12 @@ std::vector<std::string> links_of(const std::string& html) {
   return links;
 }
 
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 TEST(ReportHtml, FailedChecksComeFirstNamedFromTheDbcWithEvidence) {
   const Metrics m = sample_metrics();
   ReportContext ctx;
@@ -301,6 +313,45 @@ TEST(ReportHtml, EveryIdentifierHasItsHistograms) {
   // 0x020 has one frame: no periods, and the page says so.
   EXPECT_EQ(html.find("id=\"hist-0x020-period\""), std::string::npos);
   EXPECT_NE(html.find("Fewer than two frames"), std::string::npos);
+}
+
+TEST(ReportHtml, SignalPlotsWithTheMarkersOfEveryTimeAxis) {
+  // 0x010 frames for 1 s and an error frame at 0.5 s: the chosen signals are plotted over
+  // time with the error frame as a fault marker, as on the load plot.
+  MetricsEngine engine;
+  Record r;
+  r.frame.frame = can::Frame::make_data(0x10, std::vector<std::uint8_t>{1, 2});
+  for (int i = 0; i <= 100; ++i) {
+    r.frame.time_ns = i * 10 * kMs;
+    engine.add(r);
+  }
+  Record e;
+  e.frame.frame = can::Frame::make_error(CAN_ERR_PROT, {});
+  e.frame.time_ns = 500 * kMs + kMs;
+  engine.add(e);
+  const Metrics m = engine.finish();
+  ReportContext ctx;
+  ctx.inputs = {"a.log"};
+  ctx.metrics = &m;
+  EXPECT_EQ(report_html(ctx).find("<section id=\"signals\">"), std::string::npos);  // none chosen
+  ctx.plot_signals = {{"M10", "Speed"}, {"M10", "Mode"}, {"M11", "Gone"}};
+  ctx.signals = {{"M10.Speed", "Speed", "rpm", false, {{0, 100}, {0.5, 250}, {1, 120}}},
+                 {"M10.Mode", "Mode", "", true, {{0, 1}, {1, 1}}},
+                 {"M11.Gone", "Gone", "V", false, {}}};
+  const std::string html = report_html(ctx);
+  const auto sec = html.find("<section id=\"signals\">");
+  ASSERT_NE(sec, std::string::npos);
+  const std::string s = html.substr(sec, html.find("</section>", sec) - sec);
+  EXPECT_NE(s.find("Not on the bus: M11.Gone."), std::string::npos);
+  EXPECT_NE(s.find("id=\"plot-signals-0\""), std::string::npos);
+  EXPECT_NE(s.find("id=\"plot-signals-1\""), std::string::npos);  // the held Mode on its own
+  EXPECT_EQ(s.find("id=\"plot-signals-2\""), std::string::npos);
+  EXPECT_NE(s.find(">Speed [rpm]</text>"), std::string::npos);
+  EXPECT_NE(s.find(">time since start [s]</text>"), std::string::npos);
+  EXPECT_EQ(count_of(s, "class=\"marker fault\""), 2U);  // the error frame on both plots
+  EXPECT_NE(s.find("0.501 s: error frame"), std::string::npos);
+  const auto load = html.find("id=\"plot-load\"");
+  EXPECT_NE(html.substr(load, html.find("</figure>", load) - load).find("class=\"marker fault\""), std::string::npos);
 }
 
 }  // namespace

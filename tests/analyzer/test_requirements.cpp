@@ -330,6 +330,27 @@ TEST(Requirements, AnUnknownNameIsAnErrorWithTheNearestName) {
   EXPECT_NE(error_of("ids:\n  - {id: WHEEL1_CMD, gap_max_ms: 100}\n").find("give the DBC (--dbc)"), std::string::npos);
 }
 
+TEST(Requirements, PlotSignalsAreResolvedAgainstTheDbcWithTheNearestName) {
+  const Requirements r = parse_requirements(
+      "bus: {load_mean_max: 0.5}\nplot_signals: [TASK.Task, WHEEL1_STATUS.EncoderPulseRate]\n", "req.yaml", &agv_dbc());
+  ASSERT_EQ(r.plot_signals.size(), 2U);
+  EXPECT_EQ(r.plot_signals[1].text(), "WHEEL1_STATUS.EncoderPulseRate");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nplot_signals: [TASK.Task, WHEEL1_STATS.EncoderPulseRate]\n"),
+            "req.yaml:2:27: error: plot_signals: unknown message 'WHEEL1_STATS' (did you mean WHEEL1_STATUS?)");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nplot_signals:\n  - TASK.Tsk\n"),
+            "req.yaml:3:5: error: plot_signals: message TASK has no signal 'Tsk' (did you mean Task?)");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nplot_signals: [TASK]\n"),
+            "req.yaml:2:16: error: 'plot_signals' expects MESSAGE.Signal, got 'TASK'");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nplot_signals: TASK.Task\n"),
+            "req.yaml:2:15: error: 'plot_signals' expects a list of MESSAGE.Signal names");
+  EXPECT_EQ(error_with_dbc("bus: {load_mean_max: 0.5}\nplot_signals: [TASK.Task, TASK.Task]\n"),
+            "req.yaml:2:27: error: plot_signals: TASK.Task is listed twice");
+  // Without a DBC the names cannot be resolved; plot_signals alone checks nothing.
+  EXPECT_NE(error_of("bus: {load_mean_max: 0.5}\nplot_signals: [TASK.Task]\n").find("give the DBC (--dbc)"),
+            std::string::npos);
+  EXPECT_NE(error_with_dbc("plot_signals: [TASK.Task]\n").find("no limit"), std::string::npos);
+}
+
 TEST(Requirements, AFileThatAsksForNothingIsAnError) {
   EXPECT_EQ(error_of(""), "req.yaml:1:1: error: the file holds no requirement, so it would check nothing");
   EXPECT_EQ(error_of("# only a comment\n"), "req.yaml:1:1: error: the file holds no requirement, so it would check nothing");

@@ -19,7 +19,9 @@ checks, failing with the reason:
   - a time plot's zoom button draws its dygraphs chart;
   - every in-page link (href="#...") resolves to an element, and a failing run has at
     least one evidence link;
-  - the page without script still holds every plot (it reads without script).
+  - the page without script still holds every plot (it reads without script);
+  - the DBC signals are plotted over time: on cananalyze's passing page those its
+    requirements file names (plot_signals), on the bench's the defaults.
 The screenshot (PNG) and the printed page (PDF) of each report are kept in WORK_DIR.
 """
 import base64
@@ -67,7 +69,7 @@ def browser(script=True):
     return webdriver.Chrome(service=Service(DRIVER), options=o)
 
 
-def check_page(d, path, name, work, failing):
+def check_page(d, path, name, work, failing, want_plots=()):
     d.get("file://" + os.path.abspath(path))
     errors = [e for e in d.get_log("browser") if e.get("level") == "SEVERE"]
     if errors:
@@ -93,6 +95,9 @@ def check_page(d, path, name, work, failing):
     for pid, has_svg, x, y in labels:
         if not has_svg or not x or not y:
             fail(f"{name}: plot '{pid}' lacks its SVG or an axis label (x '{x}', y '{y}')")
+    for prefix in want_plots:
+        if not any(pid.startswith(prefix) for pid, _, _, _ in labels):
+            fail(f"{name}: no plot '{prefix}...' on the page")
 
     # Sorting: every sortable table, the first column with two distinct sort keys.
     sorted_tables = 0
@@ -221,10 +226,11 @@ def main():
                                           ("analyzer-fail", "agv-short-fail.yaml", (2,), True)):
             out = os.path.join(work, name)
             run([tool, trace, "--dbc", dbc, "-r", os.path.join(src, "fixtures/requirements", req), "-o", out], codes)
-            reports.append((name, os.path.join(out, "report.html"), failing))
+            # agv-short.yaml names signals to plot (the log has none of the defaults).
+            reports.append((name, os.path.join(out, "report.html"), failing, () if failing else ("plot-signals-",)))
         out = os.path.join(work, "analyzer-two-buses")
         run([tool, os.path.join(src, "fixtures/traces/agv-two-buses.log"), "--dbc", dbc, "-o", out], (0,))
-        reports.append(("analyzer-two-buses", os.path.join(out, "report.html"), False))
+        reports.append(("analyzer-two-buses", os.path.join(out, "report.html"), False, ()))
     else:
         for name, campaign, codes, failing in (("bench-paper", "paper.yaml", (0,), False),
                                                ("bench-failing", "report-failing.yaml", (1, 2), True)):
@@ -232,17 +238,17 @@ def main():
             shutil.rmtree(out, ignore_errors=True)
             run([tool, "run", os.path.join(src, "fixtures/campaigns", campaign), "--out", out, "-j", "2", "--quiet"],
                 codes)
-            reports.append((name, os.path.join(out, "report.html"), failing))
+            reports.append((name, os.path.join(out, "report.html"), failing, ("s0-signals-",)))
     d = browser()
     counts = {}
     try:
-        for name, path, failing in reports:
-            counts[name] = check_page(d, path, name, work, failing)
+        for name, path, failing, want in reports:
+            counts[name] = check_page(d, path, name, work, failing, want)
     finally:
         d.quit()
     d = browser(script=False)
     try:
-        for name, path, _ in reports:
+        for name, path, _, _ in reports:
             check_without_script(d, path, name, counts[name])
     finally:
         d.quit()
