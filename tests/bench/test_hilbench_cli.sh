@@ -80,6 +80,19 @@ for f in summary.json junit.xml report.html trace.log trace.pcapng telemetry.lcm
 done
 grep -q '<testcase classname="smoke" name="drive"' "$tmp/all/junit.xml"
 grep -q '<testcase classname="smoke" name="supervisor-crash"' "$tmp/all/junit.xml"
+# The merged page is the page of one process: the same sections, plots, tables, evidence
+# and excerpts (summary.json keeps what report.html draws).
+"$hilbench" run "$fixtures/campaigns/smoke.yaml" --out "$tmp/one" -q > /dev/null
+ids() { grep -o ' id="[^"]*"' "$1" | sort; }
+if ! diff <(ids "$tmp/one/report.html") <(ids "$tmp/all/report.html") > "$tmp/ids.diff"; then
+  echo "merge: report.html has other sections than one process's:"; head -20 "$tmp/ids.diff"; exit 1
+fi
+for what in 'class="plot"' 'class="excerpt"' 'class="failing"' 'data-detail=' 'class="marker fault"'; do
+  [ "$(grep -o "$what" "$tmp/one/report.html" | wc -l)" -eq "$(grep -o "$what" "$tmp/all/report.html" | wc -l)" ] ||
+    { echo "merge: report.html has another count of $what than one process's"; exit 1; }
+done
+grep -q 'id="s0-hist-' "$tmp/all/report.html" || { echo "merge: report.html lacks the histograms"; exit 1; }
+grep -q 'id="s0-signals-0"' "$tmp/all/report.html" || { echo "merge: report.html lacks the signal plots"; exit 1; }
 
 # 4. tshark reads the pcapng: same frame count as the candump log, CAN link type.
 if command -v tshark > /dev/null; then

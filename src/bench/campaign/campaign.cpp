@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include "analyzer/signals.hpp"
 #include "bench/campaign/criteria/criterion.hpp"
 #include "bench/campaign/criteria/table.hpp"
 #include "can/file_io.hpp"
@@ -452,14 +453,13 @@ std::vector<Scenario::PlotSignal> read_plot_signals(Reader& r, const YAML::Node&
   }
   for (std::size_t i = 0; i < n.size(); ++i) {
     const YAML::Node e = n[i];
-    const std::string text = e.IsScalar() ? e.Scalar() : "";
-    const auto dot = text.find('.');
-    if (dot == std::string::npos || dot == 0 || dot + 1 == text.size() || text.find('.', dot + 1) != std::string::npos) {
+    const std::optional<analyzer::SignalName> name = e.IsScalar() ? analyzer::parse_signal_name(e.Scalar()) : std::nullopt;
+    if (!name) {
       r.error(e, fmt::format("{}[{}]", path, i), fmt::format("expected MESSAGE.Signal, got '{}'", yaml_input::scalar_text(e)));
       continue;
     }
     const YAML::Mark m = e.Mark();
-    out.push_back({text.substr(0, dot), text.substr(dot + 1), m.is_null() ? 0 : m.line + 1, m.is_null() ? 0 : m.column + 1});
+    out.push_back({name->message, name->signal, m.is_null() ? 0 : m.line + 1, m.is_null() ? 0 : m.column + 1});
   }
   return out;
 }
@@ -675,11 +675,7 @@ analyzer::ErrorModel injected_error_model(const Scenario& scenario, const Corrup
 std::vector<Scenario::PlotSignal> plot_signals_of(const Scenario& scenario) {
   if (!scenario.plot_signals.empty()) return scenario.plot_signals;
   std::vector<Scenario::PlotSignal> out;
-  for (const char* name : kDefaultPlotSignals) {
-    const std::string text = name;
-    const auto dot = text.find('.');
-    out.push_back({text.substr(0, dot), text.substr(dot + 1), 0, 0});
-  }
+  for (const analyzer::SignalName& n : analyzer::default_plot_signals()) out.push_back({n.message, n.signal, 0, 0});
   return out;
 }
 
@@ -687,10 +683,8 @@ std::vector<std::string> check_plot_signals(const Campaign& campaign, const can:
   std::vector<std::string> errors;
   for (const Scenario& sc : campaign.scenarios) {
     for (const Scenario::PlotSignal& ps : plot_signals_of(sc)) {
-      const can::Message* m = catalogue.find(std::string_view(ps.message));
-      std::string what;
-      if (!m) what = fmt::format("the catalogue has no message '{}'", ps.message);
-      else if (!m->find_signal(ps.signal)) what = fmt::format("message {} has no signal '{}'", ps.message, ps.signal);
+      // The one resolver of both files' plot_signals (cananalyze's requirements too).
+      const std::string what = analyzer::signal_name_problem(catalogue, {ps.message, ps.signal});
       if (what.empty()) continue;
       const std::string where = ps.line ? fmt::format("{}:{}:{}", campaign.path, ps.line, ps.column) : campaign.path;
       errors.push_back(fmt::format("{}: error: scenarios[{}].plot_signals: {}", where, sc.name, what));

@@ -116,7 +116,7 @@ struct Scenario {
   TxPolicy tx_policy = TxPolicy::careful;
   Criteria criteria;
   /// DBC signals report.html plots over time (`plot_signals: [MESSAGE.Signal, ...]`, in
-  /// the scenario or in defaults); empty: kDefaultPlotSignals.
+  /// the scenario or in defaults); empty: the defaults (plot_signals_of).
   struct PlotSignal {
     std::string message, signal;
     int line = 0, column = 0;  // where the file names it (0: a default)
@@ -125,13 +125,9 @@ struct Scenario {
   int line = 0;
 };
 
-/// The signals plotted when a scenario names none: the four wheel speeds (encoder pulse
-/// rates), the battery's no-load voltage, the supervisor's task and the slip flag.
-inline constexpr const char* kDefaultPlotSignals[] = {
-    "WHEEL1_STATUS.EncoderPulseRate", "WHEEL2_STATUS.EncoderPulseRate", "WHEEL3_STATUS.EncoderPulseRate",
-    "WHEEL4_STATUS.EncoderPulseRate", "BATTERY_STATUS.NoLoadVoltage",   "TASK.Task",
-    "IMU_MOTION.SlipDetected"};
-/// The signals a scenario's report plots (its own or the defaults).
+/// The signals a scenario's report plots: its own, or the defaults cananalyze plots too
+/// (analyzer::kDefaultPlotSignals, analyzer/signals.hpp: the four wheel speeds, the
+/// battery's no-load voltage, the supervisor's task and the slip flag).
 std::vector<Scenario::PlotSignal> plot_signals_of(const Scenario& scenario);
 
 /// How a frame_corruption fault (each frame hit independently with probability `rate`)

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -23,25 +24,11 @@ using html::escape;
 std::string verdict_class(const ScenarioResult& s) { return s.not_run ? "fail" : std::string(verdict_name(s.verdict)); }
 std::string verdict_text(const ScenarioResult& s) { return s.not_run ? "NOT RUN" : std::string(verdict_label(s.verdict)); }
 
-// The events' lines are "   12.300 s  what": faults and controller states as fault
-// markers, the rest (task, wheel set, supervisor) as state changes.
+// Every event on every time axis, by its kind: faults red, state changes grey.
 std::vector<html::Marker> markers_of(const ScenarioResult& s) {
   std::vector<html::Marker> out;
-  for (const std::string& e : s.events) {
-    const auto unit = e.find(" s  ");
-    if (unit == std::string::npos) continue;
-    double t = 0;
-    try {
-      t = std::stod(e.substr(0, unit));
-    } catch (const std::exception&) {
-      continue;
-    }
-    const std::string what = e.substr(unit + 4);
-    const bool fault = what.find("fault") != std::string::npos || what.find("failed") != std::string::npos ||
-                       what.find("bus-off") != std::string::npos || what.find("error-passive") != std::string::npos ||
-                       what.find("collision") != std::string::npos || what.find("crash") != std::string::npos;
-    out.push_back({t, what, fault ? html::Marker::Kind::fault : html::Marker::Kind::state});
-  }
+  for (const Event& e : s.events)
+    out.push_back({e.t_s, e.what, is_fault(e.kind) ? html::Marker::Kind::fault : html::Marker::Kind::state});
   return out;
 }
 
@@ -150,50 +137,13 @@ std::string load_plot(const ScenarioResult& s, double top_pct) {
 }
 
 // One plot per unit for the continuous signals (the four wheel speeds share one), one per
-// held signal (task, flags).
+// held signal (task, flags): analyzer/html_page.hpp draws them for both reports.
 std::string signal_plots(const ScenarioResult& s) {
   if (s.signals.empty()) return "<p>No signals decoded.</p>\n";
-  std::vector<std::vector<const SignalTrace*>> groups;
-  std::map<std::string, std::size_t> by_unit;
-  for (const SignalTrace& t : s.signals) {
-    if (t.step) {
-      groups.push_back({&t});
-      continue;
-    }
-    const auto [it, fresh] = by_unit.emplace(t.unit, groups.size());
-    if (fresh) groups.emplace_back();
-    groups[it->second].push_back(&t);
-  }
-  std::string o;
-  const auto markers = markers_of(s);
-  for (std::size_t g = 0; g < groups.size(); ++g) {
-    html::LinePlot p;
-    p.id = anchor(s, fmt::format("signals-{}", g));
-    std::string names;
-    for (const SignalTrace* t : groups[g]) names += (names.empty() ? "" : ", ") + t->name();
-    p.title = s.name + ": " + names;
-    p.x = {"time since scenario start", "s", 0, std::max(0.1, s.sim_s), true};
-    const SignalTrace& first = *groups[g].front();
-    p.y = {groups[g].size() == 1 ? first.signal : first.unit.empty() ? "value" : "signal", first.unit};
-    p.height = first.step ? 180 : 240;
-    html::ZoomData z{p.id, {"time [s]"}, {}, "time since scenario start [s]", p.y.text()};
-    for (const SignalTrace* t : groups[g]) {
-      p.series.push_back({t->name(), "", t->points, t->step, t->name()});
-      z.labels.push_back(t->name());
-    }
-    // Zoom rows: every time of any series, the others' values empty there.
-    for (std::size_t k = 0; k < groups[g].size(); ++k)
-      for (const auto& [x, y] : groups[g][k]->points) {
-        std::vector<double> row(groups[g].size() + 1, std::nan(""));
-        row[0] = x;
-        row[k + 1] = y;
-        z.rows.push_back(std::move(row));
-      }
-    std::stable_sort(z.rows.begin(), z.rows.end(), [](const auto& a, const auto& b) { return a[0] < b[0]; });
-    p.markers = markers;
-    o += html::render(p) + html::render(z);
-  }
-  return o;
+  std::vector<html::SignalSeries> series;
+  for (const SignalTrace& t : s.signals) series.push_back({t.name(), t.signal, t.unit, t.step, t.points});
+  return html::render_signal_plots(anchor(s, "signals"), s.name + ": ", series, markers_of(s),
+                                   {"time since scenario start", "s", 0, std::max(0.1, s.sim_s), true});
 }
 
 html::HistogramPlot bins_plot(const std::string& id, const std::string& title, const std::string& what,
@@ -209,26 +159,19 @@ html::HistogramPlot bins_plot(const std::string& id, const std::string& title, c
   return h;
 }
 
-// A message fails when a timing verdict that did not pass names it, or a cycle was missed.
+// A message's row fails when a verdict that did not pass names it among its messages
+// (CriterionResult::messages); `why` says which and how.
 bool message_failing(const ScenarioResult& s, const MessageFigures& m, std::string& why) {
   for (const auto& c : s.criteria) {
     if (c.verdict == Verdict::pass) continue;
-    if (c.name != "cycle_time" && c.name != "jitter_max" && c.name != "latency_max" && c.name != "heartbeats_present") continue;
-    if (c.evidence.find(m.name) != std::string::npos) {
-      why = c.name + ": " + c.evidence;
-      return true;
-    }
+    if (std::find(c.messages.begin(), c.messages.end(), m.name) == c.messages.end()) continue;
+    why += fmt::format("{}{} {}: {}", why.empty() ? "" : "; ", c.name, verdict_label(c.verdict), c.evidence);
   }
-  if (m.cycle_ms > 0 && m.period_max_ms >= 1.5 * m.cycle_ms) {
-    why = fmt::format("longest period {} ms, 1.5 x the cycle time {} ms or more: a frame missed",
-                      html::format_number(m.period_max_ms), html::format_number(m.cycle_ms));
-    return true;
-  }
-  return false;
+  return !why.empty();
 }
 
 std::string timing_section(const ScenarioResult& s) {
-  if (s.messages.empty()) return "<p id=\"" + anchor(s, "timing") + "\">No message timing (not kept in summary.json).</p>\n";
+  if (s.messages.empty()) return "<p id=\"" + anchor(s, "timing") + "\">No catalogue message on the bus.</p>\n";
   html::Table t;
   t.id = anchor(s, "timing");
   t.caption = s.name + ": timing per message (failing rows first; a click on a row shows its histograms)";
@@ -283,7 +226,7 @@ std::string evidence_block(const ScenarioResult& s, std::size_t k) {
     for (const std::string& line : c.excerpt) o += escape(line) + "\n";
     o += "</pre>";
   } else {
-    o += "<p>No trace excerpt: the result was read back from summary.json, which keeps no frames.</p>";
+    o += "<p>No frame within &plusmn;0.5 s of the moment.</p>";
   }
   return o + "</div>\n";
 }
@@ -318,15 +261,40 @@ std::string certification_section(const CampaignResult& r) {
     t.rows.push_back(std::move(row_));
   }
   o += html::render(t);
-  o += "<h3>Periods of the messages of the build under test, against their cycle times</h3>\n";
+  o += "<h3>Periods of the messages of the build under test over time, against their cycle times</h3>\n";
   bool any = false;
   for (const auto& s : r.scenarios) {
+    // The tolerance of cycle_time (percent of the cycle time) gives the limit lines.
+    std::optional<double> tolerance_pct;
+    for (const auto& cr : s.criteria)
+      if (cr.name == "cycle_time" && std::isfinite(cr.limit)) tolerance_pct = cr.limit;
+    const auto markers = markers_of(s);
     for (const MessageFigures& m : s.messages) {
-      if (m.sender != c.node_name || m.periods.counts.empty()) continue;
+      if (m.sender != c.node_name || m.period_series.empty()) continue;
       any = true;
-      auto h = bins_plot(anchor(s, "cert-" + m.name), s.name + ": " + m.name + " periods", "period", m.periods);
-      if (m.cycle_ms > 0) h.x_limits.push_back({m.cycle_ms, fmt::format("cycle time {} ms", html::format_number(m.cycle_ms))});
-      o += html::render(h);
+      html::LinePlot p;
+      p.id = anchor(s, "cert-" + m.name);
+      p.title = fmt::format("{}: {} period over time (cycle time {} ms{})", s.name, m.name, html::format_number(m.cycle_ms),
+                            tolerance_pct ? fmt::format(", tolerance {} %", html::format_number(*tolerance_pct)) : "");
+      p.x = {"time since scenario start", "s", 0, std::max(0.1, s.sim_s), true};
+      p.y = {"period", "ms"};
+      p.height = 220;
+      p.series.push_back({m.name + " period", "#1f77b4", m.period_series, false, "period"});
+      if (m.cycle_ms > 0) {
+        if (tolerance_pct) {
+          const double d = m.cycle_ms * *tolerance_pct / 100.0;
+          p.y_limits.push_back({m.cycle_ms + d, fmt::format("cycle + {} % = {} ms", html::format_number(*tolerance_pct),
+                                                            html::format_number(m.cycle_ms + d))});
+          p.y_limits.push_back({m.cycle_ms - d, fmt::format("cycle - {} % = {} ms", html::format_number(*tolerance_pct),
+                                                            html::format_number(m.cycle_ms - d))});
+        } else {
+          p.y_limits.push_back({m.cycle_ms, fmt::format("cycle time {} ms", html::format_number(m.cycle_ms))});
+        }
+      }
+      p.markers = markers;
+      html::ZoomData z{p.id, {"time [s]", "period [ms]"}, {}, "time since scenario start [s]", "period [ms]"};
+      for (const auto& [at, v] : m.period_series) z.rows.push_back({at, v});
+      o += html::render(p) + html::render(z);
     }
   }
   if (!any) o += "<p>The build under test sent no message twice.</p>\n";
@@ -415,7 +383,8 @@ std::string report_html_text(const CampaignResult& r) {
     h += "<h3>Timing per message</h3>\n" + timing_section(s);
     if (!s.events.empty()) {
       h += "<h3>Events</h3>\n<ul class=\"events\">";
-      for (const auto& e : s.events) h += "<li>" + escape(e) + "</li>";
+      for (const Event& e : s.events)
+        h += fmt::format("<li class=\"event {}\">{}</li>", to_string(e.kind), escape(e.line()));
       h += "</ul>\n";
     }
     h += "</section>\n";

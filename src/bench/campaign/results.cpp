@@ -10,12 +10,15 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "analyzer/html_plot.hpp"
 #include "bench/campaign/campaign.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench {
 
 using nlohmann::json;
+// junit.xml escapes as the HTML pages do (one escape: analyzer/html_plot.hpp).
+using analyzer::html::escape;
 
 Verdict CampaignResult::verdict() const {
   if (scenarios.empty()) return Verdict::fail;
@@ -64,26 +67,39 @@ std::string format_measure(const CriterionResult& c) {
   return o + unit + ", limit " + format_number(c.limit) + unit;
 }
 
+std::string_view to_string(EventKind kind) {
+  switch (kind) {
+    case EventKind::fault: return "fault";
+    case EventKind::node_failed: return "node_failed";
+    case EventKind::collision: return "collision";
+    case EventKind::controller: return "controller";
+    case EventKind::supervisor: return "supervisor";
+    case EventKind::task: return "task";
+    case EventKind::wheel_set: return "wheel_set";
+    case EventKind::floor: return "floor";
+    case EventKind::note: return "note";
+  }
+  return "note";
+}
+
+std::optional<EventKind> event_kind_from(std::string_view name) {
+  for (const EventKind k : {EventKind::fault, EventKind::node_failed, EventKind::collision, EventKind::controller,
+                            EventKind::supervisor, EventKind::task, EventKind::wheel_set, EventKind::floor, EventKind::note})
+    if (to_string(k) == name) return k;
+  return std::nullopt;
+}
+
+bool is_fault(EventKind kind) {
+  return kind == EventKind::fault || kind == EventKind::node_failed || kind == EventKind::collision ||
+         kind == EventKind::controller;
+}
+
+std::string Event::line() const { return fmt::format("{:9.3f} s  {}", t_s, what); }
+
 double CampaignResult::sim_s() const {
   double t = 0;
   for (const auto& s : scenarios) t += s.sim_s;
   return t;
-}
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (const char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
 }
 
 namespace {
@@ -101,13 +117,74 @@ double number_from(const json& j) {
   return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>();
 }
 
+json bins_json(const MessageFigures::Bins& b) { return {{"low_ms", b.low_ms}, {"width_ms", b.width_ms}, {"counts", b.counts}}; }
+MessageFigures::Bins bins_from(const json& j) {
+  return {j.at("low_ms").get<double>(), j.at("width_ms").get<double>(), j.at("counts").get<std::vector<std::uint64_t>>()};
+}
+json points_json(const std::vector<std::pair<double, double>>& pts) {
+  json a = json::array();
+  for (const auto& [x, y] : pts) a.push_back({x, y});
+  return a;
+}
+std::vector<std::pair<double, double>> points_from(const json& j) {
+  std::vector<std::pair<double, double>> out;
+  for (const auto& p : j) out.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
+  return out;
+}
+
+// What report.html shows beyond the verdicts (per-message timing, signals), kept so that
+// `hilbench merge` draws the page a one-process run draws.
+json message_json(const MessageFigures& m) {
+  return {{"name", m.name},
+          {"id", m.id},
+          {"sender", m.sender},
+          {"count", m.count},
+          {"period_mean_ms", m.period_mean_ms},
+          {"period_max_ms", m.period_max_ms},
+          {"jitter_std_ms", m.jitter_std_ms},
+          {"cycle_ms", m.cycle_ms},
+          {"response_max_ms", m.response_max_ms},
+          {"longest_gap_at_s", m.longest_gap_at_s},
+          {"periods", bins_json(m.periods)},
+          {"latencies", bins_json(m.latencies)},
+          {"period_series", points_json(m.period_series)}};
+}
+MessageFigures message_from(const json& j) {
+  MessageFigures m;
+  m.name = j.at("name").get<std::string>();
+  m.id = j.at("id").get<std::uint32_t>();
+  m.sender = j.value("sender", "");
+  m.count = j.at("count").get<std::uint64_t>();
+  m.period_mean_ms = j.at("period_mean_ms").get<double>();
+  m.period_max_ms = j.at("period_max_ms").get<double>();
+  m.jitter_std_ms = j.at("jitter_std_ms").get<double>();
+  m.cycle_ms = j.at("cycle_ms").get<double>();
+  m.response_max_ms = j.at("response_max_ms").get<double>();
+  m.longest_gap_at_s = j.at("longest_gap_at_s").get<double>();
+  m.periods = bins_from(j.at("periods"));
+  m.latencies = bins_from(j.at("latencies"));
+  if (const auto ps = j.find("period_series"); ps != j.end()) m.period_series = points_from(*ps);
+  return m;
+}
+
 json scenario_json(const ScenarioResult& s) {
   json crit = json::array();
   for (const auto& c : s.criteria) {
-    crit.push_back({{"criterion", c.name}, {"verdict", verdict_name(c.verdict)}, {"passed", c.passed()},
-                    {"measured", number(c.measured)}, {"uncertainty", number(c.uncertainty)},
-                    {"limit", number(c.limit)}, {"unit", c.unit}, {"evidence", c.evidence}});
+    json cj = {{"criterion", c.name}, {"verdict", verdict_name(c.verdict)}, {"passed", c.passed()},
+               {"measured", number(c.measured)}, {"uncertainty", number(c.uncertainty)},
+               {"limit", number(c.limit)}, {"unit", c.unit}, {"evidence", c.evidence}, {"messages", c.messages}};
+    if (c.at_s >= 0) cj["evidence_at_s"] = c.at_s;
+    if (!c.excerpt.empty()) cj["excerpt"] = c.excerpt;
+    crit.push_back(std::move(cj));
   }
+  json events = json::array();
+  for (const Event& e : s.events) events.push_back({{"t_s", e.t_s}, {"kind", to_string(e.kind)}, {"what", e.what}});
+  json messages = json::array();
+  for (const MessageFigures& m : s.messages) messages.push_back(message_json(m));
+  json signals = json::array();
+  for (const SignalTrace& t : s.signals)
+    signals.push_back({{"message", t.message}, {"signal", t.signal}, {"unit", t.unit}, {"step", t.step},
+                       {"points", points_json(t.points)}});
   json path = json::array();
   for (const auto& p : s.path) path.push_back({p.t_s, p.x_m, p.y_m, p.yaw_rad});
   json load = json::array();
@@ -148,7 +225,9 @@ json scenario_json(const ScenarioResult& s) {
           {"error_frames", s.error_frames},
           {"bus_load_mean_pct", s.bus_load_mean_pct},
           {"bus_load_peak_pct", s.bus_load_peak_pct},
-          {"events", s.events},
+          {"events", events},
+          {"messages", messages},
+          {"signals", signals},
           {"start", {s.start.x_m, s.start.y_m, s.start.yaw_rad}},
           {"targets", targets},
           {"world", world},
@@ -186,7 +265,8 @@ ScenarioResult scenario_from(const json& j) {
     const auto u = c.find("uncertainty");
     s.criteria.push_back({c.at("criterion").get<std::string>(), cv, number_from(c.at("measured")),
                           number_from(c.at("limit")), c.value("unit", ""), c.value("evidence", ""),
-                          u == c.end() ? 0.0 : number_from(*u), -1, {}});
+                          u == c.end() ? 0.0 : number_from(*u), c.value("evidence_at_s", -1.0),
+                          c.value("excerpt", std::vector<std::string>{}), c.value("messages", std::vector<std::string>{})});
   }
   s.sim_s = j.value("sim_s", 0.0);
   s.wall_s = j.value("wall_s", 0.0);
@@ -194,7 +274,20 @@ ScenarioResult scenario_from(const json& j) {
   s.error_frames = j.value("error_frames", std::uint64_t{0});
   s.bus_load_mean_pct = j.value("bus_load_mean_pct", 0.0);
   s.bus_load_peak_pct = j.value("bus_load_peak_pct", 0.0);
-  s.events = j.value("events", std::vector<std::string>{});
+  if (const auto ev = j.find("events"); ev != j.end()) {
+    for (const auto& e : *ev) {
+      const std::string kind = e.at("kind").get<std::string>();
+      const auto k = event_kind_from(kind);
+      if (!k) throw std::runtime_error(fmt::format("scenario '{}': unknown event kind '{}'", s.name, kind));
+      s.events.push_back({e.at("t_s").get<double>(), *k, e.at("what").get<std::string>()});
+    }
+  }
+  if (const auto ms = j.find("messages"); ms != j.end())
+    for (const auto& m : *ms) s.messages.push_back(message_from(m));
+  if (const auto sg = j.find("signals"); sg != j.end())
+    for (const auto& t : *sg)
+      s.signals.push_back({t.at("message").get<std::string>(), t.at("signal").get<std::string>(), t.value("unit", ""),
+                           t.value("step", false), points_from(t.at("points"))});
   if (const auto rt = j.find("realtime"); rt != j.end() && rt->is_object()) {
     s.realtime = true;
     s.lateness_mean_ms = rt->value("lateness_mean_ms", 0.0);
@@ -341,12 +434,12 @@ std::string junit_xml_text(const CampaignResult& r) {
   }
   std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
   x += fmt::format("<testsuites name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{:.3f}\">\n",
-                   xml_escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
+                   escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
   x += fmt::format("  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{:.3f}\">\n",
-                   xml_escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
+                   escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
   for (const auto& s : r.scenarios) {
     x += fmt::format("    <testcase classname=\"{}\" name=\"{}\" time=\"{:.3f}\">\n",
-                     xml_escape(r.campaign), xml_escape(s.name), s.wall_s);
+                     escape(r.campaign), escape(s.name), s.wall_s);
     std::string detail;
     for (const auto& c : s.criteria) {
       detail += fmt::format("{} {}: measured {} - {}\n", verdict_label(c.verdict), c.name, format_measure(c), c.evidence);
@@ -360,17 +453,17 @@ std::string junit_xml_text(const CampaignResult& r) {
       return m;
     };
     if (s.not_run) {
-      x += fmt::format("      <skipped message=\"{}\"/>\n", xml_escape(s.error));
+      x += fmt::format("      <skipped message=\"{}\"/>\n", escape(s.error));
     } else if (!s.error.empty()) {
-      x += fmt::format("      <error message=\"{}\"/>\n", xml_escape(s.error));
+      x += fmt::format("      <error message=\"{}\"/>\n", escape(s.error));
     } else if (s.verdict == Verdict::fail) {
-      x += fmt::format("      <failure message=\"{}\">{}</failure>\n", xml_escape(listed(Verdict::fail)), xml_escape(detail));
+      x += fmt::format("      <failure message=\"{}\">{}</failure>\n", escape(listed(Verdict::fail)), escape(detail));
     } else if (s.verdict == Verdict::inconclusive) {
       x += fmt::format("      <error type=\"inconclusive\" message=\"{}\">{}</error>\n",
-                       xml_escape("inconclusive: the measurement's uncertainty straddles the limit: " + listed(Verdict::inconclusive)),
-                       xml_escape(detail));
+                       escape("inconclusive: the measurement's uncertainty straddles the limit: " + listed(Verdict::inconclusive)),
+                       escape(detail));
     }
-    x += fmt::format("      <system-out>{}</system-out>\n", xml_escape(detail));
+    x += fmt::format("      <system-out>{}</system-out>\n", escape(detail));
     x += "    </testcase>\n";
   }
   x += "  </testsuite>\n</testsuites>\n";

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <string>
 #include <utility>
 #include <vector>
@@ -30,11 +31,42 @@ struct CriterionResult {
   std::string evidence;     // one line a person reads
   double uncertainty = 0.0; // expanded uncertainty U of `measured` (docs/verdicts.md); 0: not timing
   bool passed() const { return verdict == Verdict::pass; }
-  // Evidence of a failed or inconclusive verdict, for report.html (not kept in
-  // summary.json): the moment it shows (s since the scenario's start, < 0: none) and the
-  // frames within +-0.5 s of it, decoded, one line each.
+  // Evidence of a failed or inconclusive verdict, for report.html (kept in summary.json,
+  // so a merged page has it): the moment it shows (s since the scenario's start, < 0:
+  // none) and the frames within +-0.5 s of it, decoded, one line each.
   double at_s = -1;
   std::vector<std::string> excerpt;
+  /// The catalogue messages that did not pass it (per-message criteria; kept in
+  /// summary.json): their rows of the timing table are the failing ones.
+  std::vector<std::string> messages = {};
+};
+
+/// What an event of a scenario's timeline is. report.html draws the faults (an injected
+/// fault, a node that failed or crashed, a collision, a controller's state change) as red
+/// markers and the rest as grey ones on every time axis.
+enum class EventKind : std::uint8_t {
+  fault,       // an injected fault starts
+  node_failed, // an external node failed, its firmware ended, its client was dropped
+  collision,   // the chassis touches an obstacle
+  controller,  // a controller's error state changed (error-passive, bus-off, back)
+  supervisor,  // another node issues TASK
+  task,        // the task changed
+  wheel_set,   // the supervisor commanded the other wheel set
+  floor,       // the inertial node reports a rough floor
+  note,        // anything else: an external node started, a link, telemetry
+};
+std::string_view to_string(EventKind kind);
+/// The kind named `name` (to_string's text); nullopt for any other text.
+std::optional<EventKind> event_kind_from(std::string_view name);
+/// A fault marker (red) rather than a state change (grey).
+bool is_fault(EventKind kind);
+
+struct Event {
+  double t_s = 0;  // s since the scenario's start
+  EventKind kind = EventKind::note;
+  std::string what;  // "fault: node 3 crashes", "task Drive"
+  /// The timeline's line: "   12.300 s  what".
+  std::string line() const;
 };
 
 struct PathSample {
@@ -62,10 +94,13 @@ struct MessageFigures {
     std::vector<std::uint64_t> counts;
   };
   Bins periods, latencies;  // period; latency queue to SOF (exact on the virtual bus)
+  /// Messages of a node played outside the bench (the firmware under test): each period
+  /// over the run, (s since the start at the period's end, period in ms), the shortest and
+  /// the longest of every 100 ms kept (run/evidence.hpp); empty for the others.
+  std::vector<std::pair<double, double>> period_series = {};
 };
 
-/// A DBC signal decoded from the trace over the run, for the report's signal plots (not
-/// kept in summary.json).
+/// A DBC signal decoded from the trace over the run, for the report's signal plots.
 struct SignalTrace {
   std::string message, signal, unit;
   bool step = false;  // an integer signal (a task, a flag): drawn as held steps
@@ -117,14 +152,14 @@ struct ScenarioResult {
   double bus_load_mean_pct = 0, bus_load_peak_pct = 0;
   std::vector<PathSample> path;   // ground truth, every 100 ms
   std::vector<LoadSample> bus_load;  // 100 ms windows
-  std::vector<std::string> events;   // timeline lines ("12.300 s ...")
+  std::vector<Event> events;         // the timeline, in time order
   // Real-time runs (bench/realtime.hpp): how late events ran against CLOCK_MONOTONIC.
   bool realtime = false;
   double lateness_mean_ms = 0, lateness_max_ms = 0;
   std::uint64_t late_events_1ms = 0, paced_events = 0;
   HostTiming host;
-  std::vector<MessageFigures> messages;  // not kept in summary.json
-  std::vector<SignalTrace> signals;      // not kept in summary.json
+  std::vector<MessageFigures> messages;  // report.html's timing per message
+  std::vector<SignalTrace> signals;      // report.html's signal plots
   // What the floor plan shows.
   World world;
   Pose2 start;
@@ -190,8 +225,6 @@ std::string summary_table(const CampaignResult& r);
 /// naming its shard (1-based, "K/N") and name, unless `allow_partial`: then it is in the
 /// result as not run.
 CampaignResult merge_results(const std::vector<CampaignResult>& shards, bool allow_partial = false);
-
-std::string xml_escape(const std::string& s);
 
 /// The host's timing error as JSON (summary.json and certificate.json); null when not measured.
 nlohmann::json host_timing_json(const HostTiming& h);

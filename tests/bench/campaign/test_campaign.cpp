@@ -413,8 +413,16 @@ scenarios:
   bad.path = "x.yaml";
   const auto errors = check_plot_signals(bad, dbc);
   ASSERT_EQ(errors.size(), 2U);
-  EXPECT_EQ(errors[0], "x.yaml:9:31: error: scenarios[a].plot_signals: the catalogue has no message 'NOPE'");
+  EXPECT_EQ(errors[0], "x.yaml:9:31: error: scenarios[a].plot_signals: unknown message 'NOPE'");
   EXPECT_EQ(errors[1], "x.yaml:9:42: error: scenarios[a].plot_signals: message TASK has no signal 'Nope'");
+  // The resolver cananalyze's requirements use: the nearest name when one is near.
+  std::string near = text;
+  near.replace(near.find("TASK.Nope]"), 10, "TASK.Nope, TASK.Tsk]");
+  Campaign slip = parse_campaign(near, "x.yaml");
+  slip.path = "x.yaml";
+  const auto slips = check_plot_signals(slip, dbc);
+  ASSERT_EQ(slips.size(), 3U);
+  EXPECT_EQ(slips[2], "x.yaml:9:53: error: scenarios[a].plot_signals: message TASK has no signal 'Tsk' (did you mean Task?)");
   try {
     parse_campaign("campaign: x\nscenarios:\n  - name: a\n    plot_signals: TASK.Task\n", "y.yaml");
     ADD_FAILURE() << "a scalar plot_signals was accepted";

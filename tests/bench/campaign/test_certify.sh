@@ -140,7 +140,7 @@ scenarios:
         3: {process: ["$tmp/short", "{node}", "{bus}", "{io}"], restart: true}
 YAML
 "$hilbench" run -q "$tmp/restart.yaml" --out "$tmp/restart-out" > "$tmp/restart.txt"
-restarts=$(field "$tmp/restart-out/summary.json" "sum('restarted' in e for e in c['scenarios'][0]['events'])")
+restarts=$(field "$tmp/restart-out/summary.json" "sum('restarted' in e['what'] for e in c['scenarios'][0]['events'])")
 # 1.5 s of run, 0.3 s of life (plus start-up): at least 2 restarts, and no failure.
 [ "$restarts" -ge 2 ] || { echo "restart: $restarts restarts in the events"; cat "$tmp/restart-out/summary.json" | head -50; exit 1; }
 field "$tmp/restart-out/summary.json" "[k['evidence'] for k in c['scenarios'][0]['criteria'] if k['criterion']=='external_node_3_running' and k['passed']]" \

@@ -82,15 +82,46 @@ TEST(Evidence, TheMomentOfAVerdict) {
   fine.period_max_ms = 11;
   fine.longest_gap_at_s = 2.0;
   s.messages = {fine, slow};
-  CriterionResult timing{"cycle_time", Verdict::fail, 0, 0, "", "", 0, -1, {}};
+  CriterionResult timing{"cycle_time", Verdict::fail, 0, 0, "", "", 0, -1, {}, {"WHEEL1_STATUS", "TASK"}};
   CriterionResult goal{"goal_reached", Verdict::fail, 0, 0, "", "", 0, -1, {}};
   EXPECT_DOUBLE_EQ(evidence_moment(sc, s, timing), 7.5);  // the worst period against its cycle
+  // Only the messages the verdict names: TASK's longer gap is not this verdict's.
+  timing.messages = {"WHEEL1_STATUS"};
+  EXPECT_DOUBLE_EQ(evidence_moment(sc, s, timing), 2.0);
   EXPECT_DOUBLE_EQ(evidence_moment(sc, s, goal), 20);     // no fault: the end of the run
   Fault late, early;
   late.at_ns = 9000 * kMs;
   early.at_ns = 3000 * kMs;
   sc.faults = {late, early};
   EXPECT_DOUBLE_EQ(evidence_moment(sc, s, goal), 3);      // the first fault
+}
+
+TEST(Evidence, PeriodsOverTimeKeepTheShortestAndLongestOfEachBucket) {
+  // TASK every 10 ms for 1 s, the frame of 0.55 s sent at 0.575 s and those of 0.56 and
+  // 0.57 s not at all: a period of 35 ms, then one of 5 ms.
+  std::vector<can::TimedFrame> frames;
+  for (TimeNs t = 0; t <= 1000 * kMs; t += 10 * kMs) {
+    const TimeNs at = t == 550 * kMs ? t + 25 * kMs : t;
+    if (t == 560 * kMs || t == 570 * kMs) continue;  // the late frame stands for them
+    frames.push_back({at, agv().encode("TASK", {{"Task", 1.0}, {"IssuingNode", 1}})});
+  }
+  frames.push_back({555 * kMs, can::Frame::make_data(0x7FF, std::vector<std::uint8_t>{1})});  // another id
+  const can::Message& task = *agv().db().find(std::string_view("TASK"));
+  const auto p = period_series(task, frames, 100 * kMs);
+  // 10 buckets of 100 ms; bucket 5 holds the 35 ms and 5 ms periods, the others 10 ms only.
+  ASSERT_FALSE(p.empty());
+  double longest = 0, shortest = 1e9;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    longest = std::max(longest, p[i].second);
+    shortest = std::min(shortest, p[i].second);
+    if (i > 0) EXPECT_LE(p[i - 1].first, p[i].first) << "in time order";
+  }
+  EXPECT_DOUBLE_EQ(longest, 35);
+  EXPECT_DOUBLE_EQ(shortest, 5);
+  EXPECT_LE(p.size(), 2U * 11U);
+  bool at_575 = false;
+  for (const auto& [t, v] : p) at_575 = at_575 || (v == 35 && std::abs(t - 0.575) < 1e-9);
+  EXPECT_TRUE(at_575) << "the long period ends with the late frame at 0.575 s";
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include "bench/campaign/results.hpp"
 
 #include <regex>
+
+#include <fmt/format.h>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -41,6 +43,7 @@ MessageFigures message(const std::string& name, std::uint32_t id, double cycle_m
   m.cycle_ms = cycle_ms;
   m.periods = {cycle_ms - 0.1, 0.05, {10, 80, 10}};
   m.latencies = {0.2, 0.1, {50, 50}};
+  m.period_series = {{1.0, cycle_ms}, {5.0, period_max_ms}, {9.0, cycle_ms}};
   return m;
 }
 
@@ -67,10 +70,11 @@ CampaignResult campaign(Verdict second) {
   if (second != Verdict::pass) {
     cycle.at_s = 5.2;
     cycle.excerpt = {"   4.700000 s  0x062  WHEEL2_STATUS  EncoderPulseRate=12 pulses/s"};
+    cycle.messages = {"WHEEL2_STATUS"};
   }
   b.criteria = {load, cycle};
   for (int i = 0; i < 100; ++i) b.bus_load.push_back({i * 0.1, i == 50 ? 64.0 : 40.0});
-  b.events = {"    5.000 s  fault: bit errors on every frame of node 2", "    6.100 s  task Drive"};
+  b.events = {{5.0, EventKind::fault, "fault: bit errors on every frame of node 2"}, {6.1, EventKind::task, "task Drive"}};
   b.messages = {message("TASK", 0x20, 100, 100.5), message("WHEEL2_STATUS", 0x62, 10, 12.4)};
   b.messages[0].sender = "WHEEL1";
   b.signals.push_back({"TASK", "Task", "", true, {{0, 1}, {6.1, 2}, {10, 2}}});
@@ -150,6 +154,58 @@ TEST(ReportPage, FailingMessagesComeFirstWithTheirHistograms) {
   EXPECT_EQ(report_html_text(campaign(Verdict::pass)).find("class=\"failing\""), std::string::npos);
 }
 
+TEST(ReportPage, MarkersTakeTheirKindFromTheEventNotItsWords) {
+  CampaignResult r = campaign(Verdict::pass);
+  // A fault whose words name none ("stops"), a task whose words name one ("failed").
+  r.scenarios[1].events = {{2.0, EventKind::node_failed, "node 3 stops"}, {4.0, EventKind::task, "task FailedHome"}};
+  const std::string html = report_html_text(r);
+  const auto busy = html.find("id=\"s1-load\"");
+  const std::string b = html.substr(busy, html.find("</figure>", busy) - busy);
+  EXPECT_EQ(count(b, "class=\"marker fault\""), 1U);
+  EXPECT_EQ(count(b, "class=\"marker state\""), 1U);
+  EXPECT_NE(b.find("2.000 s: node 3 stops"), std::string::npos);
+  EXPECT_NE(html.find("<li class=\"event node_failed\">"), std::string::npos);
+}
+
+TEST(ReportPage, AFailingRowIsOneAVerdictNames) {
+  // A message with a long period that no verdict names is not marked; nor one that a
+  // failed verdict's evidence mentions without naming it among its messages.
+  CampaignResult r = campaign(Verdict::fail);
+  r.scenarios[1].messages[0].period_max_ms = 300;  // TASK, 3 x its cycle time
+  r.scenarios[1].criteria[1].evidence = "WHEEL2_STATUS 24.6 % late; TASK fine";
+  const std::string html = report_html_text(r);
+  const auto table = html.find("id=\"s1-timing\"");
+  ASSERT_NE(table, std::string::npos);
+  EXPECT_NE(html.find("<tr id=\"s1-msg-WHEEL2_STATUS\" class=\"failing\"", table), std::string::npos);
+  EXPECT_NE(html.find("<tr id=\"s1-msg-TASK\" data-detail", table), std::string::npos);
+  EXPECT_EQ(html.find("<tr id=\"s1-msg-TASK\" class=\"failing\""), std::string::npos);
+  // The row says which verdict names it.
+  EXPECT_NE(html.find("title=\"cycle_time FAIL: WHEEL2_STATUS 24.6 % late; TASK fine\"", table), std::string::npos);
+}
+
+// Scenario k of `r` alone, as shard k+1 of N writes it into summary.json and merge reads it.
+CampaignResult shard_of(const CampaignResult& r, std::size_t k) {
+  CampaignResult s = r;
+  s.shard = fmt::format("{}/{}", k + 1, r.scenarios.size());
+  s.scenarios = {r.scenarios[k]};
+  return campaign_from_json(to_json(s), "summary.json");
+}
+
+TEST(ReportPage, AMergedPageIsThePageOfOneProcess) {
+  for (const Verdict v : {Verdict::fail, Verdict::pass}) {
+    const CampaignResult whole = campaign(v);
+    const CampaignResult merged = merge_results({shard_of(whole, 1), shard_of(whole, 0)});
+    const std::string one = report_html_text(whole), joined = report_html_text(merged);
+    EXPECT_EQ(one, joined);
+    EXPECT_NE(joined.find("id=\"s1-hist-WHEEL2_STATUS-period\""), std::string::npos);
+    EXPECT_NE(joined.find("id=\"s1-signals-1\""), std::string::npos);
+    if (v == Verdict::fail) {
+      EXPECT_NE(joined.find("0x062  WHEEL2_STATUS  EncoderPulseRate=12 pulses/s"), std::string::npos);
+      EXPECT_NE(joined.find("<tr id=\"s1-msg-WHEEL2_STATUS\" class=\"failing\""), std::string::npos);
+    }
+  }
+}
+
 TEST(ReportPage, TheCertifyPageShowsTheBuildAndEveryAttempt) {
   CampaignResult r = campaign(Verdict::pass);
   EXPECT_EQ(report_html_text(r).find("id=\"certification\""), std::string::npos);
@@ -168,10 +224,24 @@ TEST(ReportPage, TheCertifyPageShowsTheBuildAndEveryAttempt) {
   ASSERT_NE(attempts, std::string::npos);
   EXPECT_NE(html.find("2026-01-01T00:01:00Z", attempts), std::string::npos);
   EXPECT_NE(html.find("busy <span class=\"inconclusive\">INCONCLUSIVE</span>", attempts), std::string::npos);
-  // A period plot per message of WHEEL2 in every scenario, against its cycle time.
+  // A plot of the period over time per message of WHEEL2 in every scenario, against its
+  // cycle time: +- the cycle_time tolerance where the scenario has it (busy: 5 %).
   EXPECT_EQ(count(html, "id=\"s0-cert-WHEEL2_STATUS\""), 1U);
   EXPECT_EQ(count(html, "id=\"s1-cert-WHEEL2_STATUS\""), 1U);
   EXPECT_EQ(html.find("cert-TASK"), std::string::npos);  // sent by another node
+  const auto busy = html.find("id=\"s1-cert-WHEEL2_STATUS\"");
+  const std::string b = html.substr(busy, html.find("</figure>", busy) - busy);
+  EXPECT_NE(b.find(">time since scenario start [s]</text>"), std::string::npos);
+  EXPECT_NE(b.find(">period [ms]</text>"), std::string::npos);
+  EXPECT_EQ(count(b, "class=\"limit\""), 2U);
+  EXPECT_NE(b.find("cycle + 5 % = 10.5 ms"), std::string::npos);
+  EXPECT_NE(b.find("cycle - 5 % = 9.5 ms"), std::string::npos);
+  EXPECT_EQ(count(b, "class=\"marker fault\""), 1U);  // the injected fault at 5 s
+  EXPECT_EQ(b.find("class=\"bar\""), std::string::npos);  // not a histogram
+  const auto quiet = html.find("id=\"s0-cert-WHEEL2_STATUS\"");
+  const std::string q = html.substr(quiet, html.find("</figure>", quiet) - quiet);
+  EXPECT_EQ(count(q, "class=\"limit\""), 1U);  // no cycle_time: the cycle time alone
+  EXPECT_NE(q.find("cycle time 10 ms"), std::string::npos);
   expect_links_resolve(html);
 }
 

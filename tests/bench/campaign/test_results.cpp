@@ -101,5 +101,59 @@ TEST(Results, ACampaignWithAFailureIsNotInconclusive) {
   EXPECT_EQ(r.verdict(), Verdict::pass);
 }
 
+TEST(Results, JUnitEscapesAsThePagesDo) {
+  // One escape for XML and HTML: the apostrophe as &#39; and no control character (XML
+  // 1.0 allows none but tab and line ends).
+  CampaignResult r = two_scenarios(Verdict::pass);
+  r.scenarios[1].error = "node 2's firmware wrote \x01\x1b[0m";
+  const std::string x = junit_xml_text(r);
+  EXPECT_NE(x.find("node 2&#39;s firmware wrote ??[0m"), std::string::npos) << x;
+  EXPECT_EQ(x.find("&apos;"), std::string::npos) << x;
+  EXPECT_EQ(x.find('\x01'), std::string::npos);
+  EXPECT_EQ(x.find('\x1b'), std::string::npos);
+}
+
+TEST(Results, SummaryKeepsWhatThePageDraws) {
+  CampaignResult r = two_scenarios(Verdict::fail);
+  ScenarioResult& b = r.scenarios[1];
+  b.events = {{1.5, EventKind::fault, "fault: node 3 crashes"}, {2.25, EventKind::task, "task Drive"}};
+  b.criteria[1].at_s = 4.5;
+  b.criteria[1].excerpt = {"   4.000000 s  0x062  WHEEL2_STATUS"};
+  b.criteria[1].messages = {"WHEEL2_STATUS"};
+  MessageFigures m;
+  m.name = "WHEEL2_STATUS";
+  m.id = 0x62;
+  m.count = 3;
+  m.periods = {9.9, 0.05, {1, 2}};
+  m.period_series = {{0.01, 10}, {0.02, 10.25}};
+  b.messages = {m};
+  b.signals.push_back({"TASK", "Task", "", true, {{0, 1}, {6.1, 2}}});
+  const CampaignResult back = campaign_from_json(to_json(r), "summary.json");
+  const ScenarioResult& bb = back.scenarios[1];
+  ASSERT_EQ(bb.events.size(), 2U);
+  EXPECT_EQ(bb.events[0].kind, EventKind::fault);
+  EXPECT_EQ(bb.events[1].kind, EventKind::task);
+  EXPECT_EQ(bb.events[1].line(), "    2.250 s  task Drive");
+  EXPECT_EQ(bb.criteria[1].at_s, 4.5);
+  EXPECT_EQ(bb.criteria[1].excerpt, b.criteria[1].excerpt);
+  EXPECT_EQ(bb.criteria[1].messages, b.criteria[1].messages);
+  EXPECT_EQ(bb.criteria[0].at_s, -1);
+  ASSERT_EQ(bb.messages.size(), 1U);
+  EXPECT_EQ(bb.messages[0].periods.counts, m.periods.counts);
+  EXPECT_EQ(bb.messages[0].period_series, m.period_series);
+  ASSERT_EQ(bb.signals.size(), 1U);
+  EXPECT_EQ(bb.signals[0].points, b.signals[0].points);
+  EXPECT_TRUE(bb.signals[0].step);
+  // An event of no known kind is refused, naming the file.
+  nlohmann::json j = to_json(r);
+  j["scenarios"][1]["events"][0]["kind"] = "weather";
+  try {
+    campaign_from_json(j, "s.json");
+    ADD_FAILURE() << "an unknown event kind was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json: scenario 'b': unknown event kind 'weather'"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hil::bench

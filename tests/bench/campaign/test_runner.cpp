@@ -141,10 +141,14 @@ TEST(Runner, PaperWheels2And4DownStillReachTheGoal) {
   EXPECT_GT(count_frames(run.candump, 0x42, 0.0), 0);    // before the fault they were
   // The events name nodes, never controller indices (node 2 is controller 1).
   bool node2_off = false, node4_off = false;
-  for (const auto& e : run.result.events) {
+  for (const auto& ev : run.result.events) {
+    const std::string& e = ev.what;
     EXPECT_EQ(e.find("controller"), std::string::npos) << e;
-    node2_off = node2_off || (e.find("node 2 ") != std::string::npos && e.find("-> bus-off") != std::string::npos);
-    node4_off = node4_off || (e.find("node 4 ") != std::string::npos && e.find("-> bus-off") != std::string::npos);
+    const bool off = e.find("-> bus-off") != std::string::npos;
+    node2_off = node2_off || (e.find("node 2 ") != std::string::npos && off);
+    node4_off = node4_off || (e.find("node 4 ") != std::string::npos && off);
+    // A controller's state change is a fault marker by its kind, not by its words.
+    if (off) EXPECT_EQ(ev.kind, EventKind::controller) << e;
   }
   EXPECT_TRUE(node2_off && node4_off);
   const CriterionResult* nc = find(run.result, "no_commands_to_failed_wheels");
@@ -163,8 +167,8 @@ TEST(Runner, PaperWheels2And4DownStillReachTheGoal) {
   EXPECT_LT(yaw_at_8s, -1.0);
   bool rotate_then_drive = false;
   for (std::size_t k = 0; k + 1 < run.result.events.size(); ++k) {
-    if (run.result.events[k].find("task Rotate") != std::string::npos &&
-        run.result.events[k + 1].find("task Drive") != std::string::npos) {
+    if (run.result.events[k].what.find("task Rotate") != std::string::npos &&
+        run.result.events[k + 1].what.find("task Drive") != std::string::npos) {
       rotate_then_drive = true;
     }
   }
@@ -192,7 +196,7 @@ TEST(Runner, PaperSlipPatchFlaggedWithinASecondAndNoFalseFlags) {
   ASSERT_FALSE(flags.empty());
   EXPECT_GE(flags.front(), front_on_patch_s - 0.1);  // the path is sampled every 100 ms
   bool slowed = false;
-  for (const auto& e : slip.result.events) slowed = slowed || e.find("task LeaveSlipArea") != std::string::npos;
+  for (const auto& e : slip.result.events) slowed = slowed || e.what.find("task LeaveSlipArea") != std::string::npos;
   EXPECT_TRUE(slowed);
   // All four wheels on a uniform floor, with its starts, stops and turns: never a flag.
   const ScenarioRun nominal = run_scenario(c, index_of(c, "nominal"), catalogue(), RunOptions{});
@@ -222,11 +226,11 @@ TEST(Runner, PaperWheels2And3DownReachTheGoalOnTheDiagonal) {
   int drives = 0;
   bool rotated_first = false;
   for (const auto& e : run.result.events) {
-    if (e.find("task Rotate") != std::string::npos) {
+    if (e.what.find("task Rotate") != std::string::npos) {
       rotated_first = drives <= 1;
       break;
     }
-    if (e.find("task Drive") != std::string::npos) ++drives;
+    if (e.what.find("task Drive") != std::string::npos) ++drives;
   }
   EXPECT_TRUE(rotated_first);
 }

@@ -59,6 +59,10 @@ struct Judgement {
   std::string unit;
   std::string evidence;     // one line a person reads
   double uncertainty = 0.0; // expanded uncertainty U of `measured`, in `unit` (0: not timing)
+  /// The catalogue messages that did not pass it (a per-message criterion: cycle_time,
+  /// jitter_max, latency_max, heartbeats_present, response_within_rta): report.html marks
+  /// their rows and takes the verdict's moment from them.
+  std::vector<std::string> messages = {};
 };
 
 /// A criterion whose measurement is not timing: U = 0, pass or fail.
@@ -84,7 +88,7 @@ inline Judgement judge_at_least(std::string name, double measured, double u, dou
 
 /// The verdict line of the reports.
 inline CriterionResult to_result(const Judgement& j) {
-  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty, -1, {}};
+  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty, -1, {}, j.messages};
 }
 
 /// What a criterion reads of the run.

@@ -18,6 +18,7 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
   double worst = 0, worst_u = 0;
   Verdict verdict = Verdict::pass;
   std::string detail;
+  std::vector<std::string> named;  // the messages that did not pass
   int judged_n = 0;
   for (const auto& msg : v.catalogue.db().messages) {
     const int sender = v.catalogue.node_number(msg.sender);
@@ -29,12 +30,15 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
       worst = kInf;
       verdict = Verdict::fail;
       detail += fmt::format("{}{}: not seen", detail.empty() ? "" : "; ", msg.name);
+      named.push_back(msg.name);
       continue;
     }
     const double mean_ms = im->period_mean_ns / 1e6;
     const double dev = 100.0 * std::abs(mean_ms / cycle_ms - 1.0);
     const double u = uncertainty::cycle_pct(v.result.host, static_cast<long>(im->periods), cycle_ms);
-    verdict = hil::worst(verdict, hil::decide_at_most(dev, u, limit));
+    const Verdict own = hil::decide_at_most(dev, u, limit);
+    verdict = hil::worst(verdict, own);
+    if (own != Verdict::pass) named.push_back(msg.name);
     if (dev >= worst) {
       worst = dev;
       worst_u = u;
@@ -48,7 +52,8 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
     verdict = Verdict::fail;
   }
   out.push_back({"cycle_time", verdict, worst, limit, "%",
-                 judged_n == 0 ? "no external node sends a periodic message" : detail, worst == kInf ? 0.0 : worst_u});
+                 judged_n == 0 ? "no external node sends a periodic message" : detail, worst == kInf ? 0.0 : worst_u,
+                 std::move(named)});
 }
 
 std::optional<double> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const double*) {

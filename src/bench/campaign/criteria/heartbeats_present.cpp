@@ -22,6 +22,7 @@ void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out)
   const double u_outside = uncertainty::gap_ms(v.result.host);
   Judgement worst{"heartbeats_present", Verdict::pass, 0.0, lim, "ms", "", 0.0};
   int worst_node = 0;
+  std::vector<std::string> named;  // the heartbeats that did not pass
   auto rank = [](Verdict x) { return x == Verdict::fail ? 2 : x == Verdict::inconclusive ? 1 : 0; };
   for (int n = 1; n <= kNodeCount; ++n) {
     if (v.ctrl[static_cast<std::size_t>(n - 1)] < 0 || v.faulted.count(n)) continue;
@@ -36,6 +37,7 @@ void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out)
     const double ms = static_cast<double>(gap) / 1e6;
     const double u = v.scenario.played_outside(static_cast<std::size_t>(n - 1)) ? u_outside : 0.0;
     const Verdict verdict = hil::decide_at_most(ms, u, lim);
+    if (verdict != Verdict::pass) named.push_back(agv_names::heartbeat(n));
     if (rank(verdict) > rank(worst.verdict) || (rank(verdict) == rank(worst.verdict) && ms > worst.measured)) {
       worst = {"heartbeats_present", verdict, ms, lim, "ms", "", u};
       worst_node = n;
@@ -47,6 +49,7 @@ void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out)
     worst.evidence += fmt::format(" (played outside the bench: U = host delay max {} ms)",
                                   format_number(v.result.host.delay_max_ms));
   }
+  worst.messages = std::move(named);
   out.push_back(std::move(worst));
 }
 

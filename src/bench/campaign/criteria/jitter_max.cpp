@@ -21,6 +21,7 @@ void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vecto
   Judgement worst{"jitter_max", Verdict::pass, 0.0, limits.limits.begin()->second, "ms", "", 0.0};
   std::string worst_name = "-";
   int judged_n = 0;
+  std::vector<std::string> named;  // the messages that did not pass
   auto rank = [](Verdict x) { return x == Verdict::fail ? 2 : x == Verdict::inconclusive ? 1 : 0; };
   for (const auto& msg : v.catalogue.db().messages) {
     const auto lim = limits.limit_for(msg.name);
@@ -33,6 +34,7 @@ void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vecto
     const double j = im->jitter_std_ns / 1e6;
     const double u = outside ? u_outside : 0.0;
     const Verdict verdict = hil::decide_at_most(j, u, *lim);
+    if (verdict != Verdict::pass) named.push_back(msg.name);
     if (rank(verdict) > rank(worst.verdict) || (rank(verdict) == rank(worst.verdict) && j > worst.measured)) {
       worst = {"jitter_max", verdict, j, *lim, "ms", "", u};
       worst_name = msg.name;
@@ -43,6 +45,7 @@ void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vecto
     worst.evidence += fmt::format(" (U = sqrt 2 x host delay rms {} ms, over {} slices)",
                                   format_number(v.result.host.delay_rms_ms), v.result.host.slices);
   }
+  worst.messages = std::move(named);
   out.push_back(std::move(worst));
 }
 

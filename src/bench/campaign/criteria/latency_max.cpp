@@ -16,21 +16,27 @@ void evaluate(const RunView& v, const setting::MessageLimits& limits, std::vecto
   double worst = 0;
   std::string worst_name = "-";
   bool ok = true;
+  std::vector<std::string> named;  // the messages over their limit
   for (const auto& msg : v.catalogue.db().messages) {
     const auto lim = limits.limit_for(msg.name);
     if (!lim || !periodic::judged(v, msg)) continue;
     const analyzer::IdMetrics* im = v.metrics.find(msg.id, msg.extended);
     if (!im || im->latency.samples == 0) continue;
     const double l = static_cast<double>(im->latency.max_ns) / 1e6;
-    if (l > *lim) ok = false;
+    if (l > *lim) {
+      ok = false;
+      named.push_back(msg.name);
+    }
     if (l > worst) {
       worst = l;
       worst_name = msg.name;
     }
   }
   const double lim = limits.limit_for(worst_name).value_or(limits.limits.begin()->second);
-  out.push_back(judge("latency_max", ok, worst, lim, "ms",
-                      fmt::format("worst arbitration latency (TX buffer to SOF, exact) {}", worst_name)));
+  Judgement j = judge("latency_max", ok, worst, lim, "ms",
+                      fmt::format("worst arbitration latency (TX buffer to SOF, exact) {}", worst_name));
+  j.messages = std::move(named);
+  out.push_back(std::move(j));
 }
 
 std::optional<setting::MessageLimits> read(ReadContext& ctx, const YAML::Node& value, const std::string& path,

@@ -45,7 +45,7 @@ void evaluate(const RunView& v, const RtaBound& bound, std::vector<Judgement>& o
   const analyzer::RtaReport rta = analyzer::analyse(analyzer::make_catalogue(v.catalogue.db()).rta_messages, o);
   double worst = 0;
   std::string worst_text = "no message measured";
-  std::vector<std::string> over, unbounded;
+  std::vector<std::string> over, unbounded, named;  // named: the messages that did not pass
   int judged = 0, outside = 0;
   for (const MessageFigures& m : v.result.messages) {
     if (m.response_max_ms <= 0) continue;
@@ -60,12 +60,14 @@ void evaluate(const RunView& v, const RtaBound& bound, std::vector<Judgement>& o
     ++judged;
     if (!b || !b->response_ns) {
       unbounded.push_back(fmt::format("{} ({})", m.name, b ? b->unbounded_reason : "not in the analysis"));
+      named.push_back(m.name);
       continue;
     }
     const double bound_ms = static_cast<double>(*b->response_ns) / 1e6;
     const double ratio = m.response_max_ms / bound_ms;
     if (m.response_max_ms * 1e6 > static_cast<double>(*b->response_ns)) {
       over.push_back(fmt::format("{} {:.4g} ms > {:.4g} ms", m.name, m.response_max_ms, bound_ms));
+      named.push_back(m.name);
     }
     if (ratio > worst) {
       worst = ratio;
@@ -86,8 +88,10 @@ void evaluate(const RunView& v, const RtaBound& bound, std::vector<Judgement>& o
   };
   if (!over.empty()) evidence += "; over the bound: " + list(over);
   if (!unbounded.empty()) evidence += "; without a bound: " + list(unbounded);
-  out.push_back(judge("response_within_rta", over.empty() && unbounded.empty(), 100.0 * worst, 100.0, "% of bound",
-                      evidence));
+  Judgement j = judge("response_within_rta", over.empty() && unbounded.empty(), 100.0 * worst, 100.0, "% of bound",
+                      evidence);
+  j.messages = std::move(named);
+  out.push_back(std::move(j));
 }
 
 std::optional<RtaBound> read(ReadContext& ctx, const YAML::Node& value, const std::string& path,

@@ -112,12 +112,50 @@ std::vector<std::string> trace_excerpt(const Catalogue& catalogue, const std::ve
   return out;
 }
 
+std::vector<std::pair<double, double>> period_series(const can::Message& message,
+                                                     const std::vector<can::TimedFrame>& frames, TimeNs bucket_ns) {
+  std::vector<std::pair<double, double>> out;
+  using Point = std::pair<double, double>;
+  Point lo, hi;  // the shortest and the longest period of the bucket
+  bool open = false;
+  std::int64_t bucket = 0;
+  const auto flush = [&] {
+    if (!open) return;
+    if (lo.first == hi.first) {
+      out.push_back(lo);
+    } else {
+      out.push_back(lo.first < hi.first ? lo : hi);
+      out.push_back(lo.first < hi.first ? hi : lo);
+    }
+  };
+  TimeNs last = -1;
+  for (const can::TimedFrame& tf : frames) {
+    if (!tf.frame.is_data() || tf.frame.id != message.id || tf.frame.extended != message.extended) continue;
+    if (last >= 0 && tf.time_ns >= last) {
+      const Point p{static_cast<double>(tf.time_ns) / 1e9, static_cast<double>(tf.time_ns - last) / 1e6};
+      const std::int64_t b = tf.time_ns / bucket_ns;
+      if (!open || b != bucket) {
+        flush();
+        bucket = b;
+        lo = hi = p;
+        open = true;
+      } else {
+        if (p.second < lo.second) lo = p;
+        if (p.second > hi.second) hi = p;
+      }
+    }
+    last = tf.time_ns;
+  }
+  flush();
+  return out;
+}
+
 double evidence_moment(const Scenario& sc, const ScenarioResult& s, const CriterionResult& c) {
-  static const char* const kTiming[] = {"cycle_time", "jitter_max", "heartbeats_present", "latency_max"};
-  if (std::find(std::begin(kTiming), std::end(kTiming), c.name) != std::end(kTiming)) {
+  if (!c.messages.empty()) {
     const MessageFigures* worst = nullptr;
     double worst_ratio = 0;
     for (const MessageFigures& m : s.messages) {
+      if (std::find(c.messages.begin(), c.messages.end(), m.name) == c.messages.end()) continue;
       if (m.cycle_ms <= 0 || m.count < 2) continue;
       const double ratio = m.period_max_ms / m.cycle_ms;
       if (ratio > worst_ratio) worst_ratio = ratio, worst = &m;

@@ -4,6 +4,7 @@
 // inconclusive verdict (the frames within +-0.5 s, decoded).
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/campaign/campaign.hpp"
@@ -27,9 +28,18 @@ std::vector<SignalTrace> decode_signals(const Catalogue& catalogue, const std::v
 std::vector<std::string> trace_excerpt(const Catalogue& catalogue, const std::vector<can::TimedFrame>& frames,
                                        TimeNs at_ns, TimeNs half_ns, std::size_t max_lines = 400);
 
-/// The moment that shows criterion `c` of scenario `s`: for the timing criteria the end
-/// of the longest period among the messages, relative to their cycle time; else the
-/// first injected fault; else the end of the run. In s since the start.
+/// Every period of message `message` over the run (data frames of its identifier, end of
+/// frame to end of frame): (s since the start at the period's end, period in ms), of each
+/// `bucket_ns` of the run only the shortest and the longest period kept, in time order,
+/// so a plot of an hour stays small and still shows every outlier.
+std::vector<std::pair<double, double>> period_series(const can::Message& message,
+                                                     const std::vector<can::TimedFrame>& frames,
+                                                     TimeNs bucket_ns = 100'000'000);
+
+/// The moment that shows criterion `c` of scenario `s`: for a criterion that names the
+/// messages that did not pass it, the end of the longest period (relative to the cycle
+/// time) among them; else the first injected fault; else the end of the run. In s since
+/// the start.
 double evidence_moment(const Scenario& sc, const ScenarioResult& s, const CriterionResult& c);
 
 }  // namespace hil::bench::run

@@ -48,7 +48,7 @@ void Run::build_external(int n, Mcp2515& mcp) {
   // A client dropped for replies it never reads is an event of the run, with the reason.
   e->bridge->on_event([this, n](const std::string& reason) {
     recorder_.events_.push_back(
-        fmt::format("{:9.3f} s  node {} {}", static_cast<double>(sched_.now()) * 1e-9, n, reason));
+        {static_cast<double>(sched_.now()) * 1e-9, EventKind::node_failed, fmt::format("node {} {}", n, reason)});
   });
   const std::string port = std::to_string(e->bridge->port());
   for (const std::string& a : e->spec.argv) {
@@ -145,10 +145,11 @@ void Run::build_real_nodes(const std::string& interface) {
     e->link->on_tx_free([ep] { ep->drain(); });
     if (n <= 4) plant_->set_motor_powered(n - 1, true);
     const ExternalInterface& spec = gateway->spec(n);
-    fault_events_.push_back(fmt::format("{:9.3f} s  node {} external on {}{}", 0.0, n, spec.bus,
-                                        spec.io.empty() ? std::string()
-                                        : fmt::format(", plant I/O on {} every {:.1f} ms", spec.io,
-                                                      static_cast<double>(spec.io_period_ns) / 1e6)));
+    fault_events_.push_back({0.0, EventKind::note,
+                             fmt::format("node {} external on {}{}", n, spec.bus,
+                                         spec.io.empty() ? std::string()
+                                                         : fmt::format(", plant I/O on {} every {:.1f} ms", spec.io,
+                                                                       static_cast<double>(spec.io_period_ns) / 1e6))});
     externals_.push_back(std::move(e));
   }
 }
@@ -164,7 +165,7 @@ void Run::fail_external(External& e, const std::string& summary, const std::stri
   const double t = to_s(sched_.now());
   e.failed = true;
   e.failure = detail.empty() ? fmt::format("at {:.3f} s: {}", t, summary) : detail;
-  recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} failed: {}", t, e.node, summary));
+  recorder_.events_.push_back({t, EventKind::node_failed, fmt::format("node {} failed: {}", e.node, summary)});
   e.link->set_silent(true);
 }
 
@@ -205,8 +206,8 @@ void Run::start_externals() {
   for (auto& e : externals_) {
     if (e->real) continue;  // a real node is already running
     start_process(*e);
-    fault_events_.push_back(fmt::format("{:9.3f} s  node {} external: started {} (pid {})", 0.0, e->node,
-                                        e->argv.front(), e->process->pid()));
+    fault_events_.push_back({0.0, EventKind::note,
+                             fmt::format("node {} external: started {} (pid {})", e->node, e->argv.front(), e->process->pid())});
   }
 }
 
@@ -231,7 +232,8 @@ void Run::serve_externals(int timeout_ms) {
     const double t = to_s(sched_.now());
     if (e->spec.restart) {
       ++e->restarts;
-      recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} firmware ended ({}); restarted", t, e->node, exit->describe()));
+      recorder_.events_.push_back(
+          {t, EventKind::node_failed, fmt::format("node {} firmware ended ({}); restarted", e->node, exit->describe())});
       e->txq.clear();
       start_process(*e);
     } else {

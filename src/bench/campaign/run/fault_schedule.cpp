@@ -9,17 +9,19 @@ namespace hil::bench::run {
 void Run::schedule_faults() {
   for (const Fault& f : sc_.faults) {
     const std::string until = f.until_ns ? fmt::format(" until {:.3f} s", to_s(*f.until_ns)) : "";
+    const auto fault = [&](const std::string& what) {
+      fault_events_.push_back({to_s(f.at_ns), EventKind::fault, "fault: " + what});
+    };
     switch (f.kind) {
       case Fault::Kind::node_crash: {
         NodeFirmware* fw = fw_[static_cast<std::size_t>(f.node - 1)].get();
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: node {} crashes{}", to_s(f.at_ns), f.node, until));
+        fault(fmt::format("node {} crashes{}", f.node, until));
         sched_.schedule_at(f.at_ns, [fw] { fw->set_crashed(true); });
         if (f.until_ns) sched_.schedule_at(*f.until_ns, [fw] { fw->set_crashed(false); });
         break;
       }
       case Fault::Kind::bus_off: {
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: bit errors on every frame of node {}{}",
-                                            to_s(f.at_ns), f.node, until));
+        fault(fmt::format("bit errors on every frame of node {}{}", f.node, until));
         FaultRule rule;
         rule.kind = ErrorKind::bit;
         rule.node = ctrl_[static_cast<std::size_t>(f.node - 1)];
@@ -37,9 +39,8 @@ void Run::schedule_faults() {
         break;
       }
       case Fault::Kind::frame_corruption: {
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: frames corrupted with probability {}{}{}",
-                                            to_s(f.at_ns), f.rate,
-                                            f.node ? fmt::format(" (node {})", f.node) : "", until));
+        fault(fmt::format("frames corrupted with probability {}{}{}", f.rate,
+                          f.node ? fmt::format(" (node {})", f.node) : "", until));
         FaultRule rule;
         rule.kind = ErrorKind::crc;
         rule.node = f.node ? ctrl_[static_cast<std::size_t>(f.node - 1)] : -1;
@@ -50,21 +51,18 @@ void Run::schedule_faults() {
         break;
       }
       case Fault::Kind::sensor_failure:
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: {} sensor fails{}", to_s(f.at_ns),
-                                            to_string(f.sensor), until));
+        fault(fmt::format("{} sensor fails{}", to_string(f.sensor), until));
         if (f.sensor == Sensor::laser) {
           sched_.schedule_at(f.at_ns, [this] { lms_->set_failed(true); });
           if (f.until_ns) sched_.schedule_at(*f.until_ns, [this] { lms_->set_failed(false); });
         }
         break;
       case Fault::Kind::low_friction:
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: low-friction patch mu={} at ({}, {}) {}x{} m",
-                                            to_s(f.at_ns), f.patch.friction, f.patch.area.x_m, f.patch.area.y_m,
-                                            f.patch.area.w_m, f.patch.area.h_m));
+        fault(fmt::format("low-friction patch mu={} at ({}, {}) {}x{} m", f.patch.friction, f.patch.area.x_m,
+                          f.patch.area.y_m, f.patch.area.w_m, f.patch.area.h_m));
         break;
       case Fault::Kind::battery_drain:
-        fault_events_.push_back(fmt::format("{:9.3f} s  fault: battery drains {} V/s{}", to_s(f.at_ns),
-                                            f.drain_v_per_s, until));
+        fault(fmt::format("battery drains {} V/s{}", f.drain_v_per_s, until));
         break;
     }
   }

@@ -42,8 +42,9 @@ void Recorder::on_event(const can::BenchEvent& ev) {
     if (f->frame.id == wheel_mode_id_ && cat_.decode(f->frame, dec_)) {
       const bool normal = dec_.get(agv_names::kRequestedWheelSet) > 0.5;
       wheel_mode_cmds_.push_back({f->eof_ns, normal});
-      events_.push_back(fmt::format("{:9.3f} s  {} {}={} ({} wheels)", to_s(f->eof_ns), agv_names::kWheelModeCmd,
-                                    agv_names::kRequestedWheelSet, normal ? 1 : 0, normal ? "normal" : "Mecanum"));
+      events_.push_back({to_s(f->eof_ns), EventKind::wheel_set,
+                         fmt::format("{} {}={} ({} wheels)", agv_names::kWheelModeCmd, agv_names::kRequestedWheelSet,
+                                     normal ? 1 : 0, normal ? "normal" : "Mecanum")});
     }
     if (f->frame.id == imu_motion_id_ || f->frame.id == task_id_) {
       if (cat_.decode(f->frame, dec_)) {
@@ -51,21 +52,21 @@ void Recorder::on_event(const can::BenchEvent& ev) {
           if (dec_.flag(agv_names::kSlipDetected)) slip_times_.push_back(f->eof_ns);
           if (dec_.flag(agv_names::kRoughFloor)) {
             if (rough_times_.empty() || f->eof_ns - rough_times_.back() > 100 * kMs)
-              events_.push_back(fmt::format("{:9.3f} s  {} {}=1", to_s(f->eof_ns), agv_names::kImuMotion,
-                                            agv_names::kRoughFloor));
+              events_.push_back({to_s(f->eof_ns), EventKind::floor,
+                                 fmt::format("{} {}=1", agv_names::kImuMotion, agv_names::kRoughFloor)});
             rough_times_.push_back(f->eof_ns);
           }
         } else {
           const int issuer = static_cast<int>(dec_.get(agv_names::kIssuingNode));
           const int task = static_cast<int>(dec_.get(agv_names::kTaskSignal));
           if (issuer != last_issuer_) {
-            events_.push_back(fmt::format("{:9.3f} s  node {} issues TASK (supervisor)", to_s(f->eof_ns), issuer));
+            events_.push_back({to_s(f->eof_ns), EventKind::supervisor, fmt::format("node {} issues TASK (supervisor)", issuer)});
             if (last_issuer_ != 0) leader_changed_ = true;
             last_issuer_ = issuer;
           }
           if (task != last_task_) {
-            events_.push_back(fmt::format("{:9.3f} s  task {}", to_s(f->eof_ns),
-                                          cat_.value_name(agv_names::kTask, agv_names::kTaskSignal, task)));
+            events_.push_back({to_s(f->eof_ns), EventKind::task,
+                               "task " + cat_.value_name(agv_names::kTask, agv_names::kTaskSignal, task)});
             if (task == home_task_ && home_ns_ < 0) home_ns_ = f->eof_ns;
             last_task_ = task;
           }
@@ -89,8 +90,9 @@ void Recorder::on_event(const can::BenchEvent& ev) {
     r.node = static_cast<std::int16_t>(s->node);
     metrics_.add(r);
     transitions_.push_back({s->time_ns, s->node, static_cast<int>(s->to)});
-    events_.push_back(fmt::format("{:9.3f} s  {} {} -> {} (TEC {}, REC {})", to_s(s->time_ns), node_name(s->node),
-                                  can::to_string(s->from), can::to_string(s->to), s->tec, s->rec));
+    events_.push_back({to_s(s->time_ns), EventKind::controller,
+                       fmt::format("{} {} -> {} (TEC {}, REC {})", node_name(s->node), can::to_string(s->from),
+                                   can::to_string(s->to), s->tec, s->rec)});
   }
 }
 

@@ -10,6 +10,7 @@
 
 #include "analyzer/metrics.hpp"
 #include "bench/bus/virtual_bus.hpp"
+#include "bench/campaign/results.hpp"
 #include "bench/nodes/messages.hpp"
 #include "can/bench_trace.hpp"
 
@@ -53,7 +54,7 @@ class Recorder final : public BusTraceSink {
     double rate_rad_s;
   };
   std::vector<WheelCmd> wheel_cmds_;  // every WHEELn_CMD's TargetSpeed
-  std::vector<std::string> events_;
+  std::vector<Event> events_;
   struct Transition {
     TimeNs t_ns;
     int ctrl;

@@ -74,7 +74,7 @@ ScenarioRun Run::run() {
     const bool c = plant_->collision();
     if (c && !in_collision_) {
       ++collisions_;
-      recorder_.events_.push_back(fmt::format("{:9.3f} s  collision", to_s(at)));
+      recorder_.events_.push_back({to_s(at), EventKind::collision, "collision"});
     }
     in_collision_ = c;
     sched_.schedule_at(at + dt, [&, next = at + dt] { plant_step(next); });
@@ -143,7 +143,7 @@ ScenarioRun Run::run() {
   if (!externals_.empty()) serve_externals(0);
   for (auto& e : externals_) {
     if (e->real && e->polls) {
-      recorder_.events_.push_back(fmt::format("{:9.3f} s  node {} link {}", to_s(end_ns_), e->node, e->real->describe_link()));
+      recorder_.events_.push_back({to_s(end_ns_), EventKind::note, fmt::format("node {} link {}", e->node, e->real->describe_link())});
     }
     if (e->process && !e->failed) e->process->stop();
   }
@@ -177,8 +177,9 @@ ScenarioRun Run::run() {
     }
   }
   if (telemetry_ && telemetry_->publish_failures() > 0) {
-    recorder_.events_.push_back(fmt::format("{:9.3f} s  telemetry: {} messages not published on {} (kept in the log)",
-                                            to_s(end_ns_), telemetry_->publish_failures(), opt_.lcm_url));
+    recorder_.events_.push_back({to_s(end_ns_), EventKind::note,
+                                 fmt::format("telemetry: {} messages not published on {} (kept in the log)",
+                                             telemetry_->publish_failures(), opt_.lcm_url)});
   }
   evaluate(r);
   r.verdict = Verdict::pass;
@@ -190,10 +191,11 @@ ScenarioRun Run::run() {
     c.at_s = evidence_moment(sc_, r, c);
     c.excerpt = trace_excerpt(cat_, recorder_.frames_all_, static_cast<TimeNs>(std::llround(c.at_s * 1e9)), 500 * kMs);
   }
-  std::vector<std::string> events = fault_events_;
+  std::vector<Event> events = fault_events_;
   events.insert(events.end(), recorder_.events_.begin(), recorder_.events_.end());
-  std::stable_sort(events.begin(), events.end(), [](const std::string& a, const std::string& b) {
-    return std::stod(a.substr(0, 9)) < std::stod(b.substr(0, 9));
+  // In time to the millisecond the timeline shows, then in the order they were recorded.
+  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) {
+    return std::llround(a.t_s * 1e3) < std::llround(b.t_s * 1e3);
   });
   if (events.size() > 400) events.resize(400);
   r.events = std::move(events);
@@ -307,6 +309,10 @@ void Run::evaluate(ScenarioResult& r) {
     };
     f.periods = bins(im->period_bins);
     f.latencies = bins(im->latency_bins);
+    // The firmware under test (a node played outside the bench): its periods over time.
+    const int sender = cat_.node_number(msg.sender);
+    if (sender >= 1 && sc_.played_outside(static_cast<std::size_t>(sender - 1)))
+      f.period_series = period_series(msg, recorder_.frames_all_);
     r.messages.push_back(std::move(f));
   }
   r.signals = decode_signals(cat_, plot_signals_of(sc_), recorder_.frames_all_);

@@ -93,7 +93,7 @@ class Run {
   TimeNs done_since_ns_ = -1;
   TimeNs end_ns_ = 0;
   std::uint64_t last_scan_count_ = 0;
-  std::vector<std::string> fault_events_;
+  std::vector<Event> fault_events_;
   // The host's timing error, per 100 ms slice of a real-time run (docs/verdicts.md).
   void sample_host_timing();
   std::vector<double> host_delay_ms_;  // per slice: criteria::uncertainty::slice_delay_ms
