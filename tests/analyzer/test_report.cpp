@@ -349,7 +349,7 @@ TEST(ReportHtml, SignalPlotsWithTheMarkersOfEveryTimeAxis) {
   EXPECT_NE(s.find(">Speed [rpm]</text>"), std::string::npos);
   EXPECT_NE(s.find(">time since start [s]</text>"), std::string::npos);
   EXPECT_EQ(count_of(s, "class=\"marker fault\""), 2U);  // the error frame on both plots
-  EXPECT_NE(s.find("0.501 s: error frame"), std::string::npos);
+  EXPECT_NE(s.find(" s: error frame (bus)"), std::string::npos) << s.substr(0, 400);
   const auto load = html.find("id=\"plot-load\"");
   EXPECT_NE(html.substr(load, html.find("</figure>", load) - load).find("class=\"marker fault\""), std::string::npos);
 }

@@ -114,7 +114,9 @@ TEST(Evidence, PeriodsOverTimeKeepTheShortestAndLongestOfEachBucket) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     longest = std::max(longest, p[i].second);
     shortest = std::min(shortest, p[i].second);
-    if (i > 0) EXPECT_LE(p[i - 1].first, p[i].first) << "in time order";
+    if (i > 0) {
+      EXPECT_LE(p[i - 1].first, p[i].first) << "in time order";
+    }
   }
   EXPECT_DOUBLE_EQ(longest, 35);
   EXPECT_DOUBLE_EQ(shortest, 5);

@@ -148,7 +148,9 @@ TEST(Runner, PaperWheels2And4DownStillReachTheGoal) {
     node2_off = node2_off || (e.find("node 2 ") != std::string::npos && off);
     node4_off = node4_off || (e.find("node 4 ") != std::string::npos && off);
     // A controller's state change is a fault marker by its kind, not by its words.
-    if (off) EXPECT_EQ(ev.kind, EventKind::controller) << e;
+    if (off) {
+      EXPECT_EQ(ev.kind, EventKind::controller) << e;
+    }
   }
   EXPECT_TRUE(node2_off && node4_off);
   const CriterionResult* nc = find(run.result, "no_commands_to_failed_wheels");
