@@ -182,13 +182,28 @@ int run_analysis(const Options& o) {
     for (const Requirements& r : reqs)
       if (applies(r, bus)) apply_cycle_times(r, engine);
   };
-  const auto make_set = [&] { return std::make_unique<BusSet>(config, rates, o.buses, setup); };
+  // The signals each bus's report plots: those the requirements that apply to it name,
+  // else the defaults the DBC holds (an AGV catalogue: the bench's defaults).
+  const auto plotted = [&](const std::string& bus) {
+    std::vector<SignalName> names;
+    for (const Requirements& r : reqs)
+      if (applies(r, bus))
+        for (const SignalName& n : r.plot_signals)
+          if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    return names.empty() && db ? default_plot_signals(*db) : names;
+  };
+  const auto make_set = [&] {
+    auto s = std::make_unique<BusSet>(config, rates, o.buses, setup);
+    if (db) s->record_signals(*db, plotted);
+    return s;
+  };
   std::unique_ptr<BusSet> set_owner = make_set();
 
   const bool show_progress = o.progress || ::isatty(STDERR_FILENO) == 1;
   const auto started = std::chrono::steady_clock::now();
   std::uint64_t total = 0;
   std::vector<std::string> empty;  // inputs that gave no frame
+  std::optional<std::uint64_t> live_dropped;  // frames the kernel dropped on --interface
   std::vector<std::string> names = o.traces;
   if (!o.interface.empty()) names.push_back(o.interface);
   for (const std::string& path : names) {
@@ -211,13 +226,16 @@ int run_analysis(const Options& o) {
     }
     BusSet& set = *set_owner;
     std::unique_ptr<FrameSource> source;
+    SocketCanSource* live = nullptr;  // the --interface source, for its drop count
     if (!o.interface.empty() && &path == &names.back()) {
       struct sigaction sa {};
       sa.sa_handler = on_signal;
       if (::sigemptyset(&sa.sa_mask) != 0 || ::sigaction(SIGINT, &sa, nullptr) != 0 ||
           ::sigaction(SIGTERM, &sa, nullptr) != 0)
         throw std::system_error(errno, std::generic_category(), "sigaction");
-      source = std::make_unique<SocketCanSource>(path, static_cast<TimeNs>(o.duration_s * 1e9), &g_stop);
+      auto socket = std::make_unique<SocketCanSource>(path, static_cast<TimeNs>(o.duration_s * 1e9), &g_stop);
+      live = socket.get();
+      source = std::move(socket);
       if (!o.quiet) std::fprintf(stderr, "cananalyze: reading %s%s\n", path.c_str(),
                                  o.duration_s > 0 ? "" : " until Ctrl-C");
     } else {
@@ -247,6 +265,13 @@ int run_analysis(const Options& o) {
       }
     }
     if (show_progress) show(true);
+    if (live != nullptr) {
+      live_dropped = live->dropped_frames();
+      if (*live_dropped > 0)
+        std::fprintf(stderr, "cananalyze: warning: %s: the kernel dropped %llu frames (the socket's receive queue was "
+                     "full); the figures are of the frames received\n", path.c_str(),
+                     static_cast<unsigned long long>(*live_dropped));
+    }
     if (n == 0) empty.push_back(fmt::format("{}: error: no frames read: {}", path, source->why_empty()));
     total += n;
   }
@@ -305,11 +330,17 @@ int run_analysis(const Options& o) {
     br.name = buses[i];
     ReportContext& ctx = br.context;
     ctx.inputs = names;
+    if (live_dropped && (buses[i] == o.interface || bus_display_name(buses[i]) == o.interface))
+      ctx.dropped_by_kernel = live_dropped;
     ctx.dbc_path = o.dbc;
     ctx.requirements_path = req_paths;
     ctx.metrics = &metrics[i];
     ctx.rta = rtas[i] ? &*rtas[i] : nullptr;
     if (bus_cat) ctx.catalogue = bus_cat->info;
+    if (const SignalRecorder* rec = set.signals(buses[i])) {
+      ctx.plot_signals = rec->names();
+      ctx.signals = rec->series(metrics[i].bus.start_ns);
+    }
     for (const Requirements& r : reqs)
       if (applies(r, buses[i])) {
         auto checks = evaluate(r, metrics[i], ctx.rta);

@@ -18,6 +18,7 @@
 #include "analyzer/metrics.hpp"
 #include "analyzer/requirements.hpp"
 #include "analyzer/rta.hpp"
+#include "analyzer/signals.hpp"
 
 namespace hil::analyzer {
 
@@ -35,12 +36,19 @@ inline std::uint32_t message_key(std::uint32_t id, bool extended) {
 
 struct ReportContext {
   std::vector<std::string> inputs;
+  /// A live interface's frames the kernel dropped (SO_RXQ_OVFL); empty for files.
+  std::optional<std::uint64_t> dropped_by_kernel;
   std::string dbc_path;            // empty without a DBC
   std::string requirements_path;   // empty without requirements
   const Metrics* metrics = nullptr;
   const RtaReport* rta = nullptr;  // null without a DBC
   std::vector<Check> checks;
   std::map<std::uint32_t, MessageInfo> catalogue;  // by message_key()
+  /// The DBC signals chosen for report.html's signal plots (requirements' plot_signals or
+  /// the defaults the DBC holds) and their series decoded from the trace (SignalRecorder,
+  /// times in s since the first frame); empty without a DBC.
+  std::vector<SignalName> plot_signals;
+  std::vector<html::SignalSeries> signals;
 
   bool passed() const;
   const MessageInfo* info(std::uint32_t id, bool extended) const;
