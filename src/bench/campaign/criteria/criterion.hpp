@@ -26,10 +26,13 @@
 #include <map>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "analyzer/metrics.hpp"
 #include "analyzer/verdict.hpp"
 #include "bench/campaign/campaign.hpp"
 #include "bench/campaign/criteria/table.hpp"
+#include "bench/campaign/criteria/uncertainty.hpp"
 #include "bench/campaign/results.hpp"
 #include "bench/campaign/run/common.hpp"
 #include "bench/campaign/run/recorder.hpp"
@@ -133,6 +136,18 @@ struct RunView {
     return false;
   }
 };
+
+/// The loop-lag model's validity bound (criteria/uncertainty.hpp): with a node played
+/// outside the bench and the host lagging the control loop beyond kLoopLagToleranceS, a
+/// FAIL of an outcome judged on that loop (goal_reached, min_obstacle_clearance) says
+/// nothing of the firmware and becomes INCONCLUSIVE, with the lag in its evidence.
+inline void inconclusive_beyond_loop_lag(Judgement& j, const RunView& v) {
+  if (j.verdict != Verdict::fail || !v.any_outside() || uncertainty::loop_lag_valid(v.result.host)) return;
+  j.verdict = Verdict::inconclusive;
+  j.evidence += fmt::format("; the host lagged the control loop by {} ms, beyond the {} ms the outcome is judged within",
+                            format_number(1e3 * uncertainty::loop_lag_s(v.result.host)),
+                            format_number(1e3 * uncertainty::kLoopLagToleranceS));
+}
 
 /// What a criterion's reader has beside the document: the errors of the file and the
 /// catalogue the run will use (names are resolved against it; nullptr: not resolved, a

@@ -60,13 +60,7 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
                             format_number(v.result.host.delay_max_ms));
   }
   Judgement j = judge_at_least("min_obstacle_clearance", best, u, limit, "m", std::move(evidence));
-  // Validity bound: a loop lagged beyond the model's tolerance cannot fail the firmware.
-  if (j.verdict == Verdict::fail && v.any_outside() && !uncertainty::loop_lag_valid(v.result.host)) {
-    j.verdict = Verdict::inconclusive;
-    j.evidence += fmt::format("; the host lagged the control loop by {} ms, beyond the {} ms the outcome is judged within",
-                              format_number(1e3 * uncertainty::loop_lag_s(v.result.host)),
-                              format_number(1e3 * uncertainty::kLoopLagToleranceS));
-  }
+  inconclusive_beyond_loop_lag(j, v);  // a loop lagged beyond the model cannot fail the firmware
   out.push_back(std::move(j));
 }
 
