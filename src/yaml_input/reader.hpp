@@ -67,6 +67,23 @@ inline std::optional<bool> as_boolean(const YAML::Node& n) {
   return v;
 }
 
+/// The two scalars read within a range (Collector::number, Collector::integer): how each
+/// is read and what a message calls it.
+template <typename T>
+struct RangedScalar;
+template <>
+struct RangedScalar<double> {
+  static constexpr const char* kind = "number";
+  static constexpr const char* expected = "a number";
+  static std::optional<double> read(const YAML::Node& n) { return as_number(n); }
+};
+template <>
+struct RangedScalar<long long> {
+  static constexpr const char* kind = "integer";
+  static constexpr const char* expected = "an integer";
+  static std::optional<long long> read(const YAML::Node& n) { return as_integer(n); }
+};
+
 /// "a, b, c": the allowed keys, for a message.
 inline std::string key_list(const std::vector<std::string>& allowed) {
   std::string list;
@@ -167,48 +184,17 @@ class Collector {
 
   std::optional<double> number(const YAML::Node& m, const char* k, const std::string& path, double lo, double hi,
                                bool required = false) {
-    const YAML::Node n = m[k];
-    if (!n) {
-      if (required) error(m, join(path, k), "required number missing");
-      return std::nullopt;
-    }
-    return number_value(n, join(path, k), lo, hi);
+    return ranged<double>(m, k, path, lo, hi, required);
   }
-
   std::optional<double> number_value(const YAML::Node& n, const std::string& path, double lo, double hi) {
-    const std::optional<double> v = as_number(n);
-    if (!v) {
-      error(n, path, fmt::format("expected a number, got '{}'", scalar_text(n)));
-      return std::nullopt;
-    }
-    if (*v < lo || *v > hi) {
-      error(n, path, fmt::format("{} is out of range [{}, {}]", *v, lo, hi));
-      return std::nullopt;
-    }
-    return v;
+    return ranged_value<double>(n, path, lo, hi);
   }
-
   std::optional<long long> integer(const YAML::Node& m, const char* k, const std::string& path, long long lo,
                                    long long hi, bool required = false) {
-    const YAML::Node n = m[k];
-    if (!n) {
-      if (required) error(m, join(path, k), "required integer missing");
-      return std::nullopt;
-    }
-    return integer_value(n, join(path, k), lo, hi);
+    return ranged<long long>(m, k, path, lo, hi, required);
   }
-
   std::optional<long long> integer_value(const YAML::Node& n, const std::string& path, long long lo, long long hi) {
-    const std::optional<long long> v = as_integer(n);
-    if (!v) {
-      error(n, path, fmt::format("expected an integer, got '{}'", scalar_text(n)));
-      return std::nullopt;
-    }
-    if (*v < lo || *v > hi) {
-      error(n, path, fmt::format("{} is out of range [{}, {}]", *v, lo, hi));
-      return std::nullopt;
-    }
-    return v;
+    return ranged_value<long long>(n, path, lo, hi);
   }
 
   std::optional<bool> boolean(const YAML::Node& m, const char* k, const std::string& path) {
@@ -242,6 +228,30 @@ class Collector {
   }
 
  private:
+  /// The one reader behind number() and integer(): a scalar of kind T within [lo, hi].
+  template <typename T>
+  std::optional<T> ranged(const YAML::Node& m, const char* k, const std::string& path, T lo, T hi, bool required) {
+    const YAML::Node n = m[k];
+    if (!n) {
+      if (required) error(m, join(path, k), fmt::format("required {} missing", RangedScalar<T>::kind));
+      return std::nullopt;
+    }
+    return ranged_value<T>(n, join(path, k), lo, hi);
+  }
+  template <typename T>
+  std::optional<T> ranged_value(const YAML::Node& n, const std::string& path, T lo, T hi) {
+    const std::optional<T> v = RangedScalar<T>::read(n);
+    if (!v) {
+      error(n, path, fmt::format("expected {}, got '{}'", RangedScalar<T>::expected, scalar_text(n)));
+      return std::nullopt;
+    }
+    if (*v < lo || *v > hi) {
+      error(n, path, fmt::format("{} is out of range [{}, {}]", *v, lo, hi));
+      return std::nullopt;
+    }
+    return v;
+  }
+
   std::string file_;
   std::vector<std::string> errors_;
 };
