@@ -8,6 +8,8 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
+#include <optional>
 #include <sstream>
 #include <system_error>
 #include <thread>
@@ -52,6 +54,28 @@ struct AtomicFileTest : ::testing::Test {
   void TearDown() override { fs::remove_all(dir); }
   std::size_t entries() const {
     return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+  }
+  /// The path of `name` in the test's folder.
+  std::string at(const char* name) const { return (dir / name).string(); }
+  /// A previous set: each file written whole with "old".
+  void previous(std::initializer_list<const char*> names) const {
+    for (const char* name : names) write_file_atomically(at(name), "old");
+  }
+  /// Members of `set`, each written "new".
+  void add_new(AtomicFileSet& set, std::initializer_list<const char*> names) const {
+    for (const char* name : names) set.add(at(name)).write("new");
+  }
+  /// The content of `name` in the test's folder.
+  std::string text(const char* name) const { return read(dir / name); }
+  /// Commits a set that must fail; returns the error (a test failure when it did not).
+  static std::optional<AtomicFileSetError> commit_fails(AtomicFileSet& set) {
+    try {
+      set.commit();
+    } catch (const AtomicFileSetError& e) {
+      return e;
+    }
+    ADD_FAILURE() << "expected the commit to fail";
+    return std::nullopt;
   }
 };
 
@@ -138,7 +162,7 @@ TEST_F(AtomicFileTest, ModeIsTheUmasksFromManyThreads022) { expect_modes_under_u
 TEST_F(AtomicFileTest, ModeIsTheUmasksFromManyThreads077) { expect_modes_under_umask(dir, 077, 0600U); }
 
 TEST_F(AtomicFileTest, TemporaryNamesAreUniqueAndExclusive) {
-  const std::string target = (dir / "telemetry.lcmlog").string();
+  const std::string target = at("telemetry.lcmlog");
   TemporaryFile a = create_temporary_beside(target);
   TemporaryFile b = create_temporary_beside(target);
   EXPECT_NE(a.path, b.path);
@@ -149,35 +173,30 @@ TEST_F(AtomicFileTest, TemporaryNamesAreUniqueAndExclusive) {
 
 // A report set: all members replaced together, or none.
 TEST_F(AtomicFileTest, FileSetCommitReplacesEveryMember) {
-  write_file_atomically((dir / "report.json").string(), "old json");
+  write_file_atomically(at("report.json"), "old json");
   AtomicFileSet set;
-  set.add((dir / "report.json").string()).write("new json");
-  set.add((dir / "junit.xml").string()).write("new junit");
+  set.add(at("report.json")).write("new json");
+  set.add(at("junit.xml")).write("new junit");
   EXPECT_EQ(entries(), 3U);  // the previous report and two temporaries
   set.commit();
-  EXPECT_EQ(read(dir / "report.json"), "new json");
-  EXPECT_EQ(read(dir / "junit.xml"), "new junit");
+  EXPECT_EQ(text("report.json"), "new json");
+  EXPECT_EQ(text("junit.xml"), "new junit");
   EXPECT_EQ(entries(), 2U);  // no temporary, no backup
 }
 
 TEST_F(AtomicFileTest, FileSetFailureKeepsThePreviousSetWhole) {
-  for (const char* name : {"report.json", "junit.xml"}) write_file_atomically((dir / name).string(), "old");
+  previous({"report.json", "junit.xml"});
   fs::create_directory(dir / "report.html");  // the last member cannot be renamed into place
   AtomicFileSet set;
-  set.add((dir / "report.json").string()).write("new");
-  set.add((dir / "junit.xml").string()).write("new");
-  set.add((dir / "report.html").string()).write("new");
-  try {
-    set.commit();
-    FAIL() << "expected an error";
-  } catch (const AtomicFileSetError& e) {
-    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
-    EXPECT_NE(std::string(e.what()).find("report.html"), std::string::npos) << e.what();
-    EXPECT_EQ(e.code().value(), EISDIR) << e.what();
-    EXPECT_EQ(e.holds_text(), "the folder holds the previous report set");
-  }
-  EXPECT_EQ(read(dir / "report.json"), "old");
-  EXPECT_EQ(read(dir / "junit.xml"), "old");
+  add_new(set, {"report.json", "junit.xml", "report.html"});
+  const auto e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  EXPECT_NE(std::string(e->what()).find("report.html"), std::string::npos) << e->what();
+  EXPECT_EQ(e->code().value(), EISDIR) << e->what();
+  EXPECT_EQ(e->holds_text(), "the folder holds the previous report set");
+  EXPECT_EQ(text("report.json"), "old");
+  EXPECT_EQ(text("junit.xml"), "old");
   EXPECT_TRUE(fs::is_directory(dir / "report.html"));
   EXPECT_EQ(entries(), 3U);  // no temporary, no backup
 }
@@ -185,87 +204,69 @@ TEST_F(AtomicFileTest, FileSetFailureKeepsThePreviousSetWhole) {
 TEST_F(AtomicFileTest, FileSetFailureWithoutPreviousSetLeavesNothing) {
   fs::create_directory(dir / "junit.xml");
   AtomicFileSet set;
-  set.add((dir / "report.json").string()).write("new");
-  set.add((dir / "junit.xml").string()).write("new");
-  EXPECT_THROW(
-      {
-        try {
-          set.commit();
-        } catch (const AtomicFileSetError& e) {
-          EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::none);
-          throw;
-        }
-      },
-      AtomicFileSetError);
+  add_new(set, {"report.json", "junit.xml"});
+  const auto e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::none);
   EXPECT_FALSE(fs::exists(dir / "report.json"));
   EXPECT_EQ(entries(), 1U);  // only the directory that was in the way
 }
 
 // A file the new set does not have goes with the commit, and comes back after a failure.
 TEST_F(AtomicFileTest, FileSetCommitRemovesALeftOutFile) {
-  for (const char* name : {"trace.log", "requirements.yaml"}) write_file_atomically((dir / name).string(), "old");
+  previous({"trace.log", "requirements.yaml"});
   AtomicFileSet set;
-  set.add((dir / "trace.log").string()).write("new");
-  set.leave_out((dir / "requirements.yaml").string());
-  set.leave_out((dir / "never-there.yaml").string());  // nothing there: fine
+  add_new(set, {"trace.log"});
+  set.leave_out(at("requirements.yaml"));
+  set.leave_out(at("never-there.yaml"));  // nothing there: fine
   set.commit();
-  EXPECT_EQ(read(dir / "trace.log"), "new");
+  EXPECT_EQ(text("trace.log"), "new");
   EXPECT_FALSE(fs::exists(dir / "requirements.yaml"));
   EXPECT_EQ(entries(), 1U);  // no temporary, no backup
 }
 
 TEST_F(AtomicFileTest, FileSetFailureBringsALeftOutFileBack) {
-  for (const char* name : {"trace.log", "requirements.yaml"}) write_file_atomically((dir / name).string(), "old");
+  previous({"trace.log", "requirements.yaml"});
   fs::create_directory(dir / "trace.pcapng");  // a member after the left-out one cannot be placed
   AtomicFileSet set;
-  set.add((dir / "trace.log").string()).write("new");
-  set.leave_out((dir / "requirements.yaml").string());
-  set.add((dir / "trace.pcapng").string()).write("new");
-  try {
-    set.commit();
-    FAIL() << "expected an error";
-  } catch (const AtomicFileSetError& e) {
-    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
-    EXPECT_EQ(e.code().value(), EISDIR) << e.what();
-    EXPECT_EQ(e.holds_text("scenario set", "scenarios/drive"), "scenarios/drive holds the previous scenario set");
-  }
-  EXPECT_EQ(read(dir / "trace.log"), "old");
-  EXPECT_EQ(read(dir / "requirements.yaml"), "old");
+  add_new(set, {"trace.log"});
+  set.leave_out(at("requirements.yaml"));
+  set.add(at("trace.pcapng")).write("new");
+  const auto e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  EXPECT_EQ(e->code().value(), EISDIR) << e->what();
+  EXPECT_EQ(e->holds_text("scenario set", "scenarios/drive"), "scenarios/drive holds the previous scenario set");
+  EXPECT_EQ(text("trace.log"), "old");
+  EXPECT_EQ(text("requirements.yaml"), "old");
   EXPECT_EQ(entries(), 3U);  // no temporary, no backup
 }
 
 TEST_F(AtomicFileTest, FileSetLeftOutPlaceInTheWayUndoesTheMembers) {
-  write_file_atomically((dir / "trace.log").string(), "old");
+  previous({"trace.log"});
   fs::create_directories(dir / "requirements.yaml" / "inside");  // cannot be removed
   AtomicFileSet set;
-  set.add((dir / "trace.log").string()).write("new");
-  set.leave_out((dir / "requirements.yaml").string());
-  try {
-    set.commit();
-    FAIL() << "expected an error";
-  } catch (const AtomicFileSetError& e) {
-    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
-    EXPECT_NE(std::string(e.what()).find("cannot remove " + (dir / "requirements.yaml").string()), std::string::npos)
-        << e.what();
-  }
-  EXPECT_EQ(read(dir / "trace.log"), "old");
+  add_new(set, {"trace.log"});
+  set.leave_out(at("requirements.yaml"));
+  const auto e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  EXPECT_NE(std::string(e->what()).find("cannot remove " + at("requirements.yaml")), std::string::npos) << e->what();
+  EXPECT_EQ(text("trace.log"), "old");
   EXPECT_TRUE(fs::is_directory(dir / "requirements.yaml" / "inside"));
   EXPECT_EQ(entries(), 2U);
 }
 
 TEST_F(AtomicFileTest, FileSetWhosePreviousSetIsOnlyALeftOutFileHoldsIt) {
-  write_file_atomically((dir / "requirements.yaml").string(), "old");
+  previous({"requirements.yaml"});
   fs::create_directory(dir / "trace.log");
   AtomicFileSet set;
-  set.add((dir / "trace.log").string()).write("new");
-  set.leave_out((dir / "requirements.yaml").string());
-  try {
-    set.commit();
-    FAIL() << "expected an error";
-  } catch (const AtomicFileSetError& e) {
-    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
-  }
-  EXPECT_EQ(read(dir / "requirements.yaml"), "old");
+  add_new(set, {"trace.log"});
+  set.leave_out(at("requirements.yaml"));
+  const auto e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  EXPECT_EQ(text("requirements.yaml"), "old");
 }
 
 }  // namespace

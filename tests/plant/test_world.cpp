@@ -9,6 +9,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -35,6 +36,15 @@ WorldDescription yawed_boxes(double extra_yaw_deg = 0.0) {
       15.0 + extra_yaw_deg));
 }
 
+// A world built from its description, as every test here needs one. The generator draws
+// only the bumps of rough areas, which these worlds have none of.
+struct Scene {
+  explicit Scene(WorldDescription d) : description(std::move(d)), world(description, VehicleParams{}, rng) {}
+  WorldDescription description;
+  std::mt19937_64 rng{5};
+  World world;
+};
+
 struct Comparison {
   int rays = 0;
   int hits = 0;
@@ -51,6 +61,14 @@ void compare(Comparison& c, double analytic, double bullet) {
   if (analytic < 0) return;
   ++c.hits;
   c.max_error_m = std::max(c.max_error_m, std::abs(analytic - bullet));
+}
+
+// The analytic rays agree with Bullet's: on every hit or miss, within the tolerance, and
+// at least one ray in `hit_share_divisor` meets the scene (so the check is not empty).
+void expect_agreement(const Comparison& c, int hit_share_divisor, const std::string& label) {
+  EXPECT_EQ(c.hit_disagreements, 0) << label;
+  EXPECT_GT(c.hits, c.rays / hit_share_divisor) << label;
+  EXPECT_LT(c.max_error_m, kToleranceM) << label;
 }
 
 // Rays from anywhere over the floor (inside boxes too) in any direction, 0.2 to 12 m long.
@@ -108,44 +126,27 @@ Comparison random_scans(World& world, const WorldDescription& w, std::uint64_t s
 }
 
 TEST(WorldRays, AnalyticRaysAgreeWithBulletInTheWarehouse) {
-  const WorldDescription w = warehouse();
-  std::mt19937_64 rng(5);
-  World world(w, VehicleParams{}, rng);
-  const Comparison c = random_rays(world, w, 41, 20000);
-  EXPECT_EQ(c.hit_disagreements, 0);
-  EXPECT_GT(c.hits, c.rays / 4);  // the rays do meet the scene
-  EXPECT_LT(c.max_error_m, kToleranceM);
+  Scene s(warehouse());
+  expect_agreement(random_rays(s.world, s.description, 41, 20000), 4, "warehouse");
 }
 
 TEST(WorldRays, AnalyticRaysAgreeWithBulletOnYawedBoxes) {
-  const WorldDescription w = yawed_boxes();
-  std::mt19937_64 rng(5);
-  World world(w, VehicleParams{}, rng);
-  const Comparison c = random_rays(world, w, 42, 20000);
-  EXPECT_EQ(c.hit_disagreements, 0);
-  EXPECT_GT(c.hits, c.rays / 10);
-  EXPECT_LT(c.max_error_m, kToleranceM);
+  Scene s(yawed_boxes());
+  expect_agreement(random_rays(s.world, s.description, 42, 20000), 10, "yawed boxes");
 }
 
 TEST(WorldRays, LaserScansAgreeWithBulletFromRandomPoses) {
-  for (const WorldDescription& w : {warehouse(), yawed_boxes()}) {
-    std::mt19937_64 rng(5);
-    World world(w, VehicleParams{}, rng);
-    const Comparison c = random_scans(world, w, 43, 200);
-    EXPECT_EQ(c.hit_disagreements, 0) << w.source;
-    EXPECT_GT(c.hits, c.rays / 10) << w.source;
-    EXPECT_LT(c.max_error_m, kToleranceM) << w.source;
+  for (WorldDescription w : {warehouse(), yawed_boxes()}) {
+    Scene s(std::move(w));
+    expect_agreement(random_scans(s.world, s.description, 43, 200), 10, s.description.source);
   }
 }
 
 TEST(WorldRays, TheComparisonSeesABoxTurnedByOneDegree) {
   // Analytic rays of a world whose box a is turned by 1 degree against Bullet's rays of the
   // true world: the comparison above must fail then.
-  const WorldDescription truth = yawed_boxes();
-  const WorldDescription turned = yawed_boxes(1.0);
-  std::mt19937_64 rng(5);
-  World bullet_world(truth, VehicleParams{}, rng);
-  World analytic_world(turned, VehicleParams{}, rng);
+  Scene truth(yawed_boxes());
+  Scene turned(yawed_boxes(1.0));
   std::mt19937_64 rays(44);
   std::uniform_real_distribution<double> x(0.0, 40.0);
   std::uniform_real_distribution<double> y(0.0, 40.0);
@@ -155,7 +156,7 @@ TEST(WorldRays, TheComparisonSeesABoxTurnedByOneDegree) {
   for (int i = 0; i < 20000; ++i) {
     const Eigen::Vector3d from(x(rays), y(rays), z(rays));
     const Eigen::Vector3d d = Eigen::Vector3d(dir(rays), dir(rays), 0.0).normalized();
-    compare(c, analytic_world.ray_distance_m(from, from + d * 12.0), bullet_world.bullet_ray_distance_m(from, from + d * 12.0));
+    compare(c, turned.world.ray_distance_m(from, from + d * 12.0), truth.world.bullet_ray_distance_m(from, from + d * 12.0));
   }
   EXPECT_TRUE(c.hit_disagreements > 0 || c.max_error_m > kToleranceM)
       << c.hit_disagreements << " disagreements, " << c.max_error_m << " m";
@@ -165,9 +166,8 @@ TEST(WorldRays, RayFromInsideABoxHitsItsFarSideAndTheFloorFromBelow) {
   // As Bullet's two-sided triangles: from the centre of box a (2.0 x 0.8 x 1.0 at yaw 15
   // degrees), along its long axis, the far face is 1.0 m away; a ray from below the floor
   // upwards meets the plane.
-  const WorldDescription w = yawed_boxes();
-  std::mt19937_64 rng(5);
-  World world(w, VehicleParams{}, rng);
+  Scene s(yawed_boxes());
+  const World& world = s.world;
   const double yaw = 15.0 * std::numbers::pi / 180;
   const Eigen::Vector3d centre(15, 20, 0.5);
   const Eigen::Vector3d along(std::cos(yaw), std::sin(yaw), 0.0);
