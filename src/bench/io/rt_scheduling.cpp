@@ -2,6 +2,7 @@
 
 #include <linux/capability.h>
 #include <sched.h>
+#include <alloca.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
@@ -103,6 +104,15 @@ std::string lock_memory() {
 #endif
 }
 
+/// Touches `bytes` of stack below the caller's frame, a page at a time: with the memory
+/// locked (MCL_CURRENT | MCL_FUTURE) the pages stay, so no later call that deep faults.
+[[gnu::noinline]] void prefault_stack(std::size_t bytes) {
+  auto* p = static_cast<volatile unsigned char*>(alloca(bytes));
+  const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  for (std::size_t i = 0; i < bytes; i += page) p[i] = 0;
+  p[bytes - 1] = 0;
+}
+
 }  // namespace
 
 std::string rt_policy_name(RtPolicy policy) {
@@ -175,6 +185,10 @@ RtOutcome apply_realtime(const RtRequest& request) {
     std::string r = lock_memory();
     o.memory_locked = r.empty();
     if (!r.empty()) o.refused.push_back(std::move(r));
+    if (o.memory_locked && request.prefault_stack_bytes > 0) {
+      prefault_stack(request.prefault_stack_bytes);
+      o.stack_prefaulted_bytes = request.prefault_stack_bytes;
+    }
   }
   if (::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) != 0) {
     o.refused.push_back(fmt::format("timer slack 1 ns: prctl(PR_SET_TIMERSLACK): {}", std::strerror(errno)));

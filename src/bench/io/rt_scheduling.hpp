@@ -13,6 +13,8 @@
 
 #include <sys/types.h>
 
+#include <cstddef>
+
 #include <string>
 #include <string_view>
 #include <vector>
@@ -25,6 +27,7 @@ struct RtRequest {
   RtPolicy policy = RtPolicy::other;  // other: leave the policy as it is
   int priority = 10;                  // 1..99, for fifo and rr
   bool lock_memory = false;           // mlockall(MCL_CURRENT | MCL_FUTURE)
+  std::size_t prefault_stack_bytes = 512 * 1024;  // once locked: this much stack touched (0: none)
   std::vector<int> cpus;              // the bench's; empty: as the process was started
   std::vector<int> firmware_cpus;     // a firmware process's; empty: the bench's (inherited)
 
@@ -44,6 +47,7 @@ struct RtOutcome {
   std::string requested;             // RtRequest::describe()
   std::vector<std::string> refused;  // empty: everything asked for was granted
   bool memory_locked = false;
+  std::size_t stack_prefaulted_bytes = 0;  // below the caller's frame, after the lock
 };
 
 /// Applies `request` to the calling thread (policy, affinity, timer slack) and to the

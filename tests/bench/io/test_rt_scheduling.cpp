@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <alloca.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -131,6 +132,38 @@ TEST(RtScheduling, ReportsARefusalWithItsCauseAndGoesOn) {
             std::string::npos)
       << out;
 #endif
+}
+
+/// Uses `bytes` of stack below the caller's frame; returns the page faults that took.
+[[gnu::noinline]] long faults_to_use_stack(std::size_t bytes) {
+  rusage before{}, after{};
+  if (::getrusage(RUSAGE_SELF, &before) != 0) return -1;
+  auto* p = static_cast<volatile unsigned char*>(alloca(bytes));
+  for (std::size_t i = 0; i < bytes; i += 4096) p[i] = 1;
+  if (::getrusage(RUSAGE_SELF, &after) != 0) return -1;
+  return after.ru_minflt - before.ru_minflt;
+}
+
+// With the memory locked, the stack is prefaulted: 2 MiB of it used afterwards takes no
+// page fault (PASS); without the prefault the same use faults in its pages (FAIL), as
+// mlockall(MCL_CURRENT) locks only the stack there is so far.
+TEST(RtScheduling, PrefaultsTheStackOnceMemoryIsLocked) {
+  const auto faults_after = [](std::size_t prefault) {
+    return in_child([prefault] {
+      RtRequest req;
+      req.lock_memory = true;
+      req.prefault_stack_bytes = prefault;
+      const RtOutcome o = apply_realtime(req);
+      if (!o.memory_locked) return std::string("not locked: ") + (o.refused.empty() ? "" : o.refused.front());
+      return std::to_string(o.stack_prefaulted_bytes) + " " + std::to_string(faults_to_use_stack(2 << 20));
+    });
+  };
+  const std::string with = faults_after(4 << 20);
+  if (with.rfind("not locked", 0) == 0) GTEST_SKIP() << with;
+  EXPECT_EQ(with, std::to_string(4 << 20) + " 0");
+  const std::string without = faults_after(0);
+  ASSERT_EQ(without.rfind("0 ", 0), 0U) << without;
+  EXPECT_GT(std::stol(without.substr(2)), 0) << without;
 }
 
 // A firmware process gets the policy, one priority above the bench, and its own CPUs; a
