@@ -77,15 +77,65 @@ PacerWait parse_pacer_wait(std::string_view text) {
 
 std::string pacer_wait_name(PacerWait wait) { return wait == PacerWait::hybrid ? "hybrid" : "sleep"; }
 
-WakeMargin::WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns)
-    : floor_(floor_ns), ceiling_(std::max(floor_ns, ceiling_ns)), margin_(std::clamp(initial_ns, floor_, ceiling_)) {}
+MarginRule parse_margin_rule(std::string_view text) {
+  if (text == "quantile") return MarginRule::quantile;
+  if (text == "mean-deviation") return MarginRule::mean_deviation;
+  throw std::invalid_argument("margin rule '" + std::string(text) + "': expected quantile or mean-deviation");
+}
+
+std::string margin_rule_name(MarginRule rule) { return rule == MarginRule::quantile ? "quantile" : "mean-deviation"; }
+
+WakeMargin::WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns, MarginRule rule, double quantile,
+                       int window)
+    : floor_(floor_ns),
+      ceiling_(std::max(floor_ns, ceiling_ns)),
+      margin_(std::clamp(initial_ns, floor_, ceiling_)),
+      rule_(rule),
+      quantile_(quantile) {
+  if (rule_ != MarginRule::quantile) return;
+  if (!(quantile > 0.0 && quantile <= 1.0) || window < 1) {
+    throw std::invalid_argument("pacer: the margin's quantile must be in (0, 1] and its window at least 1");
+  }
+  const TimeNs buckets = ceiling_ / kQuantileStepNs + 1;
+  if (buckets > 65535) throw std::invalid_argument("pacer: the margin's ceiling is too large for its quantile");
+  ring_.assign(static_cast<std::size_t>(window), 0);
+  counts_.assign(static_cast<std::size_t>(buckets), 0);
+}
 
 void WakeMargin::covered(TimeNs wait_ns) {
   if (seen_ && 2 * wait_ns >= ceiling_) observe(0);
 }
 
+TimeNs WakeMargin::quantile_margin() const {
+  // The largest bucket such that at most (1 - q) of the window lies above it... walked
+  // from the top: the first bucket at which more than that share has been passed.
+  const auto beyond = static_cast<std::size_t>(std::floor((1.0 - quantile_) * static_cast<double>(filled_) + 1e-9));
+  std::size_t above = 0;
+  for (std::size_t b = counts_.size(); b-- > 0;) {
+    above += counts_[b];
+    if (above > beyond) return static_cast<TimeNs>(b) * kQuantileStepNs;
+  }
+  return 0;
+}
+
 void WakeMargin::observe(TimeNs late_ns) {
-  const double x = static_cast<double>(std::clamp<TimeNs>(late_ns, 0, ceiling_));
+  const TimeNs late = std::clamp<TimeNs>(late_ns, 0, ceiling_);
+  if (rule_ == MarginRule::quantile) {
+    // Bucket b holds lateness in ((b - 1) * step, b * step]: its upper edge covers it.
+    const auto bucket = static_cast<std::uint16_t>((late + kQuantileStepNs - 1) / kQuantileStepNs);
+    if (filled_ == ring_.size()) {
+      --counts_[ring_[next_]];
+    } else {
+      ++filled_;
+    }
+    ring_[next_] = bucket;
+    ++counts_[bucket];
+    next_ = (next_ + 1) % ring_.size();
+    seen_ = true;
+    margin_ = std::clamp(quantile_margin(), floor_, ceiling_);
+    return;
+  }
+  const double x = static_cast<double>(late);
   if (!seen_) {
     mean_ = x;
     dev_ = x / 2;
@@ -103,12 +153,15 @@ RealtimePacer::RealtimePacer(Scheduler& scheduler, double pace, PacerOptions opt
       options_(options),
       clock_(clock),
       margin_(options.margin_ns, options.adaptive ? options.min_margin_ns : options.margin_ns,
-              options.adaptive ? options.max_margin_ns : options.margin_ns) {
+              options.adaptive ? options.max_margin_ns : options.margin_ns, options.margin_rule,
+              options.margin_quantile, options.margin_window) {
   if (!(pace > 0.0) || !std::isfinite(pace)) {
     throw std::invalid_argument("pace: scheduler time per wall time must be a positive number");
   }
-  if (options.margin_ns < 0 || options.min_margin_ns < 0 || options.max_margin_ns < options.min_margin_ns) {
-    throw std::invalid_argument("pacer: the hybrid wait's margins must be >= 0, the ceiling at least the floor");
+  if (options.margin_ns < 0 || options.min_margin_ns < 0 || options.max_margin_ns < options.min_margin_ns ||
+      options.spin_idle_guard_ns < 0) {
+    throw std::invalid_argument(
+        "pacer: the hybrid wait's margins and guard must be >= 0, the margin's ceiling at least its floor");
   }
   if (options_.wait == PacerWait::hybrid) stats_.margin_ns = margin_.margin_ns();
 }
@@ -158,31 +211,48 @@ TimeNs RealtimePacer::timed_sleep(TimeNs at_ns) {
   return now;
 }
 
-void RealtimePacer::sleep_towards(TimeNs stop_ns, TimeNs deadline_ns) {
+bool RealtimePacer::sleep_towards(TimeNs stop_ns, TimeNs deadline_ns) {
   if (options_.wait == PacerWait::sleep) {
     timed_sleep(stop_ns);
-    return;
+    return false;
   }
-  // Hybrid: the deadline is within this sleep's reach when its margin falls before the
-  // stop; then sleep to the margin and spin the rest.
+  // Hybrid: sleep to the margin before the deadline when it falls before the stop; the
+  // caller spins the rest.
   const TimeNs wake_at = deadline_ns - margin_.margin_ns();
   if (wake_at > stop_ns) {
     timed_sleep(stop_ns);
-    return;
+    return false;
   }
-  TimeNs now = clock_.monotonic_ns();
-  if (wake_at > now) {
-    now = timed_sleep(wake_at);
-    if (options_.adaptive) margin_.observe(now - wake_at);
-    stats_.margin_ns = margin_.margin_ns();
-    if (now >= deadline_ns) ++stats_.overslept;
-  } else if (options_.adaptive) {
-    margin_.covered(deadline_ns - now);
-    stats_.margin_ns = margin_.margin_ns();
-  }
-  if (now >= deadline_ns) return;
+  // The idle handler may have taken the time up to the margin: then nothing to sleep, and
+  // no wake-up to measure.
+  if (wake_at <= clock_.monotonic_ns()) return false;
+  const TimeNs now = timed_sleep(wake_at);
+  if (options_.adaptive) margin_.observe(now - wake_at);
+  stats_.margin_ns = margin_.margin_ns();
+  if (now >= deadline_ns) ++stats_.overslept;
+  return true;
+}
+
+TimeNs RealtimePacer::spin_idle_guard() const { return std::max(options_.spin_idle_guard_ns, 2 * idle_cost_ns_); }
+
+void RealtimePacer::spin_until(TimeNs now, TimeNs deadline_ns, TimeNs t_ns, const Idle& idle) {
   const TimeNs spin_from = now;
+  const bool serve = idle && options_.serve_while_spinning;
   while (now < deadline_ns) {
+    if (serve && deadline_ns - now > spin_idle_guard()) {
+      // Input is stamped at the wall clock: bring now() up to it first.
+      const TimeNs wall = to_scheduler(now - origin_ns_);
+      if (wall > sched_.now()) sched_.run_until(wall);
+      last_idle_ns_ = now;
+      idle(0);
+      ++stats_.spin_idle_calls;
+      const TimeNs after = clock_.monotonic_ns();
+      // The longest recent call: one long call (a preemption) is forgotten by 1/8 a call.
+      idle_cost_ns_ = std::max(after - now, idle_cost_ns_ - idle_cost_ns_ / 8);
+      now = after;
+      if (sched_.next_event_time() < t_ns) break;  // the input scheduled an earlier event
+      continue;
+    }
     clock_.relax();
     now = clock_.monotonic_ns();
   }
@@ -191,7 +261,8 @@ void RealtimePacer::sleep_towards(TimeNs stop_ns, TimeNs deadline_ns) {
 }
 
 void RealtimePacer::wait_until(TimeNs t_ns, const Idle& idle) {
-  const TimeNs deadline = origin_ns_ + to_wall(t_ns);  // CLOCK_MONOTONIC
+  const TimeNs deadline = due_at(t_ns);  // CLOCK_MONOTONIC
+  bool slept_to_margin = false;
   for (;;) {
     const TimeNs mono = clock_.monotonic_ns();
     const TimeNs wall = to_scheduler(mono - origin_ns_);
@@ -206,21 +277,33 @@ void RealtimePacer::wait_until(TimeNs t_ns, const Idle& idle) {
     }
     // Nothing is due before t_ns: bring now() up to the wall clock for outside input.
     if (wall > sched_.now()) sched_.run_until(wall);
+    const TimeNs remaining = deadline - mono;
+    if (options_.wait == PacerWait::hybrid && remaining <= margin_.margin_ns()) {
+      // Within the margin: spin the rest. A wait the margin covered whole (no sleep)
+      // tells the adaptive margin that it may be too wide.
+      if (!slept_to_margin && options_.adaptive) {
+        margin_.covered(remaining);
+        stats_.margin_ns = margin_.margin_ns();
+      }
+      spin_until(mono, deadline, t_ns, idle);
+      return;
+    }
     // The idle handler blocks (poll) only while more than a millisecond is left: a
     // poll's timeout is coarse (whole ms, timer slack), the last millisecond is slept to
     // the deadline with clock_nanosleep.
-    const TimeNs remaining = deadline - mono;
     const int timeout_ms = static_cast<int>(std::clamp<TimeNs>(remaining / kMsNs - 1, 0, 100));
     if (idle) {
       last_idle_ns_ = mono;
       idle(timeout_ms);
+      // Input handled at the wall clock may have scheduled an event before t_ns: it runs
+      // now, not after a sleep.
+      if (sched_.next_event_time() < t_ns) return;
     }
     if (timeout_ms == 0 || !idle) {
-      // Sleep to the deadline, or at most 1 ms so the idle handler is served again.
-      sleep_towards(std::min(deadline, clock_.monotonic_ns() + kMsNs), deadline);
+      // Sleep to the deadline (the hybrid wait: to its margin), or at most 1 ms so the
+      // idle handler is served again.
+      slept_to_margin = sleep_towards(std::min(deadline, clock_.monotonic_ns() + kMsNs), deadline);
     }
-    // Input handled at the wall clock may have scheduled an event before t_ns.
-    if (sched_.next_event_time() < t_ns) return;
   }
 }
 
@@ -232,7 +315,7 @@ std::uint64_t RealtimePacer::run_until(TimeNs end_ns, const Idle& idle) {
     if (next > end_ns) break;
     wait_until(next, idle);
     if (sched_.next_event_time() < next) continue;  // idle input scheduled an earlier one
-    const TimeNs late = std::max<TimeNs>(0, clock_.monotonic_ns() - (origin_ns_ + to_wall(next)));
+    const TimeNs late = std::max<TimeNs>(0, clock_.monotonic_ns() - due_at(next));
     sched_.step();
     ++n;
     ++stats_.events;

@@ -13,14 +13,20 @@
 // input from outside (a firmware process's frames) is stamped at the time it arrived.
 //
 // The last stretch before a deadline is waited one of two ways (PacerWait):
-//  - sleep: clock_nanosleep to the deadline. No CPU, but the event runs late by the
-//    timer's wake-up latency (on a VM about 100 us at the 99th percentile, SCHED_FIFO);
+//  - sleep: clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) to the deadline. No CPU, but
+//    the event runs late by the timer's wake-up latency (on a VM about 100 us at the 99th
+//    percentile, SCHED_FIFO);
 //  - hybrid: clock_nanosleep to a margin before the deadline, then spin on
 //    CLOCK_MONOTONIC until it is reached. The event runs within a clock reading of its
 //    time whenever the wake-up came within the margin. The margin adapts to the measured
-//    wake-up lateness (WakeMargin: mean + 4 deviations, as TCP sets its retransmit
-//    timeout), between a floor and a ceiling; the CPU spent spinning is counted
-//    (LatenessStats::spin_ns): about margin minus wake-up latency per deadline.
+//    wake-up lateness (WakeMargin), between a floor and a ceiling: by default the 99th
+//    percentile of the last 1000 wake-ups, so that 99 in 100 come within it whatever the
+//    shape of their distribution (the older rule, mean + 4 deviations as TCP sets its
+//    retransmit timeout, is kept for comparison: MarginRule). The CPU spent spinning is
+//    counted (LatenessStats::spin_ns): about margin minus wake-up latency per deadline.
+//    While it spins the pacer goes on serving outside input (the idle handler with a
+//    timeout of 0), as long as the deadline is further than a guard: twice the longest
+//    recent idle call, at least PacerOptions::spin_idle_guard_ns; nearer, it only spins.
 // The clock and the sleep go through one seam (PacerClock) so tests give the pacer a fake
 // clock and check its logic without timing anything.
 
@@ -29,6 +35,7 @@
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include "bench/scheduler.hpp"
 
@@ -40,20 +47,42 @@ enum class PacerWait { sleep, hybrid };
 PacerWait parse_pacer_wait(std::string_view text);
 std::string pacer_wait_name(PacerWait wait);
 
+/// How the hybrid wait's margin follows the measured wake-up lateness (WakeMargin).
+enum class MarginRule {
+  quantile,        // a percentile of the last wake-ups (PacerOptions::margin_quantile, margin_window)
+  mean_deviation,  // smoothed mean + 4 mean deviations (RFC 6298's estimator)
+};
+/// "quantile" or "mean-deviation"; throws std::invalid_argument naming the choices.
+MarginRule parse_margin_rule(std::string_view text);
+std::string margin_rule_name(MarginRule rule);
+
 struct PacerOptions {
   PacerWait wait = PacerWait::sleep;
   TimeNs margin_ns = 200'000;      // hybrid: the first margin (the only one when not adaptive)
   bool adaptive = true;            // hybrid: the margin from measured wake-up lateness
   TimeNs min_margin_ns = 30'000;   // adaptive margin's floor
   TimeNs max_margin_ns = 1'000'000;  // and ceiling (the pacer serves outside input every ms)
+  MarginRule margin_rule = MarginRule::quantile;
+  double margin_quantile = 0.99;   // quantile: the share of wake-ups the margin covers, (0, 1]
+  int margin_window = 1000;        // quantile: over this many latest wake-ups (1 s at 1 kHz)
+  bool serve_while_spinning = true;  // hybrid: call the idle handler (timeout 0) while spinning
+  TimeNs spin_idle_guard_ns = 20'000;  // ... but not within this of the deadline (at least)
 };
 
-/// The margin of the hybrid wait from the wake-up lateness of the sleeps before it: a
-/// smoothed mean and mean deviation (gains 1/8 and 1/4, RFC 6298's estimator), margin =
-/// mean + 4 deviations, within [floor, ceiling]. Pure: fed lateness figures, no clock.
+/// The margin of the hybrid wait from the wake-up lateness of the sleeps before it,
+/// within [floor, ceiling]. Pure: fed lateness figures, no clock.
+///  - MarginRule::quantile: the smallest margin that the given share of the last
+///    `window` wake-ups came within, in steps of kQuantileStepNs (rounded up). A
+///    histogram over the window: O(1) to add one wake-up, one pass over at most
+///    ceiling / step buckets for the margin.
+///  - MarginRule::mean_deviation: a smoothed mean and mean deviation (gains 1/8 and 1/4,
+///    RFC 6298), margin = mean + 4 deviations. A distribution with a long tail (a loaded
+///    VM's) has more than 1 % of its wake-ups beyond it.
 class WakeMargin {
  public:
-  WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns);
+  static constexpr TimeNs kQuantileStepNs = 2'000;
+  WakeMargin(TimeNs initial_ns, TimeNs floor_ns, TimeNs ceiling_ns, MarginRule rule = MarginRule::quantile,
+             double quantile = 0.99, int window = 1000);
   /// One sleep that should have ended at t woke at t + late_ns (late_ns >= 0). A wake-up
   /// later than the ceiling (a preemption, not the timer) counts as the ceiling.
   void observe(TimeNs late_ns);
@@ -66,9 +95,18 @@ class WakeMargin {
   TimeNs margin_ns() const { return margin_; }
 
  private:
+  TimeNs quantile_margin() const;
+
   TimeNs floor_, ceiling_, margin_;
+  MarginRule rule_;
   double mean_ = 0, dev_ = 0;
   bool seen_ = false;
+  // quantile: the window's wake-ups as bucket indices, oldest first from next_, and the
+  // count of each bucket.
+  double quantile_;
+  std::vector<std::uint16_t> ring_;
+  std::size_t next_ = 0, filled_ = 0;
+  std::vector<std::uint32_t> counts_;
 };
 
 /// The pacer's clock and sleep (CLOCK_MONOTONIC, CLOCK_REALTIME, clock_nanosleep).
@@ -101,6 +139,7 @@ struct LatenessStats {
   std::uint64_t spins = 0;
   std::uint64_t overslept = 0;
   TimeNs margin_ns = 0;
+  std::uint64_t spin_idle_calls = 0;  // calls of the idle handler while spinning
   // Every timed sleep's wake-up lateness (woke after the time it asked for) less this
   // thread's own run-queue wait during it: the host's timer latency, as any process's
   // timers suffer it, the firmware's included. The largest over the run and since
@@ -128,6 +167,9 @@ class RealtimePacer {
   std::uint64_t run_until(TimeNs end_ns, const Idle& idle = {});
   /// Scheduler time the wall clock stands at now.
   TimeNs wall_now() const;
+  /// The CLOCK_MONOTONIC reading at which scheduler time `t_ns` is due (after start()):
+  /// the reference an event's lateness is measured against.
+  TimeNs due_at(TimeNs t_ns) const { return origin_ns_ + to_wall(t_ns); }
   /// Scheduler time of a CLOCK_REALTIME reading (a kernel's receive timestamp), through
   /// the current offset between CLOCK_REALTIME and CLOCK_MONOTONIC.
   TimeNs scheduler_time_of_realtime(TimeNs realtime_ns) const;
@@ -148,8 +190,15 @@ class RealtimePacer {
   /// clock reading after it.
   TimeNs timed_sleep(TimeNs at_ns);
   /// Sleeps until `stop_ns` (CLOCK_MONOTONIC), at most to `deadline_ns`; the hybrid wait
-  /// sleeps to a margin before the deadline when it falls before `stop_ns` and spins on.
-  void sleep_towards(TimeNs stop_ns, TimeNs deadline_ns);
+  /// sleeps only to a margin before the deadline when that falls before `stop_ns`, and
+  /// then returns true (the caller spins the rest).
+  bool sleep_towards(TimeNs stop_ns, TimeNs deadline_ns);
+  /// The hybrid wait's last stretch: spins from `now` to `deadline_ns` (CLOCK_MONOTONIC,
+  /// scheduler time `t_ns`), serving outside input while far enough from it. Returns early
+  /// when that input scheduled an event before `t_ns`.
+  void spin_until(TimeNs now, TimeNs deadline_ns, TimeNs t_ns, const Idle& idle);
+  /// The time the idle handler may be called while spinning: not within it of a deadline.
+  TimeNs spin_idle_guard() const;
   /// Wall ns of a span of scheduler ns, and back.
   TimeNs to_wall(TimeNs scheduler_ns) const;
   TimeNs to_scheduler(TimeNs wall_ns) const;
@@ -163,6 +212,7 @@ class RealtimePacer {
   bool started_ = false;
   LatenessStats stats_;
   TimeNs last_idle_ns_ = 0;  // wall time (scheduler clock) the idle handler was last called
+  TimeNs idle_cost_ns_ = 0;  // the idle handler's longest call while spinning, decaying
   long double sum_ns_ = 0;
   Observer observer_;
 };
