@@ -1,20 +1,44 @@
 // benchmarks/pacing: how late the real-time pacer (bench/io/realtime.hpp) runs events at
 // 1 kHz, the rate of the bench's plant steps and encoder frames in a real-time run. The
-// idle handler waits in poll(2) as the bridge's does. Each mode runs N times for S/N
-// seconds; per run the p50, p99 and max lateness; printed as the median of the runs with
-// their min and max, and the CPU the process used (of one core, its own CPU clock) and the
-// share of it the hybrid wait's spins took. Modes: the plain sleep and the hybrid wait
-// (sleep to an adapted margin, then spin), first under SCHED_OTHER (timer slack 1 ns, as
-// the bench sets it), then under SCHED_FIFO priority 10 with mlockall where the kernel
-// grants it (else the refusal). The last line is "pacing: P99 us": the median p99 of
-// certify's default, SCHED_FIFO with the hybrid wait (of SCHED_OTHER's hybrid wait when
-// FIFO was refused).
+// idle handler waits in poll(2) as the bridge's does.
+//
+// Lateness is what each event sees: CLOCK_MONOTONIC read first thing in the event,
+// less the reading at which the pacer had it due (RealtimePacer::due_at, the run's start
+// plus the event's scheduler time; never the time a sleep woke or was asked for). The
+// pacer's own figure (its observer) is checked against it: never larger.
+//
+// Each mode runs N times for S/N seconds; per run the p50, p99, p99.9 and max lateness,
+// the events over 500 us, the CPU the process used (its own CPU clock over the wall
+// time: the share of a core the pacer costs), the share of that the hybrid wait's spins
+// took, the thread's involuntary context switches (preemptions: getrusage) and the
+// time the hypervisor took the machine's CPUs away (steal, /proc/stat). Printed as the
+// median of the runs with their min and max.
+//
+// Default: the plain sleep and the hybrid wait, first under SCHED_OTHER (timer slack
+// 1 ns, as the bench sets it), then under SCHED_FIFO with mlockall and the stack
+// prefaulted where the kernel grants it (else the refusal). The last line is
+// "pacing: P99 us": the median p99 of certify's default, SCHED_FIFO with the hybrid wait
+// (of SCHED_OTHER's hybrid wait when FIFO was refused).
+//
+// --ab KNOB measures one of the pacer's settings against its alternative, runs of the
+// two interleaved (A, B, A, B, ...) so that a change of the machine's load falls on both:
+// margin (mean + 4 deviations | 99th percentile), serve (nothing while spinning | the
+// idle handler while spinning), mlock (munlockall | mlockall), priority (10 | --priority),
+// pin (every CPU | --cpu), slack (50 us | 1 ns, under SCHED_OTHER, where it applies).
 #include <poll.h>
-#include <time.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <sstream>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -29,16 +53,77 @@
 
 namespace {
 
+using hil::bench::MarginRule;
+using hil::bench::PacerWait;
 using hil::bench::TimeNs;
 
+constexpr TimeNs kPeriodNs = 1'000'000;
+
 struct RunFigures {
-  double p50_us = 0, p99_us = 0, max_us = 0;
-  double cpu_pct = 0;   // process CPU time over wall time, % of one core
-  double spin_pct = 0;  // wall time the hybrid wait spent spinning, % (preempted spins included)
-  double margin_us = 0; // the hybrid wait's margin at the end
+  double p50_us = 0, p99_us = 0, p999_us = 0, max_us = 0;
+  double over_500us = 0;  // events later than 500 us
+  double cpu_pct = 0;     // process CPU time over wall time, % of one core
+  double spin_pct = 0;    // wall time the hybrid wait spent spinning, % (preempted spins included)
+  double margin_us = 0;   // the hybrid wait's margin at the end
+  double preempted = 0;   // the thread's involuntary context switches
+  double steal_ms = 0;    // CPU time the hypervisor took from this machine (all CPUs)
+  std::uint64_t observer_above = 0;  // events the pacer saw later than they did (must be 0)
 };
 
+/// How one run is set up: the wait, the margin's rule and whether the idle handler is
+/// served while spinning; the policy, priority, CPU, timer slack and memory lock are
+/// applied to the thread before the run.
+struct Setup {
+  std::string name;
+  bool fifo = false;
+  int priority = 10;
+  PacerWait wait = PacerWait::sleep;
+  MarginRule margin = MarginRule::quantile;
+  bool serve = true;
+  int cpu = -1;  // -1: every CPU
+  unsigned long slack_ns = 1;
+  bool lock = true;
+};
 
+void check(bool ok, const std::string& what) {
+  if (!ok) throw std::system_error(errno, std::generic_category(), what);
+}
+
+void apply(const Setup& s) {
+  sched_param p{};
+  p.sched_priority = s.fifo ? s.priority : 0;
+  check(::sched_setscheduler(0, s.fifo ? SCHED_FIFO : SCHED_OTHER, &p) == 0,
+        fmt::format("sched_setscheduler({} priority {})", s.fifo ? "SCHED_FIFO" : "SCHED_OTHER", p.sched_priority));
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  const long n = ::sysconf(_SC_NPROCESSORS_ONLN);
+  for (int c = 0; c < n; ++c) {
+    if (s.cpu < 0 || c == s.cpu) CPU_SET(c, &set);
+  }
+  check(::sched_setaffinity(0, sizeof set, &set) == 0, fmt::format("sched_setaffinity(CPU {})", s.cpu));
+  check(::prctl(PR_SET_TIMERSLACK, s.slack_ns, 0UL, 0UL, 0UL) == 0, "prctl(PR_SET_TIMERSLACK)");
+  if (s.lock) {
+    check(::mlockall(MCL_CURRENT | MCL_FUTURE) == 0, "mlockall");
+  } else {
+    check(::munlockall() == 0, "munlockall");
+  }
+}
+
+/// Steal time of all CPUs so far, ms (/proc/stat's 8th field of "cpu", in USER_HZ).
+double steal_ms() {
+  std::ifstream in("/proc/stat");
+  std::string cpu;
+  unsigned long long v[8] = {};
+  if (!(in >> cpu) || cpu != "cpu") return 0;
+  for (auto& x : v) in >> x;
+  return static_cast<double>(v[7]) * 1000.0 / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+double involuntary_switches() {
+  rusage u{};
+  check(::getrusage(RUSAGE_THREAD, &u) == 0, "getrusage(RUSAGE_THREAD)");
+  return static_cast<double>(u.ru_nivcsw);
+}
 
 double percentile_us(std::vector<TimeNs>& v, double q) {
   const auto k = static_cast<std::size_t>(q * static_cast<double>(v.size() - 1));
@@ -46,57 +131,140 @@ double percentile_us(std::vector<TimeNs>& v, double q) {
   return static_cast<double>(v[k]) / 1e3;
 }
 
-RunFigures one_run(double seconds, hil::bench::PacerWait wait) {
+RunFigures one_run(double seconds, const Setup& setup) {
+  apply(setup);
   hil::bench::Scheduler sched;
   hil::bench::PacerOptions options;
-  options.wait = wait;
+  options.wait = setup.wait;
+  options.margin_rule = setup.margin;
+  options.serve_while_spinning = setup.serve;
   hil::bench::RealtimePacer pacer(sched, 1.0, options);
-  std::vector<TimeNs> late;
   const auto events = static_cast<std::size_t>(seconds * 1000.0);
+  std::vector<TimeNs> late, observed;
   late.reserve(events + 1);
-  pacer.observe([&](TimeNs l) { late.push_back(l); });
-  std::function<void(TimeNs)> tick = [&](TimeNs at) { sched.schedule_at(at + 1'000'000, [&, at] { tick(at + 1'000'000); }); };
-  sched.schedule_at(1'000'000, [&] { tick(1'000'000); });
+  observed.reserve(events + 1);
+  pacer.observe([&](TimeNs l) { observed.push_back(l); });
+  hil::bench::PacerClock& clock = hil::bench::system_pacer_clock();
+  std::function<void(TimeNs)> tick = [&](TimeNs at) {
+    late.push_back(std::max<TimeNs>(0, clock.monotonic_ns() - pacer.due_at(at)));
+    sched.schedule_at(at + kPeriodNs, [&, next = at + kPeriodNs] { tick(next); });
+  };
+  sched.schedule_at(kPeriodNs, [&] { tick(kPeriodNs); });
   const auto idle = [](int timeout_ms) {
     if (::poll(nullptr, 0, timeout_ms) < 0 && errno != EINTR) throw std::system_error(errno, std::generic_category(), "poll");
   };
   const double cpu0 = hil::bench::process_cpu_s(), wall0 = hil::bench::wall_s();
+  const double steal0 = steal_ms(), switches0 = involuntary_switches();
   pacer.start();
-  pacer.run_until(static_cast<TimeNs>(events) * 1'000'000, idle);
+  pacer.run_until(static_cast<TimeNs>(events) * kPeriodNs, idle);
   const double wall = hil::bench::wall_s() - wall0;
   RunFigures f;
   f.cpu_pct = 100.0 * (hil::bench::process_cpu_s() - cpu0) / wall;
+  f.steal_ms = steal_ms() - steal0;
+  f.preempted = involuntary_switches() - switches0;
   f.spin_pct = 100.0 * static_cast<double>(pacer.stats().spin_ns) / 1e9 / wall;
   f.margin_us = static_cast<double>(pacer.stats().margin_ns) / 1e3;
+  for (std::size_t i = 0; i < late.size() && i < observed.size(); ++i) f.observer_above += observed[i] > late[i];
+  f.over_500us = static_cast<double>(std::count_if(late.begin(), late.end(), [](TimeNs l) { return l > 500'000; }));
   f.max_us = static_cast<double>(*std::max_element(late.begin(), late.end())) / 1e3;
+  f.p999_us = percentile_us(late, 0.999);
   f.p99_us = percentile_us(late, 0.99);
   f.p50_us = percentile_us(late, 0.50);
   return f;
 }
 
-// Runs a mode; prints its figures; returns the median p99.
-double mode(const std::string& name, hil::bench::PacerWait wait, int runs, double seconds) {
-  std::vector<double> p50, p99, mx, cpu, spin;
-  for (int i = 0; i < runs; ++i) {
-    const RunFigures f = one_run(seconds / runs, wait);
-    p50.push_back(f.p50_us);
-    p99.push_back(f.p99_us);
-    mx.push_back(f.max_us);
-    cpu.push_back(f.cpu_pct);
-    spin.push_back(f.spin_pct);
-    fmt::print("  {} run {}: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us, CPU {:.1f} % (spin {:.1f} %){}\n", name, i + 1,
-               f.p50_us, f.p99_us, f.max_us, f.cpu_pct, f.spin_pct,
-               wait == hil::bench::PacerWait::hybrid ? fmt::format(", margin at the end {:.0f} us", f.margin_us) : "");
+struct Summary {
+  hil::bench::Stats p50, p99, p999, max, over, cpu, spin, preempted, steal;
+};
+
+void print_run(const Setup& s, int i, const RunFigures& f) {
+  fmt::print("  {} run {}: p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us, {:.0f} over 500 us; CPU {:.1f} % "
+             "(spin {:.1f} %){}; {:.0f} preemptions, steal {:.0f} ms{}\n",
+             s.name, i, f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.spin_pct,
+             s.wait == PacerWait::hybrid ? fmt::format(", margin at the end {:.0f} us", f.margin_us) : "", f.preempted,
+             f.steal_ms,
+             f.observer_above ? fmt::format("; the pacer's own figure above the event's {} times", f.observer_above) : "");
+  std::fflush(stdout);
+}
+
+Summary summarize(const std::vector<RunFigures>& runs) {
+  std::vector<double> v[9];
+  for (const RunFigures& f : runs) {
+    const double x[9] = {f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.spin_pct, f.preempted, f.steal_ms};
+    for (int k = 0; k < 9; ++k) v[k].push_back(x[k]);
   }
   using hil::bench::stats_of;
-  const hil::bench::Stats a = stats_of(p50), b = stats_of(p99), c = stats_of(mx), d = stats_of(cpu), e = stats_of(spin);
-  fmt::print("{}: lateness p50 {:.1f} us [{:.1f}..{:.1f}], p99 {:.1f} us [{:.1f}..{:.1f}], max {:.1f} us [{:.1f}..{:.1f}]; "
-             "CPU {:.1f} % of a core [{:.1f}..{:.1f}], spinning {:.1f} % of the time "
-             "(median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
-             name, a.median, a.min, a.max, b.median, b.min, b.max, c.median, c.min, c.max, d.median, d.min, d.max,
-             e.median, runs, seconds / runs, hil::bench::scheduling_of(0));
+  return {stats_of(v[0]), stats_of(v[1]), stats_of(v[2]), stats_of(v[3]), stats_of(v[4]),
+          stats_of(v[5]), stats_of(v[6]), stats_of(v[7]), stats_of(v[8])};
+}
+
+std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) {
+  return fmt::format("{:.{}f}{} [{:.{}f}..{:.{}f}]", s.median, digits, unit, s.min, digits, s.max, digits);
+}
+
+void print_summary(const Setup& s, const Summary& m, double seconds_per_run) {
+  fmt::print("{}: lateness p50 {}, p99 {}, p99.9 {}, max {}; over 500 us {}; CPU {} of a core, spinning {} of the "
+             "time; preemptions {}, steal {} (median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
+             s.name, range(m.p50, " us"), range(m.p99, " us"), range(m.p999, " us"), range(m.max, " us"),
+             range(m.over, "", 0), range(m.cpu, " %"), range(m.spin, " %"), range(m.preempted, "", 0),
+             range(m.steal, " ms", 0), m.p99.runs, seconds_per_run, hil::bench::scheduling_of(0));
   std::fflush(stdout);
-  return b.median;
+}
+
+Summary mode(const Setup& s, int runs, double seconds) {
+  std::vector<RunFigures> figures;
+  for (int i = 0; i < runs; ++i) {
+    figures.push_back(one_run(seconds / runs, s));
+    print_run(s, i + 1, figures.back());
+  }
+  const Summary m = summarize(figures);
+  print_summary(s, m, seconds / runs);
+  return m;
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return a + " " + b + " " + c;
+}
+
+/// `--ab`: the two setups of a knob, A the alternative, B what the pacer does by default.
+bool ab_setups(const std::string& knob, int priority, int cpu, Setup& a, Setup& b) {
+  Setup base;
+  base.fifo = true;
+  base.wait = PacerWait::hybrid;
+  a = b = base;
+  if (knob == "margin") {
+    a.margin = MarginRule::mean_deviation;
+    a.name = "margin mean+4dev";
+    b.name = "margin p99";
+  } else if (knob == "serve") {
+    a.serve = false;
+    a.name = "spin without serving";
+    b.name = "spin serving input";
+  } else if (knob == "mlock") {
+    a.lock = false;
+    a.name = "memory not locked";
+    b.name = "memory locked";
+  } else if (knob == "priority") {
+    a.name = "priority 10";
+    b.priority = priority;
+    b.name = fmt::format("priority {}", priority);
+  } else if (knob == "pin") {
+    a.name = "every CPU";
+    b.cpu = cpu;
+    b.name = fmt::format("pinned to CPU {}", cpu);
+  } else if (knob == "slack") {
+    a.fifo = b.fifo = false;  // a real-time thread's sleeps have no slack whatever it is set to
+    a.wait = b.wait = PacerWait::sleep;
+    a.slack_ns = 50'000;
+    a.name = "SCHED_OTHER sleep, slack 50 us";
+    b.name = "SCHED_OTHER sleep, slack 1 ns";
+  } else {
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -105,33 +273,95 @@ int main(int argc, char** argv) {
   CLI::App app{"pacing: the real-time pacer's lateness at 1 kHz, without and with SCHED_FIFO"};
   double seconds = 60;
   int runs = 5;
+  int priority = 10;
+  int cpu = -1;
+  std::string ab;
   app.add_option("--seconds", seconds, "Seconds per mode, split over the runs")->capture_default_str()->check(CLI::Range(1.0, 3600.0));
   app.add_option("--runs", runs, "Runs per mode (the figure is their median)")->capture_default_str()->check(CLI::Range(hil::bench::kMinRuns, 100));
+  app.add_option("--priority", priority, "SCHED_FIFO priority of the pacer")->capture_default_str()->check(CLI::Range(1, 99));
+  app.add_option("--cpu", cpu, "The CPU the pacer thread is pinned to (default: none; --ab pin: the last CPU)");
+  app.add_option("--ab", ab, "Measure one setting against its alternative, runs interleaved: margin, serve, mlock, "
+                             "priority, pin or slack")
+      ->check(CLI::IsMember({"margin", "serve", "mlock", "priority", "pin", "slack"}));
   CLI11_PARSE(app, argc, argv);
   using namespace hil::bench;
-  fmt::print("pacing: {} s per mode at 1 kHz on a machine that may be shared (figures vary with its load)\n", seconds);
-  RtRequest other;  // timer slack only
-  for (const auto& r : apply_realtime(other).refused) fmt::print("  refused: {}\n", r);
-  mode("SCHED_OTHER sleep", PacerWait::sleep, runs, seconds);
-  const double p99_other = mode("SCHED_OTHER hybrid", PacerWait::hybrid, runs, seconds);
+  const long cpus = ::sysconf(_SC_NPROCESSORS_ONLN);
+  if (cpu >= cpus) {
+    fmt::print(stderr, "pacing: --cpu {}: this machine has CPUs 0 to {}\n", cpu, cpus - 1);
+    return 2;
+  }
+  fmt::print("pacing: {} s per mode at 1 kHz on a machine that may be shared (figures vary with its load); load "
+             "average {}\n",
+             seconds, load_average());
+  // What the bench asks for in a certify run: the policy, locked memory with the stack
+  // prefaulted, the timer slack. Refusals are printed; SCHED_OTHER is measured anyway.
   RtRequest fifo;
   fifo.policy = RtPolicy::fifo;
-  fifo.priority = 10;
+  fifo.priority = priority;
   fifo.lock_memory = true;
   const RtOutcome got = apply_realtime(fifo);
-  bool fifo_ok = true;
+  bool fifo_ok = true, lock_ok = got.memory_locked;
   for (const auto& r : got.refused) {
     fmt::print("  refused: {}\n", r);
     if (r.rfind("SCHED_FIFO", 0) == 0) fifo_ok = false;
   }
-  if (!fifo_ok) {
-    fmt::print("SCHED_FIFO: not measured (refused, above); the figure is SCHED_OTHER's with the hybrid wait\n");
-    fmt::print("pacing: {:.1f} us\n", p99_other);
+  if (got.memory_locked) fmt::print("  mlockall granted; {} KiB of stack prefaulted\n", got.stack_prefaulted_bytes / 1024);
+
+  if (!ab.empty()) {
+    Setup a, b;
+    ab_setups(ab, priority, cpu >= 0 ? cpu : static_cast<int>(cpus - 1), a, b);
+    if ((a.fifo && !fifo_ok) || ((!a.lock || !b.lock) && !lock_ok)) {
+      fmt::print("pacing --ab {}: not measured (refused, above)\n", ab);
+      return 1;
+    }
+    a.lock = a.lock && lock_ok;
+    b.lock = b.lock && lock_ok;
+    if (cpu >= 0 && ab != "pin") a.cpu = b.cpu = cpu;
+    std::vector<RunFigures> fa, fb;
+    for (int i = 0; i < runs; ++i) {
+      fa.push_back(one_run(seconds / runs, a));
+      print_run(a, i + 1, fa.back());
+      fb.push_back(one_run(seconds / runs, b));
+      print_run(b, i + 1, fb.back());
+    }
+    const Summary ma = summarize(fa), mb = summarize(fb);
+    print_summary(a, ma, seconds / runs);
+    print_summary(b, mb, seconds / runs);
+    fmt::print("load average at the end {}\n", load_average());
+    fmt::print("pacing --ab {}: p99 {:.1f} us ({}) against {:.1f} us ({}); max {:.1f} against {:.1f} us; CPU {:.1f} "
+               "against {:.1f} % of a core\n",
+               ab, mb.p99.median, b.name, ma.p99.median, a.name, mb.max.median, ma.max.median, mb.cpu.median,
+               ma.cpu.median);
     return 0;
   }
-  mode("SCHED_FIFO sleep", PacerWait::sleep, runs, seconds);
-  const double p99_fifo = mode("SCHED_FIFO hybrid", PacerWait::hybrid, runs, seconds);
-  fmt::print("the figure: p99 of SCHED_FIFO with the hybrid wait (certify's default)\n");
-  fmt::print("pacing: {:.1f} us\n", p99_fifo);
+
+  Setup other;
+  other.lock = lock_ok;
+  other.cpu = cpu;
+  other.name = "SCHED_OTHER sleep";
+  mode(other, runs, seconds);
+  other.name = "SCHED_OTHER hybrid";
+  other.wait = PacerWait::hybrid;
+  const Summary m_other = mode(other, runs, seconds);
+  if (!fifo_ok) {
+    fmt::print("SCHED_FIFO: not measured (refused, above); the figure is SCHED_OTHER's with the hybrid wait\n");
+    fmt::print("load average at the end {}\n", load_average());
+    fmt::print("pacing cost: {:.1f} % of a core\n", m_other.cpu.median);
+    fmt::print("pacing: {:.1f} us\n", m_other.p99.median);
+    return 0;
+  }
+  Setup rt = other;
+  rt.fifo = true;
+  rt.priority = priority;
+  rt.wait = PacerWait::sleep;
+  rt.name = "SCHED_FIFO sleep";
+  mode(rt, runs, seconds);
+  rt.wait = PacerWait::hybrid;
+  rt.name = "SCHED_FIFO hybrid";
+  const Summary m = mode(rt, runs, seconds);
+  fmt::print("load average at the end {}\n", load_average());
+  fmt::print("the figure: p99 of SCHED_FIFO with the hybrid wait (certify's default); it costs {} of a core\n",
+             range(m.cpu, " %"));
+  fmt::print("pacing: {:.1f} us\n", m.p99.median);
   return 0;
 }
