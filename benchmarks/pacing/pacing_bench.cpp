@@ -68,6 +68,7 @@ struct RunFigures {
   double preempted = 0;   // the thread's involuntary context switches
   double steal_ms = 0;    // CPU time the hypervisor took from this machine (all CPUs)
   std::uint64_t observer_above = 0;  // events the pacer saw later than they did (must be 0)
+  std::string scheduling;            // what the kernel gave the thread (schedstat.hpp)
 };
 
 /// How one run is set up: the wait, the margin's rule and whether the idle handler is
@@ -155,10 +156,12 @@ RunFigures one_run(double seconds, const Setup& setup) {
   };
   const double cpu0 = hil::bench::process_cpu_s(), wall0 = hil::bench::wall_s();
   const double steal0 = steal_ms(), switches0 = involuntary_switches();
+  const std::string scheduling = hil::bench::scheduling_of(0);
   pacer.start();
   pacer.run_until(static_cast<TimeNs>(events) * kPeriodNs, idle);
   const double wall = hil::bench::wall_s() - wall0;
   RunFigures f;
+  f.scheduling = scheduling;
   f.cpu_pct = 100.0 * (hil::bench::process_cpu_s() - cpu0) / wall;
   f.steal_ms = steal_ms() - steal0;
   f.preempted = involuntary_switches() - switches0;
@@ -175,6 +178,7 @@ RunFigures one_run(double seconds, const Setup& setup) {
 
 struct Summary {
   hil::bench::Stats p50, p99, p999, max, over, cpu, spin, preempted, steal;
+  std::string scheduling;  // the last run's
 };
 
 void print_run(const Setup& s, int i, const RunFigures& f) {
@@ -194,8 +198,8 @@ Summary summarize(const std::vector<RunFigures>& runs) {
     for (int k = 0; k < 9; ++k) v[k].push_back(x[k]);
   }
   using hil::bench::stats_of;
-  return {stats_of(v[0]), stats_of(v[1]), stats_of(v[2]), stats_of(v[3]), stats_of(v[4]),
-          stats_of(v[5]), stats_of(v[6]), stats_of(v[7]), stats_of(v[8])};
+  return {stats_of(v[0]), stats_of(v[1]), stats_of(v[2]), stats_of(v[3]), stats_of(v[4]), stats_of(v[5]),
+          stats_of(v[6]), stats_of(v[7]), stats_of(v[8]), runs.empty() ? std::string() : runs.back().scheduling};
 }
 
 std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) {
@@ -207,7 +211,7 @@ void print_summary(const Setup& s, const Summary& m, double seconds_per_run) {
              "time; preemptions {}, steal {} (median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
              s.name, range(m.p50, " us"), range(m.p99, " us"), range(m.p999, " us"), range(m.max, " us"),
              range(m.over, "", 0), range(m.cpu, " %"), range(m.spin, " %"), range(m.preempted, "", 0),
-             range(m.steal, " ms", 0), m.p99.runs, seconds_per_run, hil::bench::scheduling_of(0));
+             range(m.steal, " ms", 0), m.p99.runs, seconds_per_run, m.scheduling);
   std::fflush(stdout);
 }
 
