@@ -22,8 +22,8 @@
 //
 // --ab KNOB measures one of the pacer's settings against its alternative, runs of the
 // two interleaved (A, B, A, B, ...) so that a change of the machine's load falls on both:
-// margin (mean + 4 deviations | 99th percentile), serve (nothing while spinning | the
-// idle handler while spinning), mlock (munlockall | mlockall), priority (10 | --priority),
+// margin (mean + 4 deviations | 99th percentile), serve (the idle handler while spinning |
+// nothing while spinning), mlock (munlockall | mlockall), priority (10 | --priority),
 // pin (every CPU | --cpu), slack (50 us | 1 ns, under SCHED_OTHER, where it applies).
 #include <poll.h>
 #include <sched.h>
@@ -80,7 +80,7 @@ struct Setup {
   int priority = 10;
   PacerWait wait = PacerWait::sleep;
   MarginRule margin = MarginRule::quantile;
-  bool serve = true;
+  bool serve = false;
   int cpu = -1;  // -1: every CPU
   unsigned long slack_ns = 1;
   bool lock = true;
@@ -244,9 +244,9 @@ bool ab_setups(const std::string& knob, int priority, int cpu, Setup& a, Setup& 
     a.name = "margin mean+4dev";
     b.name = "margin p99";
   } else if (knob == "serve") {
-    a.serve = false;
-    a.name = "spin without serving";
-    b.name = "spin serving input";
+    a.serve = true;
+    a.name = "spin serving input";
+    b.name = "spin without serving";
   } else if (knob == "mlock") {
     a.lock = false;
     a.name = "memory not locked";

@@ -24,9 +24,11 @@
 //    shape of their distribution (the older rule, mean + 4 deviations as TCP sets its
 //    retransmit timeout, is kept for comparison: MarginRule). The CPU spent spinning is
 //    counted (LatenessStats::spin_ns): about margin minus wake-up latency per deadline.
-//    While it spins the pacer goes on serving outside input (the idle handler with a
-//    timeout of 0), as long as the deadline is further than a guard: twice the longest
-//    recent idle call, at least PacerOptions::spin_idle_guard_ns; nearer, it only spins.
+//    Asked to (PacerOptions::serve_while_spinning), the pacer goes on serving outside
+//    input while it spins (the idle handler with a timeout of 0), as long as the deadline
+//    is further than a guard: twice the longest recent idle call, at least
+//    spin_idle_guard_ns; nearer, it only spins. Off by default: `benchmarks/run pacing
+//    --ab serve` measured twice the p99 lateness with it (docs/verdicts.md).
 // The clock and the sleep go through one seam (PacerClock) so tests give the pacer a fake
 // clock and check its logic without timing anything.
 
@@ -65,7 +67,7 @@ struct PacerOptions {
   MarginRule margin_rule = MarginRule::quantile;
   double margin_quantile = 0.99;   // quantile: the share of wake-ups the margin covers, (0, 1]
   int margin_window = 1000;        // quantile: over this many latest wake-ups (1 s at 1 kHz)
-  bool serve_while_spinning = true;  // hybrid: call the idle handler (timeout 0) while spinning
+  bool serve_while_spinning = false;  // hybrid: call the idle handler (timeout 0) while spinning
   TimeNs spin_idle_guard_ns = 20'000;  // ... but not within this of the deadline (at least)
 };
 

@@ -371,7 +371,9 @@ TEST(PacerWait, InputArrivingInTheSpinIsStampedAsItArrives) {
 // event of the spin late (FAIL: about 50 us); the guard then widens to twice the call,
 // beyond the margin, so every later event is on time (PASS).
 TEST(PacerWait, ASlowIdleHandlerWidensTheGuardSoTheEventsStayOnTime) {
-  Paced p(100'000, hybrid(200'000, false));
+  PacerOptions o = hybrid(200'000, false);
+  o.serve_while_spinning = true;
+  Paced p(100'000, o);
   bool in_spin = false;
   const std::vector<TimeNs> late = p.ticks(20, [&](int timeout_ms) {
     in_spin = timeout_ms == 0 && time_left(p) < 150'000;
