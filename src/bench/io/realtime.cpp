@@ -107,8 +107,8 @@ void WakeMargin::covered(TimeNs wait_ns) {
 }
 
 TimeNs WakeMargin::quantile_margin() const {
-  // The largest bucket such that at most (1 - q) of the window lies above it... walked
-  // from the top: the first bucket at which more than that share has been passed.
+  // The lowest bucket edge with at most (1 - q) of the window above it: walking down
+  // from the top, the first bucket at which more than that share has been passed.
   const auto beyond = static_cast<std::size_t>(std::floor((1.0 - quantile_) * static_cast<double>(filled_) + 1e-9));
   std::size_t above = 0;
   for (std::size_t b = counts_.size(); b-- > 0;) {
