@@ -10,8 +10,10 @@
 // Each mode runs N times for S/N seconds; per run the p50, p99, p99.9 and max lateness,
 // the events over 500 us, the CPU the process used (its own CPU clock over the wall
 // time: the share of a core the pacer costs), the share of that the hybrid wait's spins
-// took, the thread's involuntary context switches (preemptions: getrusage) and the
-// time the hypervisor took the machine's CPUs away (steal, /proc/stat). Printed as the
+// took, the thread's involuntary context switches (preemptions: getrusage), its wait on
+// a run queue, woken but not running (/proc/thread-self/schedstat: a CPU held by a
+// thread of equal or higher priority) and the time the hypervisor took the machine's
+// CPUs away (steal, /proc/stat). Printed as the
 // median of the runs with their min and max.
 //
 // Default: the plain sleep and the hybrid wait, first under SCHED_OTHER (timer slack
@@ -67,6 +69,7 @@ struct RunFigures {
   double margin_us = 0;   // the hybrid wait's margin at the end
   double preempted = 0;   // the thread's involuntary context switches
   double steal_ms = 0;    // CPU time the hypervisor took from this machine (all CPUs)
+  double queued_ms = 0;   // the thread's wait on a run queue, woken but not running (schedstat)
   std::uint64_t observer_above = 0;  // events the pacer saw later than they did (must be 0)
   std::string scheduling;            // what the kernel gave the thread (schedstat.hpp)
 };
@@ -156,6 +159,7 @@ RunFigures one_run(double seconds, const Setup& setup) {
   };
   const double cpu0 = hil::bench::process_cpu_s(), wall0 = hil::bench::wall_s();
   const double steal0 = steal_ms(), switches0 = involuntary_switches();
+  const TimeNs queued0 = hil::bench::system_pacer_clock().run_delay_ns();
   const std::string scheduling = hil::bench::scheduling_of(0);
   pacer.start();
   pacer.run_until(static_cast<TimeNs>(events) * kPeriodNs, idle);
@@ -164,6 +168,7 @@ RunFigures one_run(double seconds, const Setup& setup) {
   f.scheduling = scheduling;
   f.cpu_pct = 100.0 * (hil::bench::process_cpu_s() - cpu0) / wall;
   f.steal_ms = steal_ms() - steal0;
+  f.queued_ms = static_cast<double>(hil::bench::system_pacer_clock().run_delay_ns() - queued0) / 1e6;
   f.preempted = involuntary_switches() - switches0;
   f.spin_pct = 100.0 * static_cast<double>(pacer.stats().spin_ns) / 1e9 / wall;
   f.margin_us = static_cast<double>(pacer.stats().margin_ns) / 1e3;
@@ -177,29 +182,30 @@ RunFigures one_run(double seconds, const Setup& setup) {
 }
 
 struct Summary {
-  hil::bench::Stats p50, p99, p999, max, over, cpu, spin, preempted, steal;
+  hil::bench::Stats p50, p99, p999, max, over, cpu, spin, preempted, steal, queued;
   std::string scheduling;  // the last run's
 };
 
 void print_run(const Setup& s, int i, const RunFigures& f) {
   fmt::print("  {} run {}: p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us, {:.0f} over 500 us; CPU {:.1f} % "
-             "(spin {:.1f} %){}; {:.0f} preemptions, steal {:.0f} ms{}\n",
+             "(spin {:.1f} %){}; {:.0f} preemptions, {:.1f} ms on a run queue, steal {:.0f} ms{}\n",
              s.name, i, f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.spin_pct,
              s.wait == PacerWait::hybrid ? fmt::format(", margin at the end {:.0f} us", f.margin_us) : "", f.preempted,
-             f.steal_ms,
+             f.queued_ms, f.steal_ms,
              f.observer_above ? fmt::format("; the pacer's own figure above the event's {} times", f.observer_above) : "");
   std::fflush(stdout);
 }
 
 Summary summarize(const std::vector<RunFigures>& runs) {
-  std::vector<double> v[9];
+  std::vector<double> v[10];
   for (const RunFigures& f : runs) {
-    const double x[9] = {f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.spin_pct, f.preempted, f.steal_ms};
-    for (int k = 0; k < 9; ++k) v[k].push_back(x[k]);
+    const double x[10] = {f.p50_us, f.p99_us,    f.p999_us,  f.max_us,   f.over_500us,
+                          f.cpu_pct, f.spin_pct, f.preempted, f.steal_ms, f.queued_ms};
+    for (int k = 0; k < 10; ++k) v[k].push_back(x[k]);
   }
   using hil::bench::stats_of;
   return {stats_of(v[0]), stats_of(v[1]), stats_of(v[2]), stats_of(v[3]), stats_of(v[4]), stats_of(v[5]),
-          stats_of(v[6]), stats_of(v[7]), stats_of(v[8]), runs.empty() ? std::string() : runs.back().scheduling};
+          stats_of(v[6]), stats_of(v[7]), stats_of(v[8]), stats_of(v[9]), runs.empty() ? std::string() : runs.back().scheduling};
 }
 
 std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) {
@@ -208,10 +214,10 @@ std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) 
 
 void print_summary(const Setup& s, const Summary& m, double seconds_per_run) {
   fmt::print("{}: lateness p50 {}, p99 {}, p99.9 {}, max {}; over 500 us {}; CPU {} of a core, spinning {} of the "
-             "time; preemptions {}, steal {} (median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
+             "time; preemptions {}, run-queue wait {}, steal {} (median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
              s.name, range(m.p50, " us"), range(m.p99, " us"), range(m.p999, " us"), range(m.max, " us"),
              range(m.over, "", 0), range(m.cpu, " %"), range(m.spin, " %"), range(m.preempted, "", 0),
-             range(m.steal, " ms", 0), m.p99.runs, seconds_per_run, m.scheduling);
+             range(m.queued, " ms"), range(m.steal, " ms", 0), m.p99.runs, seconds_per_run, m.scheduling);
   std::fflush(stdout);
 }
 
