@@ -29,6 +29,11 @@ const PlantConfig& checked(const PlantConfig& c) {
         c.encoder.counts_per_rad, k.encoder_pulses_per_rad));
   if (!(k.wheel_radius_m > 0) || !(c.vehicle.chassis.mass_kg > 0) || !(c.battery.capacity_ah > 0))
     throw std::invalid_argument("PlantConfig: wheel radius, chassis mass and battery capacity must be positive");
+  const StepParams& st = c.vehicle.steps;
+  if (st.force_step_ns <= 0 || st.chassis_step_ns < st.force_step_ns || st.chassis_step_ns % st.force_step_ns != 0)
+    throw std::invalid_argument(fmt::format(
+        "PlantConfig: vehicle.steps.chassis_step_ns {} must be a positive multiple of force_step_ns {}",
+        st.chassis_step_ns, st.force_step_ns));
   return c;
 }
 
@@ -68,6 +73,18 @@ void Plant::step(double dt_s) {
 
 void Plant::step_ns(std::int64_t dt_ns) {
   if (dt_ns <= 0) throw std::invalid_argument("Plant::step_ns needs dt_ns > 0");
+  // Sub-steps of equal length, none longer than the force step.
+  const std::int64_t max_ns = config_.vehicle.steps.force_step_ns;
+  const std::int64_t count = (dt_ns + max_ns - 1) / max_ns;
+  std::int64_t done = 0;
+  for (std::int64_t k = 1; k <= count; ++k) {
+    const std::int64_t until = dt_ns * k / count;
+    substep(until - done);
+    done = until;
+  }
+}
+
+void Plant::substep(std::int64_t dt_ns) {
   const double dt_s = static_cast<double>(dt_ns) * 1e-9;
   auto& wheels = world_->wheels();
   const double n_gear = config_.motor.gear_ratio;
@@ -85,7 +102,7 @@ void Plant::step_ns(std::int64_t dt_ns) {
 
   const Eigen::Vector3d v0 = world_->linear_velocity_m_s();
   const Eigen::Vector3d w0 = world_->angular_velocity_rad_s();
-  world_->step(dt_s);
+  world_->step(dt_ns);
 
   for (int n = 0; n < kWheelCount; ++n)
     encoders_[n] = step_encoder(encoders_[n], n_gear * wheels[n].rate_rad_s, dt_s);

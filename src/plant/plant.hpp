@@ -57,7 +57,9 @@ class Plant {
   void set_motor_powered(int wheel, bool powered);
 
   /// Advances by dt_s (e.g. 1e-3): motors, wheels and chassis, encoders, battery, and
-  /// every laser beam whose mirror angle comes up inside the step.
+  /// every laser beam whose mirror angle comes up inside the step; in equal sub-steps of
+  /// at most config.vehicle.steps.force_step_ns, Bullet's chassis step every
+  /// chassis_step_ns (docs/plant.md, "Two rates").
   void step(double dt_s);
   /// The same in the bench's int64 nanoseconds (dt_ns > 0).
   void step_ns(std::int64_t dt_ns);
@@ -91,6 +93,8 @@ class Plant {
   const PlantConfig& config() const { return config_; }
 
  private:
+  void substep(std::int64_t dt_ns);
+
   PlantConfig config_;
   std::mt19937_64* rng_;
   std::unique_ptr<World> world_;

@@ -21,27 +21,14 @@ WheelSets::WheelSets(btRigidBody* chassis, const btCollisionObject* floor,
   }
 }
 
-void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
-  const double dt = static_cast<double>(dt_bt);
+void WheelSets::update_contacts() {
   const WheelSetParams& wp = v_.wheels;
-  const double r = v_.kinematics.wheel_radius_m;
+  const double ray_len = wp.suspension_rest_m + v_.kinematics.wheel_radius_m;
   const btTransform& tf = chassis_->getCenterOfMassTransform();
   const btVector3 down = tf.getBasis() * btVector3(0, 0, -1);
-  const btVector3 fwd_body = tf.getBasis() * btVector3(1, 0, 0);
-  const double ray_len = wp.suspension_rest_m + r;
-  const double inv_sqrt2 = 1.0 / std::sqrt(2.0);
-
+  const btVector3 fwd = tf.getBasis() * btVector3(1, 0, 0);
   for (int n = 0; n < kWheelCount; ++n) {
-    WheelState& w = state[n];
-    // Pneumatic switch: the cylinder moves at a constant rate; the set that is more than
-    // half way down carries the vehicle.
-    const double target = w.target_mode == WheelMode::kNormal ? 1.0 : 0.0;
-    const double step = dt / std::max(wp.switch_time_s, 1e-9);
-    w.mode_position = w.mode_position < target ? std::min(target, w.mode_position + step)
-                                               : std::max(target, w.mode_position - step);
-    const bool mecanum = w.mode_position < 0.5;
-    const double inertia = wp.wheel_inertia_kg_m2 + w.extra_inertia_kg_m2;
-
+    Contact& c = contact_[n];
     const btVector3 from = tf * hardpoint_body_[n];
     const btVector3 to = from + down * bs(ray_len);
     btCollisionWorld::ClosestRayResultCallback hit(from, to);
@@ -56,8 +43,54 @@ void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
       btCollisionWorld::rayTestSingle(from_tf, to_tf, const_cast<btCollisionObject*>(g.ground),
                                       g.ground->getCollisionShape(), g.ground->getWorldTransform(), hit);
     }
+    c.hit = hit.hasHit();
+    c.carried_m = 0.0;
+    if (!c.hit) continue;
+    const double dist = static_cast<double>(hit.m_closestHitFraction) * ray_len;
+    const btVector3 contact = hit.m_hitPointWorld;
+    c.compression_m = ray_len - dist;
+    c.normal = hit.m_hitNormalWorld.normalized();
+    c.rel = contact - chassis_->getCenterOfMassPosition();
+    c.fwd = fwd;
+    const double x = static_cast<double>(contact.x());
+    const double y = static_cast<double>(contact.y());
+    c.mu = world_->friction_at(x, y);
+    c.rough = rough_.empty() ? nullptr : world_->rough_at(x, y);
+  }
+  fresh_ = true;
+}
 
-    w.in_contact = hit.hasHit();
+void WheelSets::apply_forces(double dt) {
+  const btScalar dt_bt = bs(dt);
+  const WheelSetParams& wp = v_.wheels;
+  const double r = v_.kinematics.wheel_radius_m;
+  const double inv_sqrt2 = 1.0 / std::sqrt(2.0);
+
+  // The chassis moved since the rays by the velocity it has now (the chassis step
+  // integrates its pose with the velocities of its sub-steps): carry each compression
+  // forward by the contact's velocity along its normal, before any impulse of this
+  // sub-step changes that velocity.
+  if (!fresh_) {
+    for (Contact& c : contact_) {
+      if (c.hit) c.carried_m -= static_cast<double>(chassis_->getVelocityInLocalPoint(c.rel).dot(c.normal)) * dt;
+    }
+  }
+  fresh_ = false;
+
+  for (int n = 0; n < kWheelCount; ++n) {
+    WheelState& w = state[n];
+    const Contact& c = contact_[n];
+    // Pneumatic switch: the cylinder moves at a constant rate; the set that is more than
+    // half way down carries the vehicle.
+    const double target = w.target_mode == WheelMode::kNormal ? 1.0 : 0.0;
+    const double step = dt / std::max(wp.switch_time_s, 1e-9);
+    w.mode_position = w.mode_position < target ? std::min(target, w.mode_position + step)
+                                               : std::max(target, w.mode_position - step);
+    const bool mecanum = w.mode_position < 0.5;
+    const double inertia = wp.wheel_inertia_kg_m2 + w.extra_inertia_kg_m2;
+
+    const double reach = c.compression_m + c.carried_m;  // the spring's compression now
+    w.in_contact = c.hit && reach >= 0.0;
     w.on_rough = false;
     w.normal_force_n = 0.0;
     w.slip_m_s = 0.0;
@@ -65,41 +98,35 @@ void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
       w.rate_rad_s += dt * w.drive_torque_nm / inertia;
       continue;
     }
-    const double dist = static_cast<double>(hit.m_closestHitFraction) * ray_len;
-    const btVector3 normal = hit.m_hitNormalWorld.normalized();
-    const btVector3 contact = hit.m_hitPointWorld;
-    const btVector3 rel = contact - chassis_->getCenterOfMassPosition();
-    const btVector3 vel = chassis_->getVelocityInLocalPoint(rel);
+    const btVector3& normal = c.normal;
+    const btVector3 vel = chassis_->getVelocityInLocalPoint(c.rel);
 
-    const double compression = std::min(ray_len - dist, wp.suspension_travel_m);
+    const double compression = std::min(reach, wp.suspension_travel_m);
     const double compression_rate = -static_cast<double>(vel.dot(normal));
     const double fn = std::max(0.0, wp.suspension_stiffness_n_m * compression +
                                         wp.suspension_damping_n_s_m * compression_rate);
     w.normal_force_n = fn;
-    const double mu = world_->friction_at(static_cast<double>(contact.x()),
-                                          static_cast<double>(contact.y()));
+    const double mu = c.mu;
     w.friction = mu;
     const double limit = mu * fn;
-    const RoughArea* rough = rough_.empty() ? nullptr
-                                            : world_->rough_at(static_cast<double>(contact.x()),
-                                                               static_cast<double>(contact.y()));
+    const RoughArea* rough = c.rough;
     w.on_rough = rough != nullptr;
     const double roller_friction = rough ? rough->roller_friction : wp.roller_friction;
     const double rolling_resistance = rough ? rough->rolling_resistance : wp.rolling_resistance;
 
     // Ground-plane directions at the contact.
-    btVector3 ef = fwd_body - normal * fwd_body.dot(normal);
+    btVector3 ef = c.fwd - normal * c.fwd.dot(normal);
     ef.normalize();
     const btVector3 el = normal.cross(ef);
-    // Traction direction u, its forward cosine c, and the free direction p.
+    // Traction direction u, its forward cosine k_c, and the free direction p.
     btVector3 u = ef;
     btVector3 p = el;
-    double c = 1.0;
+    double cu = 1.0;
     if (mecanum) {
       const double sigma = kRollerSign[n];
       u = (ef + el * bs(sigma)) * bs(inv_sqrt2);
       p = (el - ef * bs(sigma)) * bs(inv_sqrt2);
-      c = inv_sqrt2;
+      cu = inv_sqrt2;
     }
     const double vu = static_cast<double>(vel.dot(u));
     const double vp = static_cast<double>(vel.dot(p));
@@ -109,26 +136,26 @@ void WheelSets::updateAction(btCollisionWorld* /*world*/, btScalar dt_bt) {
     const double rr = rolling_resistance * fn * r * std::tanh(w.rate_rad_s / 0.5);
     const double tau = w.drive_torque_nm - rr;
     // Implicit: J w' = J w + dt (tau - r c F), F = k (c r w' - vu).
-    double rate = (inertia * w.rate_rad_s + dt * tau + dt * r * c * k * vu) /
-                  (inertia + dt * k * c * c * r * r);
-    double fu = k * (c * r * rate - vu);
+    double rate = (inertia * w.rate_rad_s + dt * tau + dt * r * cu * k * vu) /
+                  (inertia + dt * k * cu * cu * r * r);
+    double fu = k * (cu * r * rate - vu);
     // Across the traction direction: lateral grip (normal) or the rollers' friction.
     const double kp = mecanum ? (roller_friction * fn / wp.slip_ref_m_s) : k;
     const double fp_limit = mecanum ? roller_friction * fn : limit;
     double fp = std::clamp(-kp * vp, -fp_limit, fp_limit);
     // Friction circle: |(fu, fp)| <= mu N.
-    const double mag = std::hypot(fu, fp);
+    const double mag = std::sqrt(fu * fu + fp * fp);
     if (mag > limit && mag > 0.0) {
       const double scale = limit / mag;
       fu *= scale;
       fp *= scale;
-      rate = w.rate_rad_s + dt * (tau - r * c * fu) / inertia;
+      rate = w.rate_rad_s + dt * (tau - r * cu * fu) / inertia;
     }
     w.rate_rad_s = rate;
-    w.slip_m_s = vu - c * r * rate;
+    w.slip_m_s = vu - cu * r * rate;
 
     const btVector3 force = normal * bs(fn) + u * bs(fu) + p * bs(fp);
-    chassis_->applyImpulse(force * dt_bt, rel);
+    chassis_->applyImpulse(force * dt_bt, c.rel);
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <btBulletDynamicsCommon.h>
 #include <BulletCollision/CollisionShapes/btHeightfieldTerrainShape.h>
+#include <LinearMath/btTransformUtil.h>
 
 #include "plant/bullet_convert.hpp"
 #include "plant/wheels.hpp"
@@ -78,7 +79,6 @@ struct World::Bullet {
   }
 
   ~Bullet() {
-    if (wheels) world.removeAction(wheels.get());
     if (chassis) world.removeRigidBody(chassis.get());
     for (auto& s : statics) world.removeRigidBody(s.get());
   }
@@ -86,7 +86,9 @@ struct World::Bullet {
 
 World::World(const WorldDescription& description, const VehicleParams& vehicle, std::mt19937_64& rng)
     : description_(description), vehicle_(vehicle), b_(std::make_unique<Bullet>()) {
-  b_->world.setGravity(btVector3(0, 0, bs(-9.81)));
+  // Gravity acts at every force sub-step (World::step), with the wheels' forces that
+  // balance it; in Bullet's longer step it would come in one lump.
+  b_->world.setGravity(btVector3(0, 0, 0));
   // Only the chassis moves: the static objects' bounding boxes are computed once, when
   // they are added, not again every step.
   b_->world.setForceUpdateAllAabbs(false);
@@ -198,14 +200,52 @@ World::World(const WorldDescription& description, const VehicleParams& vehicle, 
 
   b_->wheels = std::make_unique<WheelSets>(b_->chassis.get(), b_->floor, vehicle_, description_,
                                            std::move(rough));
-  b_->world.addAction(b_->wheels.get());
+  b_->wheels->update_contacts();
+  position_now_m_ = to_eigen(b_->chassis->getCenterOfMassPosition());
+  rotation_now_ = to_eigen(b_->chassis->getCenterOfMassTransform().getBasis());
 }
 
 World::~World() = default;
 
-void World::step(double dt_s) {
-  b_->world.stepSimulation(bs(dt_s), 0, bs(dt_s));
-  collision_ = detect_collision();
+void World::step(std::int64_t dt_ns) {
+  btRigidBody& body = *b_->chassis;
+  const double dt = static_cast<double>(dt_ns) * 1e-9;
+  body.applyCentralImpulse(btVector3(0, 0, bs(-9.81 * vehicle_.chassis.mass_kg * dt)));
+  // The pose moves in this sub-step with the velocity after gravity, as Bullet's own
+  // step integrates it (velocity first, then the transform, then the actions).
+  moved_m_ += to_eigen(body.getLinearVelocity()) * dt;
+  turned_rad_ += to_eigen(body.getAngularVelocity()) * dt;
+  since_chassis_step_ns_ += dt_ns;
+  const double since = static_cast<double>(since_chassis_step_ns_) * 1e-9;
+  if (since_chassis_step_ns_ >= vehicle_.steps.chassis_step_ns) {
+    // Bullet's step over the sub-steps since its last: with their mean velocities its
+    // integration moves the chassis by exactly what they moved it; the contacts' impulses
+    // it adds are kept on the velocities of the last sub-step.
+    const btVector3 v_end = body.getLinearVelocity();
+    const btVector3 w_end = body.getAngularVelocity();
+    const btVector3 v_mean = to_bt(moved_m_ / since);
+    const btVector3 w_mean = to_bt(turned_rad_ / since);
+    body.setLinearVelocity(v_mean);
+    body.setAngularVelocity(w_mean);
+    b_->world.stepSimulation(bs(since), 0, bs(since));
+    body.setLinearVelocity(v_end + (body.getLinearVelocity() - v_mean));
+    body.setAngularVelocity(w_end + (body.getAngularVelocity() - w_mean));
+    collision_ = detect_collision();
+    since_chassis_step_ns_ = 0;
+    moved_m_.setZero();
+    turned_rad_.setZero();
+    ++chassis_steps_;
+    b_->wheels->update_contacts();
+    position_now_m_ = to_eigen(body.getCenterOfMassPosition());
+    rotation_now_ = to_eigen(body.getCenterOfMassTransform().getBasis());
+  } else {
+    btTransform now;
+    btTransformUtil::integrateTransform(body.getCenterOfMassTransform(), to_bt(moved_m_ / since),
+                                        to_bt(turned_rad_ / since), bs(since), now);
+    position_now_m_ = to_eigen(now.getOrigin());
+    rotation_now_ = to_eigen(now.getBasis());
+  }
+  b_->wheels->apply_forces(dt);
 }
 
 bool World::detect_collision() const {
@@ -228,12 +268,8 @@ bool World::detect_collision() const {
 std::array<WheelState, kWheelCount>& World::wheels() { return b_->wheels->state; }
 const std::array<WheelState, kWheelCount>& World::wheels() const { return b_->wheels->state; }
 
-Eigen::Vector3d World::position_m() const {
-  return to_eigen(b_->chassis->getCenterOfMassPosition());
-}
-Eigen::Matrix3d World::rotation() const {
-  return to_eigen(b_->chassis->getCenterOfMassTransform().getBasis());
-}
+Eigen::Vector3d World::position_m() const { return position_now_m_; }
+Eigen::Matrix3d World::rotation() const { return rotation_now_; }
 Eigen::Vector3d World::linear_velocity_m_s() const {
   return to_eigen(b_->chassis->getLinearVelocity());
 }
@@ -349,7 +385,38 @@ void World::begin_fan(const Eigen::Vector3d& origin, double reach_m, bool includ
     const Eigen::Vector3d rel = origin - target.centre_m;
     const double c = target.cos_yaw;
     const double s = target.sin_yaw;
-    fan_.push_back({i, {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}});
+    FanTarget f{i, {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}, true, {0, 0}, {0, 0}};
+    // The footprint's corners as seen from the origin: the wedge between the two most
+    // to the right and to the left of the direction to its centre (under 180 degrees,
+    // since the origin is outside the footprint).
+    const double hx = target.half_m.x();
+    const double hy = target.half_m.y();
+    if (std::abs(f.origin_local[0]) > hx || std::abs(f.origin_local[1]) > hy) {
+      const double to_c[2] = {-rel.x(), -rel.y()};
+      double lo = std::numeric_limits<double>::infinity();
+      double hi = -lo;
+      for (int k = 0; k < 4; ++k) {
+        const double lx = (k & 1) ? hx : -hx;
+        const double ly = (k & 2) ? hy : -hy;
+        const double e[2] = {to_c[0] + c * lx - s * ly, to_c[1] + s * lx + c * ly};
+        const double norm = std::hypot(e[0], e[1]);
+        const double u[2] = {e[0] / norm, e[1] / norm};
+        // Angle from the direction to the centre, counter-clockwise (within +-180 deg).
+        const double side = std::atan2(to_c[0] * u[1] - to_c[1] * u[0], to_c[0] * u[0] + to_c[1] * u[1]);
+        if (side < lo) {
+          lo = side;
+          f.right[0] = u[0];
+          f.right[1] = u[1];
+        }
+        if (side > hi) {
+          hi = side;
+          f.left[0] = u[0];
+          f.left[1] = u[1];
+        }
+      }
+      f.everywhere = false;
+    }
+    fan_.push_back(f);
   }
 }
 
@@ -363,7 +430,13 @@ double World::fan_distance_m(const Eigen::Vector3d& dir) const {
       hit = true;
     }
   }
+  // A direction inside the wedge is left of its right edge and right of its left edge;
+  // the margin keeps rounding from dropping a ray along an edge.
+  constexpr double kEdge = -1e-9;
   for (const FanTarget& f : fan_) {
+    if (!f.everywhere && (f.right[0] * dir.y() - f.right[1] * dir.x() < kEdge ||
+                          dir.x() * f.left[1] - dir.y() * f.left[0] < kEdge))
+      continue;
     const auto& target = b_->ray_targets[f.target];
     const double c = target.cos_yaw;
     const double s = target.sin_yaw;

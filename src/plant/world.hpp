@@ -1,12 +1,14 @@
 #pragma once
 // The Bullet scene: floor (friction per patch from the world file), rough areas (a height
 // field each, which only the wheels touch), static obstacles, the chassis rigid body and
-// its four wheel sets. The wheel sets are one btActionInterface
-// (WheelSets, wheels.hpp) that casts a ray per wheel for the suspension and applies the
-// Mecanum or normal-wheel friction forces; why this model: docs/plant.md.
+// its four wheel sets (WheelSets, wheels.hpp), which cast a ray per wheel for the
+// suspension and apply the Mecanum or normal-wheel friction forces; why this model:
+// docs/plant.md. Two rates: Bullet steps the chassis (pose, contacts with obstacles, the
+// suspension rays) every StepParams::chassis_step_ns; the forces act at every sub-step.
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <random>
 #include <vector>
@@ -47,10 +49,24 @@ struct WheelSetParams {
   double switch_time_s = 0.4;  // pneumatic cylinder: Mecanum <-> normal wheel
 };
 
+/// The plant's two rates (docs/plant.md, "Two rates").
+struct StepParams {
+  /// Forces: motors, wheel spin, traction, suspension, gravity, encoders, battery and
+  /// the laser's beams; a plant step longer than this is split into sub-steps of at most
+  /// this length.
+  std::int64_t force_step_ns = 1'000'000;
+  /// Bullet's step: the chassis' pose integrated with the mean velocity of the sub-steps
+  /// since the last one, contacts with obstacles solved, the suspension rays cast. A
+  /// multiple of force_step_ns; equal to it steps Bullet at every sub-step (the reference
+  /// the longer step is tested against, tests/plant/test_steps.cpp).
+  std::int64_t chassis_step_ns = 4'000'000;
+};
+
 struct VehicleParams {
   KinematicsParams kinematics;  // wheel positions and radius
   ChassisParams chassis;
   WheelSetParams wheels;
+  StepParams steps;
 };
 
 enum class WheelMode { kMecanum, kNormal };
@@ -78,13 +94,18 @@ class World {
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 
-  /// One physics step of dt_s (Bullet's fixed step, no sub-stepping).
-  void step(double dt_s);
+  /// One force sub-step of dt_ns (at most vehicle.steps.force_step_ns): gravity, then
+  /// Bullet's step when chassis_step_ns have passed since the last one (the suspension
+  /// rays after it), then the wheels' forces.
+  void step(std::int64_t dt_ns);
+  /// Bullet steps taken (the chassis' rate, for tests).
+  std::int64_t chassis_steps() const { return chassis_steps_; }
 
   std::array<WheelState, kWheelCount>& wheels();
   const std::array<WheelState, kWheelCount>& wheels() const;
 
-  /// Chassis pose and velocities in the world frame.
+  /// Chassis pose and velocities in the world frame. Between Bullet's steps the pose is
+  /// the one its next step integrates to from the sub-steps so far (before contacts).
   Eigen::Vector3d position_m() const;
   Eigen::Matrix3d rotation() const;  // body -> world
   Eigen::Vector3d linear_velocity_m_s() const;
@@ -99,10 +120,12 @@ class World {
   double ray_distance_m(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                         bool include_floor = true) const;
   /// Rays from one origin, none longer than `reach_m` (a laser scan's beams of one step):
-  /// keeps the obstacles whose bounding box comes within reach, for fan_distance_m.
+  /// keeps the obstacles whose bounding box comes within reach, each with the horizontal
+  /// wedge from the origin that holds its footprint, for fan_distance_m.
   void begin_fan(const Eigen::Vector3d& origin, double reach_m, bool include_floor = true);
   /// ray_distance_m(origin, origin + dir * reach) of the last begin_fan, `dir` a unit
-  /// vector, tested only against the obstacles begin_fan kept.
+  /// vector, tested only against the obstacles begin_fan kept whose wedge holds the
+  /// ray's horizontal direction (a ray outside it cannot reach the box).
   double fan_distance_m(const Eigen::Vector3d& dir) const;
   /// The same through Bullet's ray tests against the floor plane and the obstacles'
   /// triangle meshes (single precision): the reference the analytic rays are tested
@@ -125,11 +148,24 @@ class World {
   VehicleParams vehicle_;
   std::unique_ptr<Bullet> b_;
   bool collision_ = false;
+  // Since Bullet's last step: the time and the sums of the chassis' velocities times the
+  // sub-steps' lengths (what its pose moves by).
+  std::int64_t since_chassis_step_ns_ = 0;
+  Eigen::Vector3d moved_m_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d turned_rad_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d position_now_m_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation_now_ = Eigen::Matrix3d::Identity();
+  std::int64_t chassis_steps_ = 0;
   // The fan of begin_fan: origin, reach, and per obstacle within reach its index and the
   // origin in the obstacle's frame.
   struct FanTarget {
     std::size_t target;
     double origin_local[3];
+    // The wedge, as its right and left edges (unit, horizontal), or all directions when
+    // the origin stands over the footprint.
+    bool everywhere;
+    double right[2];
+    double left[2];
   };
   Eigen::Vector3d fan_origin_ = Eigen::Vector3d::Zero();
   double fan_reach_m_ = 0.0;
