@@ -386,34 +386,34 @@ void World::begin_fan(const Eigen::Vector3d& origin, double reach_m, bool includ
     const double c = target.cos_yaw;
     const double s = target.sin_yaw;
     FanTarget f{i, {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}, true, {0, 0}, {0, 0}};
-    // The footprint's corners as seen from the origin: the wedge between the two most
-    // to the right and to the left of the direction to its centre (under 180 degrees,
-    // since the origin is outside the footprint).
+    // The footprint's corners as seen from the origin: the wedge between the one furthest
+    // to the right and the one furthest to the left. The origin is outside the (convex)
+    // footprint, so every corner lies in one open half-plane and "b is counter-clockwise
+    // of a" (cross(a, b) > 0) orders them.
     const double hx = target.half_m.x();
     const double hy = target.half_m.y();
     if (std::abs(f.origin_local[0]) > hx || std::abs(f.origin_local[1]) > hy) {
-      const double to_c[2] = {-rel.x(), -rel.y()};
-      double lo = std::numeric_limits<double>::infinity();
-      double hi = -lo;
+      double right[2] = {0, 0};
+      double left[2] = {0, 0};
       for (int k = 0; k < 4; ++k) {
         const double lx = (k & 1) ? hx : -hx;
         const double ly = (k & 2) ? hy : -hy;
-        const double e[2] = {to_c[0] + c * lx - s * ly, to_c[1] + s * lx + c * ly};
-        const double norm = std::hypot(e[0], e[1]);
-        const double u[2] = {e[0] / norm, e[1] / norm};
-        // Angle from the direction to the centre, counter-clockwise (within +-180 deg).
-        const double side = std::atan2(to_c[0] * u[1] - to_c[1] * u[0], to_c[0] * u[0] + to_c[1] * u[1]);
-        if (side < lo) {
-          lo = side;
-          f.right[0] = u[0];
-          f.right[1] = u[1];
+        const double e[2] = {c * lx - s * ly - rel.x(), s * lx + c * ly - rel.y()};
+        if (k == 0 || right[0] * e[1] - right[1] * e[0] < 0) {
+          right[0] = e[0];
+          right[1] = e[1];
         }
-        if (side > hi) {
-          hi = side;
-          f.left[0] = u[0];
-          f.left[1] = u[1];
+        if (k == 0 || left[0] * e[1] - left[1] * e[0] > 0) {
+          left[0] = e[0];
+          left[1] = e[1];
         }
       }
+      const double nr = std::sqrt(right[0] * right[0] + right[1] * right[1]);
+      const double nl = std::sqrt(left[0] * left[0] + left[1] * left[1]);
+      f.right[0] = right[0] / nr;
+      f.right[1] = right[1] / nr;
+      f.left[0] = left[0] / nl;
+      f.left[1] = left[1] / nl;
       f.everywhere = false;
     }
     fan_.push_back(f);
