@@ -210,5 +210,26 @@ TEST(PlantSteps, ForcesAtTheChassisRateDepartFromTheReference) {
   EXPECT_EQ(departed, static_cast<int>(set.size()));
 }
 
+TEST(PlantSteps, BulletStepsEveryChassisStepAndTheForcesEverySubStep) {
+  std::mt19937_64 rng(5);
+  Plant plant(open_floor(0.8), PlantConfig{}, rng);
+  for (int k = 0; k < 10; ++k) plant.step_ns(kMs);
+  EXPECT_EQ(plant.world().chassis_steps(), 2);  // at 4 and 8 ms
+  plant.step_ns(6 * kMs);                       // six sub-steps of 1 ms
+  EXPECT_EQ(plant.world().chassis_steps(), 4);  // at 12 and 16 ms
+  EXPECT_EQ(plant.time_ns(), 16 * kMs);
+}
+
+TEST(PlantSteps, RefusesAChassisStepThatIsNoMultipleOfTheForceStep) {
+  std::mt19937_64 rng(5);
+  PlantConfig config;
+  config.vehicle.steps.chassis_step_ns = 2'500'000;
+  EXPECT_THROW(Plant(open_floor(0.8), config, rng), std::invalid_argument);
+  config.vehicle.steps.chassis_step_ns = 500'000;  // shorter than the force step
+  EXPECT_THROW(Plant(open_floor(0.8), config, rng), std::invalid_argument);
+  config.vehicle.steps.chassis_step_ns = 2'000'000;
+  EXPECT_NO_THROW(Plant(open_floor(0.8), config, rng));
+}
+
 }  // namespace
 }  // namespace hil::plant
