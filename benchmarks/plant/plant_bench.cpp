@@ -1,4 +1,4 @@
-// Real-time factor of the full plant: 1 kHz physics, LMS291 at 75 Hz with 181 beams
+// Real-time factor of the full plant: 1 ms steps (Bullet at 250 Hz, forces at 1 kHz), LMS291 at 75 Hz with 181 beams
 // (180 deg at 1 deg), IMU, ultrasonic and RF wire sampled as the nodes would, in the
 // warehouse world, on one core. Prints "plant: VALUE x realtime": simulated seconds per
 // wall-clock second, the median of the repeats (min and max beside it), after
