@@ -2,6 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
+#include <algorithm>
+#include <array>
+#include <memory>
+#include <random>
+#include <stdexcept>
 #include <vector>
 
 namespace hil::bench {
@@ -40,6 +47,157 @@ TEST(Scheduler, RunUntilStopsAtTheBoundary) {
   s.run_until(100);
   EXPECT_EQ(runs, 1);
   EXPECT_EQ(s.next_event_time(), 101);
+}
+
+// A plain reference queue: every event in a list, the next one found by a full scan for
+// the lowest (time, scheduling order). What the scheduler's heap and slots must match.
+class PlainQueue {
+ public:
+  using Id = std::size_t;
+  bool reverse_ties = false;  // a planted defect: equal times run last scheduled first
+  TimeNs now() const { return now_; }
+  template <class F>
+  Id schedule_at(TimeNs at, F f) {
+    if (at < now_) throw std::logic_error("past");
+    events_.push_back(Event{at, events_.size(), true, std::move(f)});
+    return events_.size() - 1;
+  }
+  void cancel(Id id) { events_[id].live = false; }
+  bool step() {
+    Event* next = nullptr;
+    for (Event& e : events_) {
+      if (e.live && (next == nullptr || e.at < next->at || (reverse_ties && e.at == next->at))) {
+        next = &e;  // the first of equal times, unless reverse_ties
+      }
+    }
+    if (next == nullptr) return false;
+    next->live = false;
+    now_ = next->at;
+    auto action = std::move(next->action);
+    action();
+    return true;
+  }
+
+ private:
+  struct Event {
+    TimeNs at;
+    std::size_t order;
+    bool live;
+    std::function<void()> action;
+  };
+  std::vector<Event> events_;
+  TimeNs now_ = 0;
+};
+
+// Drives a queue with a random mix: events at few distinct times (many ties) that, when
+// they run, log themselves, schedule more events (some with large captures) and cancel
+// earlier ones (pending, already run, or running themselves). Returns the log.
+template <class Queue>
+std::vector<int> random_run(Queue& q, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<int> log;
+  std::vector<typename Queue::Id> ids;
+  int next_label = 0;
+  std::function<void(int)> add;
+  auto rand_below = [&rng](std::uint64_t n) { return static_cast<std::uint64_t>(rng() % n); };
+  auto act = [&](int label) {
+    log.push_back(label);
+    const auto children = rand_below(4);
+    for (std::uint64_t k = 0; k < children && next_label < 4000; ++k) add(next_label++);
+    if (!ids.empty() && rand_below(3) == 0) q.cancel(ids[rand_below(ids.size())]);
+    if (rand_below(16) == 0) q.cancel(ids[static_cast<std::size_t>(label)]);  // itself: no-op
+  };
+  add = [&](int label) {
+    const TimeNs at = q.now() + static_cast<TimeNs>(rand_below(4)) * 1000;
+    if (rand_below(5) == 0) {
+      std::array<std::uint64_t, 12> big{};  // above the in-place size
+      big[11] = static_cast<std::uint64_t>(label);
+      ids.push_back(q.schedule_at(at, [&act, big] { act(static_cast<int>(big[11])); }));
+    } else {
+      ids.push_back(q.schedule_at(at, [&act, label] { act(label); }));
+    }
+  };
+  for (int k = 0; k < 40; ++k) add(next_label++);
+  while (q.step()) {
+  }
+  return log;
+}
+
+struct SchedulerIds : Scheduler {
+  using Id = EventId;
+};
+
+TEST(Scheduler, RunsEventsInTheOrderOfAPlainReferenceWithCancelsAndNestedEvents) {
+  for (std::uint64_t seed : {1U, 2U, 3U, 4U, 5U, 6U}) {
+    SchedulerIds fast;
+    PlainQueue plain;
+    const std::vector<int> a = random_run(fast, seed);
+    const std::vector<int> b = random_run(plain, seed);
+    EXPECT_GT(a.size(), 1000U) << "seed " << seed;
+    EXPECT_EQ(a, b) << "seed " << seed;
+    EXPECT_EQ(fast.pending(), 0U);
+  }
+}
+
+TEST(Scheduler, TheReferenceComparisonSeesTiesRunInAnotherOrder) {
+  // The failing case of the comparison above: a queue that runs equal times in the
+  // reverse order of scheduling gives another log on every seed.
+  for (std::uint64_t seed : {1U, 2U, 3U}) {
+    SchedulerIds fast;
+    PlainQueue reversed;
+    reversed.reverse_ties = true;
+    EXPECT_NE(random_run(fast, seed), random_run(reversed, seed)) << "seed " << seed;
+  }
+}
+
+TEST(Scheduler, EqualTimesRunInSchedulingOrderWhenSlotsAreReused) {
+  Scheduler s;
+  std::vector<int> order;
+  // Slots 0 and 1 taken, slot 0 freed first: the later event takes the lower slot.
+  const auto a = s.schedule_at(10, [&] { order.push_back(0); });
+  s.schedule_at(20, [&] { order.push_back(1); });
+  s.cancel(a);
+  s.step();  // runs the event at 20, frees both slots (the cancelled one on the way)
+  s.schedule_at(30, [&] { order.push_back(2); });
+  s.schedule_at(30, [&] { order.push_back(3); });
+  s.schedule_at(30, [&] { order.push_back(4); });
+  s.run_until(100);
+  EXPECT_EQ(order, (std::vector<int>{1, 2, 3, 4}));
+}
+
+TEST(Scheduler, EveryActionIsDestroyedOnceWhetherRunCancelledOrLeftWaiting) {
+  auto token = std::make_shared<int>(0);
+  {
+    Scheduler s;
+    std::array<std::uint64_t, 16> big{};  // held on the heap
+    const auto small_id = s.schedule_at(10, [token] { ++*token; });
+    const auto big_id = s.schedule_at(10, [token, big] { *token += static_cast<int>(big[0]) + 10; });
+    s.schedule_at(20, [token] { ++*token; });
+    s.schedule_at(30, [token, big] { ++*token; });  // left waiting
+    EXPECT_EQ(token.use_count(), 5);
+    s.cancel(big_id);
+    EXPECT_EQ(token.use_count(), 4);  // a cancelled action is destroyed at once
+    s.cancel(big_id);                 // twice: a no-op
+    s.run_until(20);
+    EXPECT_EQ(*token, 2);
+    EXPECT_EQ(token.use_count(), 2);
+    s.cancel(small_id);  // already run: a no-op
+    EXPECT_EQ(s.pending(), 1U);
+  }
+  EXPECT_EQ(token.use_count(), 1);
+}
+
+TEST(Scheduler, AThrowingActionLeavesTheQueueUsable) {
+  Scheduler s;
+  int runs = 0;
+  s.schedule_at(10, [] { throw std::runtime_error("boom"); });
+  s.schedule_at(10, [&] { ++runs; });
+  EXPECT_THROW(s.step(), std::runtime_error);
+  EXPECT_EQ(s.now(), 10);
+  EXPECT_TRUE(s.step());
+  EXPECT_EQ(runs, 1);
+  EXPECT_FALSE(s.step());
+  EXPECT_EQ(s.pending(), 0U);
 }
 
 }  // namespace
