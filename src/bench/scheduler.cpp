@@ -15,7 +15,7 @@ Scheduler::~Scheduler() {
   }
 }
 
-Scheduler::Slot& Scheduler::acquire(TimeNs at_ns) {
+Scheduler::Slot& Scheduler::acquire_slow(TimeNs at_ns) {
   if (at_ns < now_ns_) {
     throw std::logic_error(
         fmt::format("event scheduled in the past: {} ns < now {} ns", at_ns, now_ns_));
@@ -33,10 +33,7 @@ Scheduler::Slot& Scheduler::acquire(TimeNs at_ns) {
     }
     index = slots_++;
   }
-  Slot& s = chunks_[index / kChunkSlots][index % kChunkSlots];
-  s.id = (next_seq_++ << kSlotBits) | index;
-  s.state = State::pending;
-  return s;
+  return take(index);
 }
 
 void Scheduler::release(Slot& s) {
@@ -46,17 +43,6 @@ void Scheduler::release(Slot& s) {
   s.state = State::free;
   free_.push_back(static_cast<std::uint32_t>(s.id & kSlotMask));
   s.id = 0;
-}
-
-void Scheduler::push(TimeNs at_ns, EventId id) {
-  try {
-    heap_.push_back(Entry{at_ns, id});
-  } catch (...) {
-    release(slot_of(id));
-    throw;
-  }
-  std::push_heap(heap_.begin(), heap_.end(), Later{});
-  ++pending_;
 }
 
 void Scheduler::cancel(EventId id) {

@@ -17,6 +17,7 @@
 // 16 bytes and moves its callable on every sift of the heap, and std::move_only_function
 // is C++23.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -95,10 +96,32 @@ class Scheduler {
 
   Slot& slot_of(EventId id) { return chunks_[(id & kSlotMask) / kChunkSlots][(id & kSlotMask) % kChunkSlots]; }
   /// A free slot with a new id (state pending, no action yet).
-  Slot& acquire(TimeNs at_ns);
+  Slot& acquire(TimeNs at_ns) {
+    if (at_ns < now_ns_ || free_.empty() || (next_seq_ >> (64 - kSlotBits)) != 0) return acquire_slow(at_ns);
+    const std::uint32_t index = free_.back();
+    free_.pop_back();
+    return take(index);
+  }
+  /// acquire() that checks the time, makes slots and throws.
+  Slot& acquire_slow(TimeNs at_ns);
+  Slot& take(std::uint32_t index) {
+    Slot& s = chunks_[index / kChunkSlots][index % kChunkSlots];
+    s.id = (next_seq_++ << kSlotBits) | index;
+    s.state = State::pending;
+    return s;
+  }
   /// The slot's action destroyed, the slot back on the free list.
   void release(Slot& s);
-  void push(TimeNs at_ns, EventId id);
+  void push(TimeNs at_ns, EventId id) {
+    try {
+      heap_.push_back(Entry{at_ns, id});
+    } catch (...) {
+      release(slot_of(id));
+      throw;
+    }
+    std::push_heap(heap_.begin(), heap_.end(), Later{});
+    ++pending_;
+  }
   void drop_cancelled_head();
 
   std::vector<Entry> heap_;                      // std::push_heap order, by Later

@@ -78,7 +78,7 @@ int Mcp2515::submit_any(const can::Frame& frame, int txp) {
 
 bool Mcp2515::tx_pending(int buffer) const { return tx_[check_tx(buffer)].pending; }
 
-void Mcp2515::update_offer() {
+bool Mcp2515::pick_offer() {
   int best = -1;
   if (tx_[kBabbleSlot].pending) {
     best = kBabbleSlot;
@@ -88,12 +88,17 @@ void Mcp2515::update_offer() {
       if (tx_[b].pending && (best < 0 || tx_[b].txp > tx_[best].txp)) best = b;
     }
   }
-  if (best != offered_ || best >= 0) {
-    offered_ = best;
-    if (best >= 0) {
-      offer_key_ = tx_[static_cast<std::size_t>(best)].arb_key;
-      offer_serial_ = tx_[static_cast<std::size_t>(best)].serial;
-    }
+  if (best == offered_ && best < 0) return false;
+  offered_ = best;
+  if (best >= 0) {
+    offer_key_ = tx_[static_cast<std::size_t>(best)].arb_key;
+    offer_serial_ = tx_[static_cast<std::size_t>(best)].serial;
+  }
+  return true;
+}
+
+void Mcp2515::update_offer() {
+  if (pick_offer()) {
     bus_.sync_hot(*this);
     bus_.offer_changed(*this);
   }
@@ -233,7 +238,12 @@ void Mcp2515::receive(const can::Frame& frame, TimeNs eof_ns) {
   r.full = true;
   r.reading = false;
   r.order = ++rx_order_;
-  r.message = RxMessage{frame, eof_ns, target, hit};
+  // Field by field: a whole RxMessage built on the stack and copied in stalled the copy's
+  // loads on the temporary's just written fields (store forwarding).
+  r.message.frame = frame;
+  r.message.eof_ns = eof_ns;
+  r.message.rx_buffer = target;
+  r.message.filter_hit = hit;
   intf_ |= target == 0 ? kIntRx0 : kIntRx1;
   ++frames_received_;
   if (silent_) return;

@@ -106,7 +106,11 @@ class Mcp2515 final : public CanPort {
   };
 
   static int check_tx(int buffer);
+  /// Chooses the offered slot (offered_, offer_key_, offer_serial_) and tells the bus.
   void update_offer();
+  /// The choice alone; false if nothing is offered, as before. For finish(), which
+  /// copies it to the bus once at its end and arbitrates itself.
+  bool pick_offer();
   void load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns);
   void finish_slot(int slot, TxOutcome outcome, TimeNs time_ns);
   /// Acceptance filtering and buffer placement at end of frame.

@@ -618,7 +618,7 @@ void VirtualBus::finish(int seg) {
       hot(tx.index_).slot_lost[s.slot] = 0;
     }
     tx.finish_slot(s.slot, outcome, now);
-    tx.update_offer();
+    tx.pick_offer();  // told to the bus by sync_hot(tx) below; choose(seg) arbitrates
   } else {
     const ErrorPlan& plan = s.plan;
     ++stats_.errors;
