@@ -128,7 +128,9 @@ class CanPort {
   /// OSM: each request gets one attempt only (no retransmission after an error or a
   /// lost arbitration).
   virtual void set_one_shot(bool on) = 0;
-  /// Called when a transmit request ends (sent, aborted, failed one-shot, bus-off).
+  /// Called when a transmit request ends (sent, aborted, failed one-shot, bus-off). The
+  /// result is valid during the call, also when the callback loads that buffer again;
+  /// copy it to keep it.
   virtual void on_tx(std::function<void(const TxResult&)> callback) = 0;
 
   // ---- receive ----

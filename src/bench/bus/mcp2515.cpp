@@ -40,10 +40,12 @@ int Mcp2515::check_tx(int buffer) {
 void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns) {
   bus_.request_gone(*this, slot);  // the babble slot is loaded over its request
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
-  s.frame = frame;
+  if (s.pinned == s.cur) s.cur ^= 1;  // loaded from the callback that reports the record
+  s.rec().buffer = slot;
+  s.rec().frame = frame;
   s.arb_key = arbitration_key(frame);
   s.serial = next_serial_++;
-  s.queued_ns = queued_ns;
+  s.rec().queued_ns = queued_ns;
   s.bits = can::frame_bits_exact(frame);
   s.txp = txp;
   s.attempts = 0;
@@ -119,10 +121,23 @@ void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
     }
   }
   if (outcome != TxOutcome::sent && bus_.tracing()) {
-    bus_.emit(can::BenchDropEvent{time_ns, index_, slot, s.queued_ns, to_string(outcome), s.frame});
+    bus_.emit(can::BenchDropEvent{time_ns, index_, slot, s.rec().queued_ns, to_string(outcome), s.rec().frame});
   }
   if (on_tx_ && slot < kTxBufferCount && !silent_) {
-    on_tx_(TxResult{slot, outcome, s.frame, s.queued_ns, time_ns});
+    TxResult& r = s.rec();
+    r.outcome = outcome;
+    r.time_ns = time_ns;
+    if (s.pinned >= 0) {
+      const TxResult copy = r;  // a report inside the callback of another
+      on_tx_(copy);
+    } else {
+      s.pinned = s.cur;
+      struct Unpin {
+        TxSlot& slot;
+        ~Unpin() { slot.pinned = -1; }
+      } unpin{s};
+      on_tx_(r);
+    }
   }
 }
 

@@ -88,10 +88,19 @@ class Mcp2515 final : public CanPort {
   static constexpr int kBabbleSlot = kTxBufferCount;  // a 4th slot for the babbling fault
 
   struct TxSlot {
-    can::Frame frame;
+    // The request's frame and queue time, kept in the form on_tx reports them: filled
+    // when the frame is loaded, so the callback reads stores long done. (A TxResult built
+    // at the end of the frame and read at once by a callback that copies the frame stalls
+    // on store forwarding.) outcome and time_ns are set when the request ends. Two
+    // records: while on_tx holds done[pinned], a frame loaded by the callback goes into
+    // the other; a report nested in that callback is passed as a copy.
+    TxResult done[2];
+    int cur = 0;      // the request's record
+    int pinned = -1;  // the record on_tx is reading, or -1
+    TxResult& rec() { return done[cur]; }
+    const TxResult& rec() const { return done[cur]; }
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
-    TimeNs queued_ns = 0;
     int bits = 0;               // exact stuffed length incl. intermission
     int txp = 0;
     int attempts = 0;           // attempts that ended in an error

@@ -247,7 +247,7 @@ void VirtualBus::choose(int seg) {
   if (!rules_.empty()) plan_faults(seg, *winner);
   // No other controller able to acknowledge: an ACK error, always.
   if (!s.has_error && alive <= 1) {
-    const can::EncodedFrame enc = can::encode_frame(slot.frame);
+    const can::EncodedFrame enc = can::encode_frame(slot.rec().frame);
     s.plan = plan_error(ErrorKind::ack, -1, enc,
                         winner->state_ == can::ControllerState::error_passive, false, false);
     s.has_error = true;
@@ -418,7 +418,7 @@ void VirtualBus::plan_faults(int seg, Mcp2515& tx) {
     const FaultRule& f = r.rule;
     if (f.max_hits >= 0 && r.hits >= f.max_hits) continue;
     if (f.frame_index >= 0 && (seg != 0 || f.frame_index != s.started)) continue;
-    if (f.id && *f.id != slot.frame.id) continue;
+    if (f.id && *f.id != slot.rec().frame.id) continue;
     if (f.node >= 0 && f.node != tx.index_) continue;
     if (s.sof_ns < f.from_ns || s.sof_ns >= f.until_ns) continue;
     if (f.probability < 1.0) {
@@ -432,7 +432,7 @@ void VirtualBus::plan_faults(int seg, Mcp2515& tx) {
       receivers = true;
       active_receiver = active_receiver || cp->state_ != can::ControllerState::error_passive;
     }
-    const can::EncodedFrame enc = can::encode_frame(slot.frame);
+    const can::EncodedFrame enc = can::encode_frame(slot.rec().frame);
     s.plan = plan_error(f.kind, f.bit, enc, tx.state_ == can::ControllerState::error_passive,
                         receivers, active_receiver);
     s.has_error = true;
@@ -567,22 +567,22 @@ void VirtualBus::finish(int seg) {
         sync_hot(c);
       }
     }
-    if (slot.frame.extended) {
+    if (slot.rec().frame.extended) {
       for (const int id : s.ids) {
         const Hot& h = hot(id);
-        if (id == tx.index_ || h.bus_off || !h.may_accept(slot.frame)) continue;
-        controller(id).receive(slot.frame, now);
+        if (id == tx.index_ || h.bus_off || !h.may_accept(slot.rec().frame)) continue;
+        controller(id).receive(slot.rec().frame, now);
       }
       return;
     }
     // Standard frames: only the controllers whose filters take this identifier.
-    const std::uint64_t* row = &accept_[slot.frame.id * accept_words_];
+    const std::uint64_t* row = &accept_[slot.rec().frame.id * accept_words_];
     for (std::size_t w = 0; w < accept_words_; ++w) {
       for (std::uint64_t bits = row[w]; bits != 0; bits &= bits - 1) {
         const int id = static_cast<int>(w * 64) + __builtin_ctzll(bits);
         const Hot& h = hot(id);
         if (id == tx.index_ || h.bus_off || h.seg != seg) continue;
-        controller(id).receive(slot.frame, now);
+        controller(id).receive(slot.rec().frame, now);
       }
     }
   };
@@ -602,8 +602,8 @@ void VirtualBus::finish(int seg) {
     ++stats_.frames;
     if (seg == 0) stats_.busy_ns += static_cast<TimeNs>(slot.bits) * bit_ns_;
     if (tracing() && seg == 0) {
-      emit(can::BenchFrameEvent{now, tx.index_, s.slot, slot.queued_ns, s.sof_ns, slot.bits,
-                                hot(tx.index_).slot_lost[s.slot], slot.attempts, slot.frame});
+      emit(can::BenchFrameEvent{now, tx.index_, s.slot, slot.rec().queued_ns, s.sof_ns, slot.bits,
+                                hot(tx.index_).slot_lost[s.slot], slot.attempts, slot.rec().frame});
     }
     update_state(tx, now);
     s.run_start_ns = s.sof_ns + static_cast<TimeNs>(ss + 2) * bit_ns_;  // ACK delimiter on
@@ -611,7 +611,7 @@ void VirtualBus::finish(int seg) {
     const TxOutcome outcome = TxOutcome::sent;
     if (s.slot == Mcp2515::kBabbleSlot) {
       request_gone(tx, s.slot);
-      slot.queued_ns = s.idle_at_ns;  // the babbler has its next copy ready at once
+      slot.rec().queued_ns = s.idle_at_ns;  // the babbler has its next copy ready at once
       slot.attempts = 0;
       slot.serial = tx.next_serial_++;
       hot(tx.index_).slot_serial[s.slot] = slot.serial;
@@ -636,11 +636,11 @@ void VirtualBus::finish(int seg) {
     if (s.slot < kTxBufferCount) tx.tx_flags_[s.slot] |= kTxCtrlTxerr;
     tx.intf_ |= kIntMerr | kIntErr;
     if (tracing()) {
-      const can::EncodedFrame enc = can::encode_frame(slot.frame);
+      const can::EncodedFrame enc = can::encode_frame(slot.rec().frame);
       emit(can::BenchErrorEvent{now, seg, tx.index_, s.slot, s.sof_ns,
                                 s.sof_ns + static_cast<TimeNs>(plan.flag_bit) * bit_ns_,
                                 to_string(plan.kind), plan.bit, plan.field, tx.tec_, tx.rec_,
-                                transmitter_error_frame(plan, enc, slot.frame.extended, tx.tec_, tx.rec_)});
+                                transmitter_error_frame(plan, enc, slot.rec().frame.extended, tx.tec_, tx.rec_)});
     }
     const bool was_bus_off = tx.state_ == can::ControllerState::bus_off;
     update_state(tx, now);

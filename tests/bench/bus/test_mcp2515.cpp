@@ -301,5 +301,40 @@ TEST(Mcp2515, ErrorFlagRegister) {
   EXPECT_EQ(states[1].error_frame.data[1], CAN_ERR_CRTL_ACTIVE);
 }
 
+TEST(Mcp2515, TheReportedResultStaysIntactWhileItsCallbackReloadsTheBuffer) {
+  // on_tx reads the record the controller keeps for the request; frames loaded into the
+  // same buffer from inside the callback, and a report nested in it (an abort), must
+  // neither change what the callback is reading nor what the next report says.
+  Bench b(2);
+  auto& c = b.bus.controller(0);
+  ASSERT_TRUE(c.submit(0, data(0x123, {1, 2, 3})));
+  std::vector<TxResult> seen;  // copies, in the order the callbacks ran
+  std::vector<std::uint32_t> seen_after;  // r.frame.id read again at the callback's end
+  bool first = true;
+  c.on_tx([&](const TxResult& r) {
+    seen.push_back(r);
+    if (first) {
+      first = false;
+      ASSERT_TRUE(c.submit(0, data(0x200, {9})));
+      c.abort(0);  // a nested report: 0x200 aborted
+      ASSERT_TRUE(c.submit(0, data(0x201, {8, 7})));
+    }
+    seen_after.push_back(r.frame.id);
+  });
+  b.sched.run_until(1'000'000'000);
+  ASSERT_EQ(seen.size(), 3U);
+  EXPECT_EQ(seen[0].frame.id, 0x123U);
+  EXPECT_EQ(seen[0].outcome, TxOutcome::sent);
+  EXPECT_EQ(seen[1].frame.id, 0x200U);
+  EXPECT_EQ(seen[1].outcome, TxOutcome::aborted);
+  EXPECT_EQ(seen[2].frame.id, 0x201U);
+  EXPECT_EQ(seen[2].outcome, TxOutcome::sent);
+  EXPECT_EQ(seen[2].frame.payload().size(), 2U);
+  // The first callback still read its own frame after loading two others.
+  EXPECT_EQ(seen_after, (std::vector<std::uint32_t>{0x200U, 0x123U, 0x201U}));
+  EXPECT_EQ(seen[0].buffer, 0);
+  EXPECT_EQ(seen[0].time_ns, seen[0].queued_ns + (can::frame_bits_exact(data(0x123, {1, 2, 3})) - 3) * kBit);
+}
+
 }  // namespace
 }  // namespace hil::bench
