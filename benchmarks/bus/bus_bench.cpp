@@ -2,11 +2,17 @@
 // one is confirmed). Every node receives every frame into its MCP2515 model (acceptance
 // filtering at end of frame); as firmware does, each node's filters accept the frames of
 // its two neighbours (node n-1 and n+1), which its RX interrupt service routine reads.
-// Prints simulated frames per second of CPU time (one core) and of wall-clock time for
-// 8 and 64 nodes, the median of --runs runs (default 5) with min and max; the last line is the
-// lower median CPU-time figure.
+// Two traffic shapes. "greedy": a confirmed buffer is reloaded at once, so the node with the
+// lowest identifiers wins every arbitration and the others only contend (the bus's worst
+// case for starvation, and the cheapest for the model: one sender). "periodic": each buffer
+// is reloaded one period after its frame went out, the period chosen so that all 3 x N
+// buffers together ask for about 95 % of the bus: every node sends, every arbitration has
+// many contenders, as on the AGV's bus. Prints simulated frames per second of CPU time (one
+// core) and of wall-clock time for 8 and 64 nodes and both shapes, the median of --runs
+// runs (default 5) with min and max; the last line is the lowest median CPU-time figure.
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -28,13 +34,20 @@ struct Result {
   double cpu_s = 0;
 };
 
-Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all) {
+enum class Traffic { greedy, periodic };
+
+// About the longest 8-byte standard data frame at 125 kbit/s (135 bits x 8 us), so that a
+// period of 3 N frame times over 0.95 asks for about 95 % of the bus.
+constexpr std::int64_t kFrameTimeNs = 135 * 8000;
+
+Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all, Traffic traffic) {
   using namespace hil;
   Result r;
   bench::Scheduler sched;
   std::mt19937_64 rng(seed);
   bench::VirtualBus bus(sched, rng);
   std::uint64_t received = 0;
+  std::vector<std::uint64_t> sent(static_cast<std::size_t>(nodes), 0);
   auto id_of = [](int node, int buffer) { return static_cast<std::uint32_t>(0x100 + node * 4 + buffer); };
   for (int n = 0; n < nodes; ++n) {
     auto& c = bus.add_controller();
@@ -57,11 +70,18 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all)
       std::uint8_t payload[8] = {static_cast<std::uint8_t>(n), static_cast<std::uint8_t>(b)};
       c.submit(b, can::Frame::make_data(id, payload), b);
     }
-    c.on_tx([&c](const bench::TxResult& done) {
+    const std::int64_t period_ns = static_cast<std::int64_t>(3.0 * nodes * kFrameTimeNs / 0.95);
+    c.on_tx([&c, &sched, &sent, n, traffic, period_ns](const bench::TxResult& done) {
+      ++sent[static_cast<std::size_t>(n)];
       can::Frame f = done.frame;
       ++f.data[7];  // new contents, new stuffing
       if (f.data[7] == 0) ++f.data[6];
-      c.submit(done.buffer, f, done.buffer);
+      if (traffic == Traffic::greedy) {
+        c.submit(done.buffer, f, done.buffer);
+      } else {
+        const int buffer = done.buffer;
+        sched.schedule_after(period_ns, [&c, f, buffer] { c.submit(buffer, f, buffer); });
+      }
     });
   }
   const double t0 = hil::bench::wall_s();
@@ -80,6 +100,11 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all)
     std::fprintf(stderr, "bus bench: %llu receptions, expected %llu\n",
                  static_cast<unsigned long long>(received),
                  static_cast<unsigned long long>(r.frames * takers));
+    std::exit(2);
+  }
+  // The periodic shape claims that every node sends: hold it to that.
+  if (traffic == Traffic::periodic && *std::min_element(sent.begin(), sent.end()) == 0) {
+    std::fprintf(stderr, "bus bench: a node sent nothing in the periodic shape\n");
     std::exit(2);
   }
   return r;
@@ -102,22 +127,25 @@ int main(int argc, char** argv) {
   app.add_flag("--accept-all", accept_all, "every node's filters off: each takes every frame");
   CLI11_PARSE(app, argc, argv);
   double worst = 0;
-  for (int n : sizes) {
-    std::vector<double> cpu, wall;
-    for (int k = 0; k < runs; ++k) {
-      const Result r = run(n, frames, seed, accept_all);
-      const double rate = static_cast<double>(r.frames) / r.cpu_s;
-      fmt::print("{} nodes, run {}: {} frames, {:.3f} s simulated, {:.3f} s CPU, {:.3f} s wall: "
-                 "{:.0f} frames/s CPU ({:.0f}x real time), {:.0f} frames/s wall\n",
-                 n, k + 1, r.frames, r.sim_s, r.cpu_s, r.wall_s, rate, r.sim_s / r.cpu_s,
-                 static_cast<double>(r.frames) / r.wall_s);
-      cpu.push_back(rate);
-      wall.push_back(static_cast<double>(r.frames) / r.wall_s);
+  for (const Traffic traffic : {Traffic::greedy, Traffic::periodic}) {
+    const char* shape = traffic == Traffic::greedy ? "greedy" : "periodic";
+    for (int n : sizes) {
+      std::vector<double> cpu, wall;
+      for (int k = 0; k < runs; ++k) {
+        const Result r = run(n, frames, seed, accept_all, traffic);
+        const double rate = static_cast<double>(r.frames) / r.cpu_s;
+        fmt::print("{} nodes, {}, run {}: {} frames, {:.3f} s simulated, {:.3f} s CPU, {:.3f} s wall: "
+                   "{:.0f} frames/s CPU ({:.0f}x real time), {:.0f} frames/s wall\n",
+                   n, shape, k + 1, r.frames, r.sim_s, r.cpu_s, r.wall_s, rate, r.sim_s / r.cpu_s,
+                   static_cast<double>(r.frames) / r.wall_s);
+        cpu.push_back(rate);
+        wall.push_back(static_cast<double>(r.frames) / r.wall_s);
+      }
+      const hil::bench::Stats c = hil::bench::stats_of(cpu);
+      fmt::print("{} nodes, {}: frames/s CPU {}; frames/s wall {}\n", n, shape, hil::bench::describe(c, "%.0f"),
+                 hil::bench::describe(hil::bench::stats_of(wall), "%.0f"));
+      worst = worst == 0 ? c.median : std::min(worst, c.median);
     }
-    const hil::bench::Stats c = hil::bench::stats_of(cpu);
-    fmt::print("{} nodes: frames/s CPU {}; frames/s wall {}\n", n, hil::bench::describe(c, "%.0f"),
-               hil::bench::describe(hil::bench::stats_of(wall), "%.0f"));
-    worst = worst == 0 ? c.median : std::min(worst, c.median);
   }
   fmt::print("bus: {:.0f} frames/s\n", worst);
   return 0;
