@@ -19,12 +19,20 @@ std::int64_t DurationHistogram::bucket_high(int bucket) {
   return bucket_low(bucket) + (std::int64_t{1} << (exponent - kSubBits));
 }
 
+std::uint8_t DurationHistogram::open(std::size_t c) {
+  counts_.resize(counts_.size() + kSub, 0);
+  slot_[c] = static_cast<std::uint8_t>(counts_.size() / kSub);
+  return slot_[c];
+}
+
 void DurationHistogram::merge(const DurationHistogram& other) {
   if (other.count_ == 0) return;
-  for (std::size_t c = 0; c < chunks_.size(); ++c) {
-    if (other.chunks_[c].empty()) continue;
-    if (chunks_[c].empty()) chunks_[c].assign(kSub, 0);
-    for (std::size_t i = 0; i < chunks_[c].size(); ++i) chunks_[c][i] += other.chunks_[c][i];
+  for (std::size_t c = 0; c < slot_.size(); ++c) {
+    const std::uint8_t theirs = other.slot_[c];
+    if (theirs == 0) continue;
+    const std::uint8_t mine = slot_[c] != 0 ? slot_[c] : open(c);
+    const std::size_t a = static_cast<std::size_t>(mine - 1) * kSub, b = static_cast<std::size_t>(theirs - 1) * kSub;
+    for (std::size_t i = 0; i < kSub; ++i) counts_[a + i] += other.counts_[b + i];
   }
   min_ = std::min(min_, other.min_);
   max_ = std::max(max_, other.max_);
@@ -40,7 +48,7 @@ std::int64_t DurationHistogram::quantile(double p) const {
   rank = std::clamp<std::uint64_t>(rank, 1, count_);
   std::uint64_t seen = 0;
   for (int b = 0; b < kBuckets; ++b) {
-    if (b % kSub == 0 && chunks_[static_cast<std::size_t>(b / kSub)].empty()) {
+    if (b % kSub == 0 && !block_used(b / kSub)) {
       b += kSub - 1;  // a power of two without samples
       continue;
     }

@@ -2,9 +2,13 @@
 // A fixed-size log-linear histogram of non-negative durations in ns, for percentiles over
 // millions of samples without storing them: values below 64 ns are exact, larger ones fall
 // into 64 sub-buckets per power of two (relative bucket width 1/64, so a percentile is
-// within 1.6 % of the true sample). Minimum, maximum, count and sum are exact. Buckets are
-// stored per power of two, allocated when first used (512 bytes each): a histogram costs
-// what its samples' range needs, about 1 KB empty, so one per identifier stays small.
+// within 1.6 % of the true sample). Minimum, maximum, count and sum are exact.
+// Storage is compact for the cache: the counts of the powers of two in use lie side by
+// side in one array (512 bytes each, a power's block appended when its first sample comes),
+// found through a byte per power of two. The histogram object is 2 cache lines (the
+// figures every add() updates, the byte index), so one add() touches those and the one
+// count it increments; a histogram costs what its samples' range needs, and a periodic
+// identifier's periods or latencies, which span one or two powers of two, take 1 KB.
 // Written by hand: no Debian package offers an HDR-style histogram for C++.
 
 #include <algorithm>
@@ -27,13 +31,15 @@ class DurationHistogram {
   static constexpr int kMaxExponent = 46;  // 2^46 ns = 19.5 h; larger values saturate
   static constexpr int kBuckets = (kMaxExponent - kSubBits + 2) * kSub;
 
-  /// Inline: three or more samples per frame go through it.
-  void add(std::int64_t value_ns) {
+  /// Inline: three or more samples per frame go through it. No allocation but the first
+  /// sample of a power of two.
+  [[gnu::always_inline]] void add(std::int64_t value_ns) {
     if (value_ns < 0) value_ns = 0;
     const int b = bucket_of(value_ns);
-    auto& chunk = chunks_[static_cast<std::size_t>(b / kSub)];
-    if (chunk.empty()) [[unlikely]] chunk.assign(kSub, 0);
-    ++chunk[static_cast<std::size_t>(b % kSub)];
+    const auto c = static_cast<std::size_t>(b / kSub);
+    std::uint8_t at = slot_[c];
+    if (at == 0) [[unlikely]] at = open(c);
+    ++counts_[static_cast<std::size_t>(at - 1) * kSub + static_cast<std::size_t>(b % kSub)];
     min_ = std::min(min_, value_ns);
     max_ = std::max(max_, value_ns);
     ++count_;
@@ -63,19 +69,25 @@ class DurationHistogram {
 
   /// Samples in one bucket.
   std::uint64_t bucket(int b) const {
-    const auto& chunk = chunks_[static_cast<std::size_t>(b / kSub)];
-    return chunk.empty() ? 0 : chunk[static_cast<std::size_t>(b % kSub)];
+    const std::uint8_t at = slot_[static_cast<std::size_t>(b / kSub)];
+    return at == 0 ? 0 : counts_[static_cast<std::size_t>(at - 1) * kSub + static_cast<std::size_t>(b % kSub)];
   }
+  /// Whether power-of-two block `c` (buckets c x 64 .. c x 64 + 63) holds a sample.
+  bool block_used(int c) const { return slot_[static_cast<std::size_t>(c)] != 0; }
 
  private:
   static constexpr int kChunks = kBuckets / kSub;
+  static_assert(kChunks < 255, "a block's place must fit a byte");
+  // Appends the zeroed block of power-of-two `c`; its place + 1.
+  std::uint8_t open(std::size_t c);
   // The figures every add() updates first, in one cache line.
   std::uint64_t count_ = 0;
   Int128 sum_ = 0;  // exact: histograms merged in any order give the same mean
   // Of the samples so far; the identities of min and max while there is none.
   std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
   std::int64_t max_ = std::numeric_limits<std::int64_t>::min();
-  std::array<std::vector<std::uint64_t>, kChunks> chunks_{};
+  std::vector<std::uint64_t> counts_;       // kSub counts per block in use, in order of first use
+  std::array<std::uint8_t, kChunks> slot_{};  // place + 1 of each power's block in counts_, 0: none
 };
 
 /// Samples regrouped into equal bins from the smallest to the largest (each fine bucket
