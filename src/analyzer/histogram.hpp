@@ -56,13 +56,15 @@ class DurationHistogram {
   /// clamped to [min, max]; 0 when empty.
   std::int64_t quantile(double p) const;
 
+  /// Without a branch (latencies jump between 0 and kilo-ns from frame to frame): with
+  /// e = max(exponent, 6), the bucket is (e - 6) x 64 + (v >> (e - 6)), which is v below
+  /// 64 and (e - 5) x 64 + mantissa above; values beyond 2^47 saturate in the last bucket.
   static int bucket_of(std::int64_t value_ns) {
-    if (value_ns < kSub) return value_ns < 0 ? 0 : static_cast<int>(value_ns);
-    const auto v = static_cast<std::uint64_t>(value_ns);
-    const int exponent = 63 - std::countl_zero(v);  // >= kSubBits
-    if (exponent > kMaxExponent) return kBuckets - 1;
-    const int mantissa = static_cast<int>((v >> (exponent - kSubBits)) & (kSub - 1));
-    return (exponent - kSubBits + 1) * kSub + mantissa;
+    const auto v = static_cast<std::uint64_t>(std::max<std::int64_t>(value_ns, 0));
+    const int e = std::max(63 - std::countl_zero(v | 1), kSubBits);
+    const int shift = e - kSubBits;
+    const std::uint64_t b = static_cast<std::uint64_t>(shift) * kSub + (v >> shift);
+    return static_cast<int>(std::min<std::uint64_t>(b, kBuckets - 1));
   }
   static std::int64_t bucket_low(int bucket);
   static std::int64_t bucket_high(int bucket);  // exclusive

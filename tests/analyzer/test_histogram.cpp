@@ -2,6 +2,8 @@
 
 #include "analyzer/histogram.hpp"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace hil::analyzer {
@@ -24,6 +26,29 @@ TEST(Histogram, BucketsAreContiguousAndBounded) {
   EXPECT_EQ(DurationHistogram::bucket_high(317), 1008);
   EXPECT_EQ(DurationHistogram::bucket_of(63), 63);
   EXPECT_EQ(DurationHistogram::bucket_of(64), 64);
+}
+
+// The exponent-and-mantissa rule written out with branches, as the header states it.
+int reference_bucket(std::int64_t v) {
+  if (v < 64) return v < 0 ? 0 : static_cast<int>(v);
+  int exponent = 63;
+  while (!((static_cast<std::uint64_t>(v) >> exponent) & 1U)) --exponent;
+  if (exponent > DurationHistogram::kMaxExponent) return DurationHistogram::kBuckets - 1;
+  return (exponent - 5) * 64 + static_cast<int>((static_cast<std::uint64_t>(v) >> (exponent - 6)) & 63);
+}
+
+TEST(Histogram, BucketOfIsTheExponentAndMantissaRule) {
+  // Every power of two and its neighbours, both edges of the saturation, and negatives.
+  for (int e = 0; e < 63; ++e) {
+    const std::int64_t p = std::int64_t{1} << e;
+    for (std::int64_t v : {p - 1, p, p + 1, p + p / 2, 2 * p - 1}) {
+      ASSERT_EQ(DurationHistogram::bucket_of(v), reference_bucket(v)) << v;
+    }
+  }
+  EXPECT_EQ(DurationHistogram::bucket_of(-5), 0);
+  EXPECT_EQ(DurationHistogram::bucket_of(std::numeric_limits<std::int64_t>::max()), DurationHistogram::kBuckets - 1);
+  EXPECT_EQ(DurationHistogram::bucket_of((std::int64_t{1} << 47) - 1), DurationHistogram::kBuckets - 1);
+  EXPECT_EQ(DurationHistogram::bucket_of(std::int64_t{1} << 46), DurationHistogram::kBuckets - 64);
 }
 
 TEST(Histogram, QuantilesByNearestRank) {
