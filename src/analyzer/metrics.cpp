@@ -127,6 +127,9 @@ struct MetricsEngine::LoadSummary {
     float max = 0;
   };
   std::vector<Bin> bins = std::vector<Bin>(kBins + 1);
+  // The bins that hold a window: [bin_lo, bin_hi], empty while bin_lo > bin_hi. The merge
+  // of chunks and the quantiles walk only those (a trace's loads span a few of the 2^16).
+  std::size_t bin_lo = kBins + 1, bin_hi = 0;
   // The best-covered window left out (covered less than half): the statistics of a trace
   // shorter than half a window are those of the window covering most of it.
   TimeNs best_cover = -1;
@@ -154,6 +157,8 @@ struct MetricsEngine::LoadSummary {
     const auto bin = static_cast<std::size_t>(std::clamp(static_cast<double>(load) * kBins, 0.0, double{kBins}));
     bins[bin].count += n;
     bins[bin].max = std::max(bins[bin].max, load);
+    bin_lo = std::min(bin_lo, bin);
+    bin_hi = std::max(bin_hi, bin);
     if (counted == 0 || load > peak) {
       peak = load;
       peak_index = index;
@@ -182,10 +187,12 @@ struct MetricsEngine::LoadSummary {
   // Appends `b`, the summary of windows [b.first, b.next), all after this one's.
   void absorb(const LoadSummary& b) {
     idle_until(b.first);
-    for (std::size_t i = 0; i < bins.size(); ++i) {
+    for (std::size_t i = b.bin_lo; i <= b.bin_hi; ++i) {
       bins[i].count += b.bins[i].count;
       bins[i].max = std::max(bins[i].max, b.bins[i].max);
     }
+    bin_lo = std::min(bin_lo, b.bin_lo);
+    bin_hi = std::max(bin_hi, b.bin_hi);
     if (b.counted > 0 && (counted == 0 || b.peak > peak)) {
       peak = b.peak;
       peak_index = b.peak_index;
@@ -235,7 +242,7 @@ struct MetricsEngine::LoadSummary {
     auto rank = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(counted)));
     rank = std::clamp<std::uint64_t>(rank, 1, counted);
     std::uint64_t seen = 0;
-    for (std::size_t b = 0; b < bins.size(); ++b) {
+    for (std::size_t b = bin_lo; b <= bin_hi; ++b) {
       seen += bins[b].count;
       if (seen >= rank) return bins[b].max;
     }
