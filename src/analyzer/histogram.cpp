@@ -19,14 +19,27 @@ std::int64_t DurationHistogram::bucket_high(int bucket) {
   return bucket_low(bucket) + (std::int64_t{1} << (exponent - kSubBits));
 }
 
-std::uint8_t DurationHistogram::open(std::size_t c) {
+std::uint8_t DurationHistogram::open(std::size_t c) const {
   counts_.resize(counts_.size() + kSub, 0);
   slot_[c] = static_cast<std::uint8_t>(counts_.size() / kSub);
   return slot_[c];
 }
 
+void DurationHistogram::settle() const {
+  for (std::size_t i = 0; i < pending_n_; ++i) {
+    const unsigned b = pending_[i];
+    const std::size_t c = b / kSub;
+    std::uint8_t at = slot_[c];
+    if (at == 0) [[unlikely]] at = open(c);
+    ++counts_[static_cast<std::size_t>(at - 1) * kSub + b % kSub];
+  }
+  pending_n_ = 0;
+}
+
 void DurationHistogram::merge(const DurationHistogram& other) {
   if (other.count_ == 0) return;
+  settle();
+  other.settle();
   for (std::size_t c = 0; c < slot_.size(); ++c) {
     const std::uint8_t theirs = other.slot_[c];
     if (theirs == 0) continue;

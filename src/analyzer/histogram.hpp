@@ -9,6 +9,8 @@
 // figures every add() updates, the byte index), so one add() touches those and the one
 // count it increments; a histogram costs what its samples' range needs, and a periodic
 // identifier's periods or latencies, which span one or two powers of two, take 1 KB.
+// The const readers count the samples add() noted but did not count yet, so a histogram is
+// read by one thread at a time, as it is written.
 // Written by hand: no Debian package offers an HDR-style histogram for C++.
 
 #include <algorithm>
@@ -31,15 +33,15 @@ class DurationHistogram {
   static constexpr int kMaxExponent = 46;  // 2^46 ns = 19.5 h; larger values saturate
   static constexpr int kBuckets = (kMaxExponent - kSubBits + 2) * kSub;
 
-  /// Inline: three or more samples per frame go through it. No allocation but the first
-  /// sample of a power of two.
+  /// Inline: three or more samples per frame go through it. The sample's bucket is noted
+  /// and counted with the next kPending - 1 ones (settle()): their counts, scattered over
+  /// the blocks of a trace's spread of latencies, are then incremented in one loop whose
+  /// cache misses overlap, instead of one miss per frame stalling the frame's other work.
+  /// No allocation but the first sample of a power of two.
   [[gnu::always_inline]] void add(std::int64_t value_ns) {
     if (value_ns < 0) value_ns = 0;
-    const int b = bucket_of(value_ns);
-    const auto c = static_cast<std::size_t>(b / kSub);
-    std::uint8_t at = slot_[c];
-    if (at == 0) [[unlikely]] at = open(c);
-    ++counts_[static_cast<std::size_t>(at - 1) * kSub + static_cast<std::size_t>(b % kSub)];
+    pending_[pending_n_++] = static_cast<std::uint16_t>(bucket_of(value_ns));
+    if (pending_n_ == kPending) [[unlikely]] settle();
     min_ = std::min(min_, value_ns);
     max_ = std::max(max_, value_ns);
     ++count_;
@@ -71,25 +73,36 @@ class DurationHistogram {
 
   /// Samples in one bucket.
   std::uint64_t bucket(int b) const {
+    if (pending_n_ > 0) settle();
     const std::uint8_t at = slot_[static_cast<std::size_t>(b / kSub)];
     return at == 0 ? 0 : counts_[static_cast<std::size_t>(at - 1) * kSub + static_cast<std::size_t>(b % kSub)];
   }
   /// Whether power-of-two block `c` (buckets c x 64 .. c x 64 + 63) holds a sample.
-  bool block_used(int c) const { return slot_[static_cast<std::size_t>(c)] != 0; }
+  bool block_used(int c) const {
+    if (pending_n_ > 0) settle();
+    return slot_[static_cast<std::size_t>(c)] != 0;
+  }
+  /// Counts the noted samples into their buckets (every reader of the buckets calls it).
+  void settle() const;
 
  private:
   static constexpr int kChunks = kBuckets / kSub;
   static_assert(kChunks < 255, "a block's place must fit a byte");
+  static constexpr int kPending = 16;
+  static_assert(kBuckets <= 65536, "a bucket's number must fit 16 bits");
   // Appends the zeroed block of power-of-two `c`; its place + 1.
-  std::uint8_t open(std::size_t c);
+  std::uint8_t open(std::size_t c) const;
   // The figures every add() updates first, in one cache line.
   std::uint64_t count_ = 0;
   Int128 sum_ = 0;  // exact: histograms merged in any order give the same mean
   // Of the samples so far; the identities of min and max while there is none.
   std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
   std::int64_t max_ = std::numeric_limits<std::int64_t>::min();
-  std::vector<std::uint64_t> counts_;       // kSub counts per block in use, in order of first use
-  std::array<std::uint8_t, kChunks> slot_{};  // place + 1 of each power's block in counts_, 0: none
+  // The buckets of the samples not yet counted (settle(), which the const readers call).
+  mutable std::array<std::uint16_t, kPending> pending_{};
+  mutable std::uint8_t pending_n_ = 0;
+  mutable std::vector<std::uint64_t> counts_;  // kSub counts per block in use, in order of first use
+  mutable std::array<std::uint8_t, kChunks> slot_{};  // place + 1 of each power's block in counts_, 0: none
 };
 
 /// Samples regrouped into equal bins from the smallest to the largest (each fine bucket
