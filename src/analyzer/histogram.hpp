@@ -4,13 +4,13 @@
 // into 64 sub-buckets per power of two (relative bucket width 1/64, so a percentile is
 // within 1.6 % of the true sample). Minimum, maximum, count and sum are exact.
 // Storage is compact for the cache: the counts of the powers of two in use lie side by
-// side in one array (512 bytes each, a power's block appended when its first sample comes),
-// found through a byte per power of two. The histogram object is 2 cache lines (the
-// figures every add() updates, the byte index), so one add() touches those and the one
-// count it increments; a histogram costs what its samples' range needs, and a periodic
-// identifier's periods or latencies, which span one or two powers of two, take 1 KB.
-// The const readers count the samples add() noted but did not count yet, so a histogram is
-// read by one thread at a time, as it is written.
+// side in one array (512 bytes each, a power's block appended when its first sample
+// comes), found through a byte per power of two. The object is 160 bytes (the figures
+// every add() updates, the buckets of samples not yet counted, the byte index), so an
+// add() touches those and, every 16 samples, the counts. A histogram costs what its
+// samples' range needs: a periodic identifier's periods, which span one or two powers of
+// two, take about 1 KB. The const readers count the samples add() noted but did not count
+// yet, so a histogram is read by one thread at a time, as it is written.
 // Written by hand: no Debian package offers an HDR-style histogram for C++.
 
 #include <algorithm>
