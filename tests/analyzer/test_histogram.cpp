@@ -95,6 +95,31 @@ TEST(Histogram, MergeEqualsAddingAll) {
   EXPECT_EQ(a.quantile(0.9), all.quantile(0.9));
 }
 
+// add() notes a sample's bucket and counts it with the next ones: a copy, a merge and
+// every reader see the samples not yet counted, for every count short of and past the 16
+// noted at a time.
+TEST(Histogram, SamplesNotYetCountedAreSeenByCopiesMergesAndReaders) {
+  for (int n = 1; n <= 40; ++n) {
+    DurationHistogram h;
+    for (int i = 0; i < n; ++i) h.add(1'000 * (i % 7) + (std::int64_t{1} << (i % 20)));
+    std::uint64_t expected[DurationHistogram::kBuckets] = {};
+    for (int i = 0; i < n; ++i) ++expected[DurationHistogram::bucket_of(1'000 * (i % 7) + (std::int64_t{1} << (i % 20)))];
+    const DurationHistogram copy = h;  // taken before any reader counted them
+    DurationHistogram merged;
+    merged.merge(h);
+    std::uint64_t total = 0;
+    for (int b = 0; b < DurationHistogram::kBuckets; ++b) {
+      ASSERT_EQ(copy.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      ASSERT_EQ(merged.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      ASSERT_EQ(h.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      total += h.bucket(b);
+    }
+    EXPECT_EQ(total, static_cast<std::uint64_t>(n));
+    EXPECT_EQ(copy.quantile(0.9), h.quantile(0.9));
+    EXPECT_EQ(merged.quantile(0.5), h.quantile(0.5));
+  }
+}
+
 // The reports' histograms: equal bins from the smallest to the largest sample, every
 // sample in one of them.
 TEST(LinearBins, EverySampleInOneOfEqualBinsFromMinToMax) {
