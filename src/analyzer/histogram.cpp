@@ -20,6 +20,9 @@ std::int64_t DurationHistogram::bucket_high(int bucket) {
 }
 
 std::uint8_t DurationHistogram::open(std::size_t c) const {
+  // Room for exactly one more block (reserve, not resize's doubling): a histogram holds
+  // the blocks its samples use and no spare ones, thousands of identifiers times three.
+  counts_.reserve(counts_.size() + kSub);
   counts_.resize(counts_.size() + kSub, 0);
   slot_[c] = static_cast<std::uint8_t>(counts_.size() / kSub);
   return slot_[c];
