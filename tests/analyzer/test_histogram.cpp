@@ -2,6 +2,8 @@
 
 #include "analyzer/histogram.hpp"
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace hil::analyzer {
@@ -24,6 +26,29 @@ TEST(Histogram, BucketsAreContiguousAndBounded) {
   EXPECT_EQ(DurationHistogram::bucket_high(317), 1008);
   EXPECT_EQ(DurationHistogram::bucket_of(63), 63);
   EXPECT_EQ(DurationHistogram::bucket_of(64), 64);
+}
+
+// The exponent-and-mantissa rule written out with branches, as the header states it.
+int reference_bucket(std::int64_t v) {
+  if (v < 64) return v < 0 ? 0 : static_cast<int>(v);
+  int exponent = 63;
+  while (!((static_cast<std::uint64_t>(v) >> exponent) & 1U)) --exponent;
+  if (exponent > DurationHistogram::kMaxExponent) return DurationHistogram::kBuckets - 1;
+  return (exponent - 5) * 64 + static_cast<int>((static_cast<std::uint64_t>(v) >> (exponent - 6)) & 63);
+}
+
+TEST(Histogram, BucketOfIsTheExponentAndMantissaRule) {
+  // Every power of two and its neighbours, both edges of the saturation, and negatives.
+  for (int e = 0; e < 63; ++e) {
+    const std::int64_t p = std::int64_t{1} << e;
+    for (std::int64_t v : {p - 1, p, p + 1, p + p / 2, 2 * p - 1}) {
+      ASSERT_EQ(DurationHistogram::bucket_of(v), reference_bucket(v)) << v;
+    }
+  }
+  EXPECT_EQ(DurationHistogram::bucket_of(-5), 0);
+  EXPECT_EQ(DurationHistogram::bucket_of(std::numeric_limits<std::int64_t>::max()), DurationHistogram::kBuckets - 1);
+  EXPECT_EQ(DurationHistogram::bucket_of((std::int64_t{1} << 47) - 1), DurationHistogram::kBuckets - 1);
+  EXPECT_EQ(DurationHistogram::bucket_of(std::int64_t{1} << 46), DurationHistogram::kBuckets - 64);
 }
 
 TEST(Histogram, QuantilesByNearestRank) {
@@ -68,6 +93,31 @@ TEST(Histogram, MergeEqualsAddingAll) {
   for (int i = 0; i < DurationHistogram::kBuckets; ++i) EXPECT_EQ(a.bucket(i), all.bucket(i)) << "bucket " << i;
   EXPECT_DOUBLE_EQ(a.mean(), all.mean());
   EXPECT_EQ(a.quantile(0.9), all.quantile(0.9));
+}
+
+// add() notes a sample's bucket and counts it with the next ones: a copy, a merge and
+// every reader see the samples not yet counted, for every count short of and past the 16
+// noted at a time.
+TEST(Histogram, SamplesNotYetCountedAreSeenByCopiesMergesAndReaders) {
+  for (int n = 1; n <= 40; ++n) {
+    DurationHistogram h;
+    for (int i = 0; i < n; ++i) h.add(1'000 * (i % 7) + (std::int64_t{1} << (i % 20)));
+    std::uint64_t expected[DurationHistogram::kBuckets] = {};
+    for (int i = 0; i < n; ++i) ++expected[DurationHistogram::bucket_of(1'000 * (i % 7) + (std::int64_t{1} << (i % 20)))];
+    const DurationHistogram copy = h;  // taken before any reader counted them
+    DurationHistogram merged;
+    merged.merge(h);
+    std::uint64_t total = 0;
+    for (int b = 0; b < DurationHistogram::kBuckets; ++b) {
+      ASSERT_EQ(copy.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      ASSERT_EQ(merged.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      ASSERT_EQ(h.bucket(b), expected[b]) << n << " samples, bucket " << b;
+      total += h.bucket(b);
+    }
+    EXPECT_EQ(total, static_cast<std::uint64_t>(n));
+    EXPECT_EQ(copy.quantile(0.9), h.quantile(0.9));
+    EXPECT_EQ(merged.quantile(0.5), h.quantile(0.5));
+  }
 }
 
 // The reports' histograms: equal bins from the smallest to the largest sample, every
