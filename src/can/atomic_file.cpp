@@ -7,6 +7,8 @@
 #include <atomic>
 #include <cerrno>
 #include <system_error>
+#include <iterator>
+#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -118,95 +120,188 @@ std::string AtomicFileSetError::holds_text(std::string_view set_name, std::strin
   switch (holds_) {
     case Holds::previous: return fmt::format("{} holds the previous {}", folder, set_name);
     case Holds::none: return fmt::format("{} holds no {} (there was none before)", folder, set_name);
-    case Holds::mixed: return fmt::format("{} holds a mix of the previous and the new {}", folder, set_name);
+    case Holds::mixed:
+      return fmt::format("{} holds a mix of the previous and the new {}{}{}", folder, set_name, mix_.empty() ? "" : ": ",
+                         mix_);
   }
   return {};
 }
 
+AtomicFileSetCalls AtomicFileSetCalls::system() {
+  return {[](const char* from, const char* to) { return ::rename(from, to); },
+          [](const char* from, const char* to) { return ::link(from, to); },
+          [](const char* path) { return ::unlink(path); }};
+}
+
+AtomicFileSet::AtomicFileSet() : calls_(AtomicFileSetCalls::system()) {}
+
+AtomicFileSet::~AtomicFileSet() { discard(); }
+
 AtomicFile& AtomicFileSet::add(std::string path) {
+  if (member_at_.count(path) != 0) throw std::invalid_argument(path + ": twice in one file set");
   files_.push_back(std::make_unique<AtomicFile>(std::move(path)));
+  member_at_.emplace(files_.back()->path(), files_.size() - 1);
   return *files_.back();
 }
 
 void AtomicFileSet::leave_out(std::string path) { left_out_.push_back(std::move(path)); }
 
+void AtomicFileSet::make_folders(const std::string& path) {
+  std::string prefix;
+  std::size_t at = 0;
+  while (at < path.size()) {
+    const std::size_t slash = path.find('/', at + 1);
+    prefix = path.substr(0, slash);
+    at = slash == std::string::npos ? path.size() : slash;
+    if (prefix.empty() || prefix == "/" || prefix.back() == '/') continue;
+    if (::mkdir(prefix.c_str(), 0777) == 0) {
+      folders_.push_back(prefix);
+      continue;
+    }
+    if (errno != EEXIST) fail(fmt::format("{}: cannot create the folder", prefix));
+    struct stat st {};
+    if (::stat(prefix.c_str(), &st) != 0) fail(fmt::format("{}: cannot create the folder", prefix));
+    if (!S_ISDIR(st.st_mode)) {
+      errno = ENOTDIR;
+      fail(fmt::format("{}: cannot create the folder", prefix));
+    }
+  }
+}
+
+void AtomicFileSet::absorb(AtomicFileSet& other) {
+  if (&other == this) return;
+  for (auto& f : other.files_) {
+    if (member_at_.count(f->path()) != 0) throw std::invalid_argument(f->path() + ": twice in one file set");
+  }
+  for (auto& f : other.files_) {
+    files_.push_back(std::move(f));
+    member_at_.emplace(files_.back()->path(), files_.size() - 1);
+  }
+  left_out_.insert(left_out_.end(), std::make_move_iterator(other.left_out_.begin()),
+                   std::make_move_iterator(other.left_out_.end()));
+  folders_.insert(folders_.end(), std::make_move_iterator(other.folders_.begin()),
+                  std::make_move_iterator(other.folders_.end()));
+  other.clear();
+}
+
+const std::string& AtomicFileSet::current_path(const std::string& path) const {
+  const auto it = member_at_.find(path);
+  return it == member_at_.end() ? path : files_[it->second]->temp_path();
+}
+
 const std::string& AtomicFileSet::destination(std::size_t i) const {
   return i < files_.size() ? files_[i]->path() : left_out_[i - files_.size()];
 }
 
-// What the folder holds while nothing has been put in place: the previous set (a file at
-// any of the set's places), or none.
+// What the places hold while nothing has been put in place: the previous set (a file at
+// any of them), or none.
 AtomicFileSetError::Holds AtomicFileSet::untouched_holds() const {
   for (std::size_t i = 0; i < files_.size() + left_out_.size(); ++i) {
     struct stat st {};
-    if (::lstat(destination(i).c_str(), &st) == 0 && S_ISREG(st.st_mode)) return AtomicFileSetError::Holds::previous;
+    if (::lstat(destination(i).c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) return AtomicFileSetError::Holds::previous;
   }
   return AtomicFileSetError::Holds::none;
 }
 
-void AtomicFileSet::abandon(const std::system_error& cause) {
-  for (auto& f : files_) f->discard();
-  throw AtomicFileSetError(cause.code(), cause.what(), untouched_holds());
+// The folders make_folders made, deepest first; one that holds anything now stays.
+void AtomicFileSet::remove_folders() noexcept {
+  for (auto it = folders_.rbegin(); it != folders_.rend(); ++it) ::rmdir(it->c_str());  // ENOTEMPTY: kept
+  folders_.clear();
 }
 
-void AtomicFileSet::commit() {
-  using Holds = AtomicFileSetError::Holds;
-  // Places 0 .. files_.size() - 1 get the new members; the rest (left_out_) lose their file.
-  const std::size_t places = files_.size() + left_out_.size();
-  const auto discard_all = [&] {
-    for (auto& f : files_) f->discard();
-  };
-  // 1. Every member whole and synced under its temporary name.
-  const Holds untouched = untouched_holds();
+void AtomicFileSet::clear() noexcept {
+  files_.clear();
+  member_at_.clear();
+  left_out_.clear();
+  folders_.clear();
+}
+
+AtomicFileSetError::Holds AtomicFileSet::discard() noexcept {
+  for (auto& f : files_) f->discard();
+  remove_folders();
+  const AtomicFileSetError::Holds holds = untouched_holds();
+  clear();
+  return holds;
+}
+
+void AtomicFileSet::abandon(const std::system_error& cause) {
+  const AtomicFileSetError::Holds holds = discard();
+  throw AtomicFileSetError(cause.code(), cause.what(), holds);
+}
+
+void AtomicFileSet::prepare() {
   for (auto& f : files_) {
     try {
       f->finish();
     } catch (const std::system_error& e) {
-      discard_all();
-      throw AtomicFileSetError(e.code(), e.what(), untouched);
+      abandon(e);
     }
   }
-  // 2. The previous files set aside under unique names; hard links keep them visible
-  //    under their own names meanwhile (rename where the file system has no links).
-  std::vector<std::string> backups(places);
-  const auto drop_backups = [&] {
+}
+
+void AtomicFileSet::commit() {
+  using Holds = AtomicFileSetError::Holds;
+  prepare();  // 1. every member whole and synced under its temporary name, and closed
+  // Places 0 .. files_.size() - 1 get the new members; the rest (left_out_) lose their file.
+  const std::size_t places = files_.size() + left_out_.size();
+  const Holds untouched = untouched_holds();
+  std::vector<std::string> backups(places);  // the previous file of each place, set aside
+  std::vector<bool> moved(places, false);     // set aside by rename (no hard links there)
+  std::vector<std::string> mix;               // the places that do not hold their previous file
+  const auto give_up = [&](int error, const std::string& what) {
+    for (auto& f : files_) f->discard();
     for (const std::string& b : backups)
-      if (!b.empty()) ::unlink(b.c_str());  // a stray backup is harmless: not checked
+      if (!b.empty()) calls_.unlink(b.c_str());  // a stray backup is harmless: not checked
+    if (mix.empty()) remove_folders();
+    std::string mix_text;
+    for (std::size_t k = 0; k < mix.size() && k < 10; ++k) mix_text += (k ? "; " : "") + mix[k];
+    if (mix.size() > 10) mix_text += fmt::format("; and {} more", mix.size() - 10);
+    const Holds holds = mix.empty() ? untouched : Holds::mixed;
+    clear();
+    throw AtomicFileSetError(std::error_code(error, std::generic_category()), what, holds, std::move(mix_text));
   };
+  // Where rename set the previous files aside, they go back (the places are vacant).
+  const auto put_back_moved = [&](std::size_t upto) {
+    for (std::size_t k = 0; k < upto; ++k) {
+      if (!moved[k]) continue;
+      if (calls_.rename(backups[k].c_str(), destination(k).c_str()) == 0) {
+        backups[k].clear();
+      } else {
+        mix.push_back(fmt::format("{} is missing; the previous one is kept as {}", destination(k), backups[k]));
+        backups[k].clear();  // kept: the only copy of the previous file
+      }
+    }
+  };
+  // 2. The previous files set aside under unique names; hard links keep them visible
+  //    under their own names meanwhile (rename where the file system has no links). A
+  //    folder at a place fails here, before anything is put in place.
   for (std::size_t i = 0; i < places; ++i) {
     const std::string& dest = destination(i);
     struct stat st {};
     if (::lstat(dest.c_str(), &st) != 0) {
       if (errno == ENOENT) continue;
       const int error = errno;
-      discard_all();
-      drop_backups();
-      throw AtomicFileSetError(std::error_code(error, std::generic_category()),
-                               fmt::format("{}: cannot stat", dest), untouched);
+      put_back_moved(i);
+      give_up(error, fmt::format("{}: cannot stat", dest));
     }
-    if (!S_ISREG(st.st_mode)) continue;  // not a file: its step below fails and undoes the rest
+    if (S_ISDIR(st.st_mode)) {
+      put_back_moved(i);
+      give_up(EISDIR, i < files_.size() ? fmt::format("cannot rename {} to {}", files_[i]->temp_path(), dest)
+                                        : fmt::format("cannot remove {}", dest));
+    }
     std::string backup = unique_name_beside(dest, "old");
-    if (::link(dest.c_str(), backup.c_str()) != 0) {
+    if (calls_.link(dest.c_str(), backup.c_str()) != 0) {
       const int error = errno;
       if (error != EPERM && error != EOPNOTSUPP && error != EMLINK) {
-        discard_all();
-        drop_backups();
-        throw AtomicFileSetError(std::error_code(error, std::generic_category()),
-                                 fmt::format("cannot link {} to {}", dest, backup), untouched);
+        put_back_moved(i);
+        give_up(error, fmt::format("cannot link {} to {}", dest, backup));
       }
-      if (::rename(dest.c_str(), backup.c_str()) != 0) {
+      if (calls_.rename(dest.c_str(), backup.c_str()) != 0) {
         const int error2 = errno;
-        discard_all();
-        // Put back what was moved aside so far.
-        bool restored = true;
-        for (std::size_t k = 0; k < i; ++k)
-          if (!backups[k].empty() && ::link(backups[k].c_str(), destination(k).c_str()) != 0 && errno != EEXIST)
-            restored = false;
-        drop_backups();
-        throw AtomicFileSetError(std::error_code(error2, std::generic_category()),
-                                 fmt::format("cannot rename {} to {}", dest, backup),
-                                 restored ? untouched : Holds::mixed);
+        put_back_moved(i);
+        give_up(error2, fmt::format("cannot rename {} to {}", dest, backup));
       }
+      moved[i] = true;
     }
     backups[i] = std::move(backup);
   }
@@ -216,37 +311,36 @@ void AtomicFileSet::commit() {
     const std::string& dest = destination(i);
     std::string what;
     if (i < files_.size()) {
-      if (::rename(files_[i]->temp_path().c_str(), dest.c_str()) == 0) continue;
+      if (calls_.rename(files_[i]->temp_path().c_str(), dest.c_str()) == 0) continue;
       what = fmt::format("cannot rename {} to {}", files_[i]->temp_path(), dest);
     } else {
-      if (::unlink(dest.c_str()) == 0 || errno == ENOENT) continue;
+      if (calls_.unlink(dest.c_str()) == 0 || errno == ENOENT) continue;
       what = fmt::format("cannot remove {}", dest);
     }
     const int error = errno;
-    bool restored = true;
-    for (std::size_t k = 0; k < places; ++k) {
+    for (std::size_t k = 0; k < i; ++k) {  // done: a new file goes, the previous one comes back
       const std::string& back = destination(k);
-      if (k < i) {  // done: a new file goes, the previous one comes back
-        if (backups[k].empty()) {
-          if (k < files_.size() && ::unlink(back.c_str()) != 0) restored = false;
-        } else if (::rename(backups[k].c_str(), back.c_str()) == 0) {
-          backups[k].clear();
-        } else {
-          restored = false;
-          backups[k].clear();  // kept: the only copy of the previous file
+      if (backups[k].empty()) {
+        if (k < files_.size() && calls_.unlink(back.c_str()) != 0) {
+          mix.push_back(fmt::format("{} holds the new file (there was none before)", back));
         }
-      } else if (!backups[k].empty()) {  // not done: where rename was used, move it back
-        struct stat st {};
-        if (::lstat(back.c_str(), &st) != 0 && ::rename(backups[k].c_str(), back.c_str()) != 0) restored = false;
+      } else if (calls_.rename(backups[k].c_str(), back.c_str()) == 0) {
+        backups[k].clear();
+      } else {
+        mix.push_back(k < files_.size()
+                          ? fmt::format("{} holds the new file; the previous one is kept as {}", back, backups[k])
+                          : fmt::format("{} is removed; the previous one is kept as {}", back, backups[k]));
+        backups[k].clear();  // kept: the only copy of the previous file
       }
+      moved[k] = false;
     }
-    discard_all();
-    drop_backups();
-    throw AtomicFileSetError(std::error_code(error, std::generic_category()), what,
-                             restored ? untouched : Holds::mixed);
+    put_back_moved(places);  // not done: where rename set the previous file aside, it goes back
+    give_up(error, what);
   }
   for (auto& f : files_) f->committed_ = true;
-  drop_backups();
+  for (const std::string& b : backups)
+    if (!b.empty()) calls_.unlink(b.c_str());  // a stray backup is harmless: not checked
+  clear();  // the folders made stay: they hold the set
 }
 
 }  // namespace hil::can

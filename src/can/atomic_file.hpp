@@ -9,20 +9,39 @@
 // changes process-wide state (umask(2) is process-wide, and reports are written from
 // worker threads). Their names, PATH.tmp.PID.N, are unique between processes and threads.
 //
-// An AtomicFileSet is a group of files in one folder that is replaced all together or not
-// at all (a report set: report.json, junit.xml, report.html): every file is written and
-// synced under its temporary name first; only then are the previous files set aside
-// (hard links) and the new ones renamed into place; if any step fails, the renamed ones
-// are taken back, the previous files restored and every temporary removed, and the error
-// says which set the folder holds. A set may also name files it does not have
-// (leave_out): a previous file there is removed with the same all-or-nothing rule, so no
-// file of an earlier set stays beside the new one.
+// An AtomicFileSet is a group of files replaced all together or not at all (a report set:
+// report.json, junit.xml, report.html; or a whole run: a campaign's files and every
+// scenario folder's). Its members may lie in any folders of one file system each (a
+// member is renamed within its own folder). Every file is written and synced under its
+// temporary name first (prepare(): the temporaries are then closed, so a set of thousands
+// of files holds no descriptor and no content in memory); only then are the previous
+// files set aside (hard links) and the new ones renamed into place; if any step fails, the
+// renamed ones are taken back, the previous files restored, every temporary removed and
+// every folder the set made removed again, and the error says what the folders hold. A
+// set may also name files it does not have (leave_out): a previous file there is removed
+// with the same all-or-nothing rule, so no file of an earlier set stays beside the new
+// one. Sets made apart (one per scenario, on their own threads) are joined into one
+// (absorb) and committed in one step.
+//
+// The residual case: once every temporary is written, the rename phase can still fail
+// (rename(2): EIO, EROFS after the file system turned read-only, ENOSPC or EDQUOT where a
+// folder must grow, EACCES or EPERM when a folder's permissions changed meanwhile, ENOENT
+// when something else removed a temporary). The renames done so far are then undone by
+// renaming the kept previous files back, which can fail for the same reasons; only then
+// does the folder hold a mix, and the error names each file that holds the new content
+// and where its previous one is kept. A process killed (SIGKILL, power loss) within the
+// rename phase leaves a mix too, with the previous files of the places done so far kept
+// beside them as PATH.old.PID.N; a kill before it leaves the previous files and
+// temporaries (PATH.tmp.PID.N) only.
 
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 namespace hil::can {
@@ -80,48 +99,84 @@ void write_file_atomically(const std::string& path, std::string_view content);
 class AtomicFileSetError : public std::system_error {
  public:
   enum class Holds { previous, none, mixed };
-  AtomicFileSetError(std::error_code code, const std::string& what, Holds holds)
-      : std::system_error(code, what), holds_(holds) {}
+  AtomicFileSetError(std::error_code code, const std::string& what, Holds holds, std::string mix = {})
+      : std::system_error(code, what), holds_(holds), mix_(std::move(mix)) {}
   Holds holds() const { return holds_; }
   /// "the folder holds the previous report set", "... no report set" (there was none
-  /// before), or for a failed rollback "... a mix of the previous and the new report set";
-  /// `folder` names the folder instead of "the folder".
+  /// before), or for a failed rollback "... a mix of the previous and the new report set: "
+  /// and which file holds what (mix()); `folder` names the folder instead of "the folder".
   std::string holds_text(std::string_view set_name = "report set", std::string_view folder = "the folder") const;
+  /// After a failed rollback: each place that does not hold its previous file ("P holds
+  /// the new file; the previous one is kept as P.old.PID.N"), at most 10 of them named.
+  const std::string& mix() const { return mix_; }
 
  private:
   Holds holds_;
+  std::string mix_;
+};
+
+/// The system calls of AtomicFileSet's commit, one seam so tests can make them fail.
+struct AtomicFileSetCalls {
+  std::function<int(const char* from, const char* to)> rename;
+  std::function<int(const char* from, const char* to)> link;
+  std::function<int(const char* path)> unlink;
+  /// ::rename, ::link and ::unlink.
+  static AtomicFileSetCalls system();
 };
 
 class AtomicFileSet {
  public:
-  AtomicFileSet() = default;
+  AtomicFileSet();
   AtomicFileSet(const AtomicFileSet&) = delete;
   AtomicFileSet& operator=(const AtomicFileSet&) = delete;
-  /// Removes every temporary unless commit() succeeded.
-  ~AtomicFileSet() = default;
+  /// Removes every temporary and every folder the set made, unless commit() succeeded.
+  ~AtomicFileSet();
 
   /// A new member written to `path` (a temporary until commit()). The reference stays
   /// valid for the set's life. Throws std::system_error.
   AtomicFile& add(std::string path);
   /// A file the new set does not have: commit() removes a previous file at `path` along
   /// with putting the members in place, and a failure brings it back (no file there is
-  /// fine; anything but a file there is a failure).
+  /// fine; a folder there is a failure).
   void leave_out(std::string path);
-  /// Finishes (flush, fsync, close) every member, then renames all into place. Throws
-  /// AtomicFileSetError after undoing whatever it had done: the previous files are back,
-  /// no temporary is left.
+  /// Makes folder `path` and any missing parent (mode 0777 less the umask), remembering
+  /// the ones it made: a failure of the set (or the set's end without a commit) removes
+  /// them again when they are empty. Throws std::system_error with errno and the path.
+  void make_folders(const std::string& path);
+  /// Finishes (flush, fsync, close) every member: the set then holds no descriptor. Throws
+  /// AtomicFileSetError after discarding the set (the folders hold what they held).
+  void prepare();
+  /// Takes every member, left-out place and made folder of `other` (prepared or not),
+  /// which is left empty; commit() then puts them in place with this set's own.
+  void absorb(AtomicFileSet& other);
+  /// Where the content that commit() puts at `path` is now: the temporary of the member
+  /// at `path`, or `path` itself when no member is there.
+  const std::string& current_path(const std::string& path) const;
+  /// prepare(), then renames all into place. Throws AtomicFileSetError after undoing
+  /// whatever it had done: the previous files are back, no temporary is left, the folders
+  /// it made are gone. After a success the set is empty (and may be used again).
   void commit();
-  /// Gives up after `cause` (say a write that failed before commit()): removes every
-  /// temporary and throws AtomicFileSetError with cause's code and text and what the
-  /// folder holds (the previous set, untouched).
+  /// Gives up after `cause` (say a write that failed before commit()): discards the set
+  /// and throws AtomicFileSetError with cause's code and text and what the folder holds
+  /// (the previous set, untouched).
   [[noreturn]] void abandon(const std::system_error& cause);
+  /// Removes every temporary and every folder the set made (noexcept: a failed removal
+  /// leaves a stray temporary, never a report); returns what the set's places hold.
+  AtomicFileSetError::Holds discard() noexcept;
   std::size_t size() const { return files_.size(); }
+  /// Replaces the system calls of commit() (tests).
+  void set_calls(AtomicFileSetCalls calls) { calls_ = std::move(calls); }
 
  private:
   const std::string& destination(std::size_t i) const;  // members first, then left_out_
   AtomicFileSetError::Holds untouched_holds() const;
+  void remove_folders() noexcept;
+  void clear() noexcept;
   std::vector<std::unique_ptr<AtomicFile>> files_;
+  std::unordered_map<std::string, std::size_t> member_at_;  // destination -> index in files_
   std::vector<std::string> left_out_;
+  std::vector<std::string> folders_;  // made by make_folders, in the order made
+  AtomicFileSetCalls calls_;
 };
 
 }  // namespace hil::can

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <system_error>
 #include <thread>
@@ -266,6 +267,232 @@ TEST_F(AtomicFileTest, FileSetWhosePreviousSetIsOnlyALeftOutFileHoldsIt) {
     EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
   }
   EXPECT_EQ(read(dir / "requirements.yaml"), "old");
+}
+
+
+// Every regular file under `root`, by path relative to it, with its content.
+std::map<std::string, std::string> tree(const fs::path& root) {
+  std::map<std::string, std::string> files;
+  if (!fs::exists(root)) return files;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), root).string()] = read(e.path());
+  }
+  return files;
+}
+
+std::size_t open_descriptors() {
+  return static_cast<std::size_t>(std::distance(fs::directory_iterator("/proc/self/fd"), fs::directory_iterator()));
+}
+
+// One set across folders (a whole run: the campaign's files and every scenario folder),
+// made of sets prepared apart and joined: after a failure every folder holds its previous
+// files, and the folders the set made are gone.
+TEST_F(AtomicFileTest, FileSetAcrossFoldersFailsWholeAndRemovesTheFoldersItMade) {
+  fs::create_directories(dir / "scenarios" / "a");
+  write_file_atomically((dir / "scenarios" / "a" / "trace.log").string(), "old a");
+  write_file_atomically((dir / "summary.json").string(), "old summary");
+  fs::create_directory(dir / "report.html");  // the campaign's last member cannot be placed
+  const auto before = tree(dir);
+  AtomicFileSet run;
+  for (const char* name : {"a", "b"}) {
+    AtomicFileSet scenario;
+    scenario.make_folders((dir / "scenarios" / name).string());
+    scenario.add((dir / "scenarios" / name / "trace.log").string()).write(std::string("new ") + name);
+    scenario.prepare();
+    run.absorb(scenario);
+    EXPECT_EQ(scenario.size(), 0U);
+  }
+  EXPECT_TRUE(fs::is_directory(dir / "scenarios" / "b"));  // made, empty but for a temporary
+  run.add((dir / "summary.json").string()).write("new summary");
+  run.add((dir / "report.html").string()).write("new page");
+  try {
+    run.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
+    EXPECT_EQ(e.code().value(), EISDIR) << e.what();
+    EXPECT_EQ(e.holds_text("run", "out"), "out holds the previous run");
+  }
+  EXPECT_EQ(tree(dir), before);  // byte for byte, and no temporary or backup
+  EXPECT_FALSE(fs::exists(dir / "scenarios" / "b"));  // the folder the set made is gone
+  EXPECT_TRUE(fs::is_directory(dir / "scenarios" / "a"));
+}
+
+TEST_F(AtomicFileTest, FileSetAcrossFoldersCommitsEveryFolder) {
+  fs::create_directories(dir / "scenarios" / "a");
+  write_file_atomically((dir / "scenarios" / "a" / "trace.log").string(), "old a");
+  write_file_atomically((dir / "summary.json").string(), "old summary");
+  AtomicFileSet run;
+  for (const char* name : {"a", "b"}) {
+    AtomicFileSet scenario;
+    scenario.make_folders((dir / "scenarios" / name).string());
+    scenario.add((dir / "scenarios" / name / "trace.log").string()).write(std::string("new ") + name);
+    scenario.prepare();
+    run.absorb(scenario);
+  }
+  run.add((dir / "summary.json").string()).write("new summary");
+  run.commit();
+  const std::map<std::string, std::string> want{
+      {"scenarios/a/trace.log", "new a"}, {"scenarios/b/trace.log", "new b"}, {"summary.json", "new summary"}};
+  EXPECT_EQ(tree(dir), want);
+  EXPECT_EQ(run.size(), 0U);  // spent; the folders it made stay with their files
+}
+
+TEST_F(AtomicFileTest, FirstSetAcrossFoldersLeavesNoFolderAfterAFailure) {
+  fs::create_directory(dir / "junit.xml");
+  {
+    AtomicFileSet run;
+    run.make_folders((dir / "scenarios" / "a").string());
+    run.add((dir / "scenarios" / "a" / "trace.log").string()).write("new");
+    run.add((dir / "junit.xml").string()).write("new");
+    try {
+      run.commit();
+      FAIL() << "expected an error";
+    } catch (const AtomicFileSetError& e) {
+      EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::none);
+      EXPECT_EQ(e.holds_text("run", "out"), "out holds no run (there was none before)");
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "scenarios"));
+  EXPECT_EQ(entries(), 1U);  // only the directory that was in the way
+  // A set that ends without a commit removes its folders too.
+  {
+    AtomicFileSet unused;
+    unused.make_folders((dir / "scenarios" / "b").string());
+    unused.add((dir / "scenarios" / "b" / "trace.log").string()).write("new");
+  }
+  EXPECT_FALSE(fs::exists(dir / "scenarios"));
+}
+
+TEST_F(AtomicFileTest, MakeFoldersRefusesAFileInTheWay) {
+  write_file_atomically((dir / "scenarios").string(), "a file");
+  AtomicFileSet set;
+  try {
+    set.make_folders((dir / "scenarios" / "a").string());
+    FAIL() << "expected an error";
+  } catch (const std::system_error& e) {
+    EXPECT_EQ(e.code().value(), ENOTDIR);
+    EXPECT_NE(std::string(e.what()).find((dir / "scenarios").string() + ": cannot create the folder"), std::string::npos)
+        << e.what();
+  }
+}
+
+// A prepared set keeps its members on disk, closed: a run of thousands of files holds no
+// descriptor for them.
+TEST_F(AtomicFileTest, PreparedSetHoldsNoDescriptor) {
+  const std::size_t before = open_descriptors();
+  AtomicFileSet run;
+  for (int i = 0; i < 200; ++i) {
+    AtomicFileSet scenario;
+    scenario.add((dir / ("f" + std::to_string(i))).string()).write("x");
+    scenario.prepare();
+    run.absorb(scenario);
+  }
+  EXPECT_EQ(open_descriptors(), before);
+  EXPECT_EQ(read(run.current_path((dir / "f7").string())), "x");  // the staged content, by its temporary
+  EXPECT_EQ(run.current_path((dir / "other").string()), (dir / "other").string());
+  run.commit();
+  EXPECT_EQ(entries(), 200U);
+}
+
+// The rename phase, once every temporary is written: a rename that fails half way (EIO)
+// takes back the ones done; the folder holds the previous set.
+struct FailingRenames {
+  int fail_at = -1;          // the rename (0-based, counting from the first) that fails
+  std::string fail_from;     // or: every rename whose source contains this
+  int calls = 0;
+  AtomicFileSetCalls calls_for_set() {
+    AtomicFileSetCalls c = AtomicFileSetCalls::system();
+    c.rename = [this](const char* from, const char* to) {
+      const int n = calls++;
+      if (n == fail_at || (!fail_from.empty() && std::string(from).find(fail_from) != std::string::npos)) {
+        errno = EIO;
+        return -1;
+      }
+      return ::rename(from, to);
+    };
+    return c;
+  }
+};
+
+TEST_F(AtomicFileTest, RenamePhaseFailingHalfWayIsUndone) {
+  for (const char* name : {"a", "b", "c", "d"}) write_file_atomically((dir / name).string(), std::string("old ") + name);
+  const auto before = tree(dir);
+  FailingRenames seam;
+  seam.fail_at = 2;  // a and b are in place when c fails
+  AtomicFileSet set;
+  set.set_calls(seam.calls_for_set());
+  for (const char* name : {"a", "b", "c", "d"}) set.add((dir / name).string()).write(std::string("new ") + name);
+  try {
+    set.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
+    EXPECT_EQ(e.code().value(), EIO);
+    EXPECT_NE(std::string(e.what()).find("to " + (dir / "c").string()), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(seam.calls, 5);  // a, b, c (failed), then b and a taken back
+  EXPECT_EQ(tree(dir), before);
+  // ... and without the failure the same set goes in whole (the check above can fail).
+  AtomicFileSet again;
+  for (const char* name : {"a", "b", "c", "d"}) again.add((dir / name).string()).write(std::string("new ") + name);
+  again.commit();
+  EXPECT_EQ(read(dir / "a"), "new a");
+  EXPECT_EQ(read(dir / "d"), "new d");
+  EXPECT_EQ(entries(), 4U);
+}
+
+// When taking back fails too, the error says exactly which file holds what.
+TEST_F(AtomicFileTest, RollbackThatFailsSaysWhichFileHoldsWhat) {
+  for (const char* name : {"a", "b"}) write_file_atomically((dir / name).string(), std::string("old ") + name);
+  FailingRenames seam;
+  seam.fail_at = 2;           // c fails after a and b are in place
+  seam.fail_from = "/a.old.";  // and a's previous file cannot be renamed back
+  AtomicFileSet set;
+  set.set_calls(seam.calls_for_set());
+  for (const char* name : {"a", "b", "c"}) set.add((dir / name).string()).write(std::string("new ") + name);
+  std::string mix;
+  try {
+    set.commit();
+    FAIL() << "expected an error";
+  } catch (const AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::mixed);
+    mix = e.mix();
+    EXPECT_EQ(e.holds_text("run", "out"), "out holds a mix of the previous and the new run: " + mix);
+  }
+  const std::string kept_prefix = (dir / "a").string() + ".old.";
+  EXPECT_EQ(mix.rfind((dir / "a").string() + " holds the new file; the previous one is kept as " + kept_prefix, 0), 0U)
+      << mix;
+  EXPECT_EQ(mix.find((dir / "b").string()), std::string::npos) << mix;  // b is back
+  const std::string kept = mix.substr(mix.find(kept_prefix));
+  EXPECT_EQ(read(kept), "old a");
+  EXPECT_EQ(read(dir / "a"), "new a");
+  EXPECT_EQ(read(dir / "b"), "old b");
+  EXPECT_FALSE(fs::exists(dir / "c"));
+  EXPECT_EQ(entries(), 3U);  // a, b and a's previous file; no temporary
+}
+
+// A folder at a place is refused before anything is renamed.
+TEST_F(AtomicFileTest, FolderInTheWayIsRefusedBeforeAnyRename) {
+  write_file_atomically((dir / "a").string(), "old");
+  fs::create_directory(dir / "z");
+  FailingRenames seam;  // counts, fails nothing
+  AtomicFileSet set;
+  set.set_calls(seam.calls_for_set());
+  set.add((dir / "a").string()).write("new");
+  set.add((dir / "z").string()).write("new");
+  EXPECT_THROW(set.commit(), AtomicFileSetError);
+  EXPECT_EQ(seam.calls, 0);
+  EXPECT_EQ(read(dir / "a"), "old");
+  EXPECT_EQ(entries(), 2U);
+}
+
+TEST_F(AtomicFileTest, SamePlaceTwiceInOneSetIsRefused) {
+  AtomicFileSet a, b;
+  a.add((dir / "x").string()).write("1");
+  b.add((dir / "x").string()).write("2");
+  EXPECT_THROW(a.absorb(b), std::invalid_argument);
+  EXPECT_THROW(a.add((dir / "x").string()), std::invalid_argument);
 }
 
 }  // namespace
