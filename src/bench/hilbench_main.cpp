@@ -52,7 +52,9 @@ hil::can::FolderLock hold_output_folder(const std::string& out) {
                                 ", which does not exist");
   }
   fs::create_directories(out);
-  return hil::can::FolderLock(out);
+  hil::can::FolderLock lock(out);
+  remove_stale_temporaries(out);  // a killed run's: the folder is ours now
+  return lock;
 }
 
 // Real nodes sharing an interface must be told apart by the catalogue's senders
@@ -199,6 +201,8 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
   opt.stop = &g_interrupted;
   install_interrupt_handler();
   const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
+  RunFiles files;  // the whole of --out, put in place in one step (after the lock: destroyed before it)
+  opt.files = &files;
   if (!quiet) {
     fmt::print(stderr, "hilbench: campaign {} ({} scenarios{}), {} job(s), output in {}{}\n", campaign.name,
                campaign.scenarios.size(), shard.empty() ? "" : ", shard " + shard, opt.jobs, out,
@@ -210,7 +214,7 @@ int cmd_run(const std::string& campaign_path, const std::string& out, int jobs, 
     fmt::print(stderr, "[{}/{}] {:<22} {}  {:.1f} s simulated in {:.2f} s{}\n", done, total, r.name,
                hil::verdict_label(r.verdict), r.sim_s, r.wall_s, r.error.empty() ? "" : "  error: " + r.error);
   });
-  write_campaign_outputs(result, out);
+  write_campaign_outputs(result, out, {}, &files);
   std::cout << summary_table(result);
   if (g_interrupted.load()) {
     const auto not_run = std::count_if(result.scenarios.begin(), result.scenarios.end(),
@@ -238,17 +242,7 @@ int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool
   }
   const CampaignResult merged = merge_results(shards, allow_partial);
   const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
-  fs::create_directories(fs::path(out) / "scenarios");
-  for (std::size_t i = 0; i < dirs.size(); ++i) {
-    for (const auto& s : shards[i].scenarios) {
-      const fs::path from = fs::path(dirs[i]) / "scenarios" / s.name;
-      const fs::path to = fs::path(out) / "scenarios" / s.name;
-      if (fs::exists(from) && fs::weakly_canonical(from) != fs::weakly_canonical(to)) {
-        copy_scenario_files(from.string(), to.string());  // one set, as a run writes it
-      }
-    }
-  }
-  write_campaign_outputs(merged, out);
+  write_merged_outputs(dirs, shards, merged, out);
   std::cout << summary_table(merged);
   if (!merged.shard.empty()) std::cerr << "hilbench merge: " << merged.shard << "\n";
   return exit_status(merged.verdict());
@@ -336,6 +330,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
   opt.stop = &g_interrupted;
   install_interrupt_handler();  // the firmware processes are stopped on the way out
   const hil::can::FolderLock out_lock = hold_output_folder(out);  // one run per --out
+  RunFiles files;  // each attempt's folders staged; the last one's put in place with the certificate
   if (!quiet) {
     fmt::print(stderr, "hilbench certify: {} as node {} (sha256 {}), campaign {} ({} scenarios, real time)\n", exe,
                node, sha256_file(exe), campaign.name, campaign.scenarios.size());
@@ -350,6 +345,8 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
   do {
     ++attempt;
     const std::string started = utc_now();
+    files.set().discard();  // an earlier attempt's scenario folders: not this one's
+    opt.files = &files;
     result = run_campaign(campaign, catalogue, opt, [&](const ScenarioResult& r, int done, int total) {
       if (quiet) return;
       fmt::print(stderr, "[{}/{}] {:<22} {}  {:.1f} s in {:.2f} s, event lateness mean {:.3f} ms max {:.3f} ms{}\n",
@@ -398,7 +395,7 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
   cert["attempts"] = attempt_log;
   cert["attempt_count"] = attempt;
   // The certificate is one member of the report set: never beside another run's junit.xml.
-  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}});
+  write_campaign_outputs(result, out, {{"certificate.json", cert.dump(2) + "\n"}}, &files);
   for (const auto& s : result.scenarios) {
     for (const auto& c : s.criteria) {
       fmt::print("{} {:<28} {:<12}  measured {}  {}\n", s.name, c.name, hil::verdict_label(c.verdict),
@@ -520,17 +517,21 @@ int main(int argc, char** argv) {
     std::cerr << e.what() << "\n";
     return 1;
   } catch (const hil::can::AtomicFileSetError& e) {
-    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text() << "\n";
+    // The run's set (OUT's files and every scenario folder) could not be put in place.
+    const std::string dir = *run ? out : *merge ? merge_out : cert_out;
+    std::cerr << "hilbench: error: " << e.what() << "\nhilbench: no report written; " << e.holds_text("run", dir) << "\n";
     return 1;
   } catch (const OutputError& e) {
-    // A scenario's files could not be written: the campaign's set was not touched.
+    // A scenario's files could not be written: nothing of the run was put in place.
     const std::string dir = *run ? out : *merge ? merge_out : cert_out;
-    std::error_code ec;
-    const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
     std::cerr << "hilbench: error: " << e.what() << "\n";
-    if (!e.folder_holds().empty()) std::cerr << "hilbench: " << e.folder_holds() << "\n";
-    std::cerr << "hilbench: no report written; the folder holds "
-              << (previous ? "the previous report set" : "no report set") << "\n";
+    if (!e.folder_holds().empty()) {
+      std::cerr << "hilbench: no report written; " << e.folder_holds() << "\n";
+    } else {
+      std::error_code ec;
+      const bool previous = fs::is_regular_file(fs::path(dir) / "summary.json", ec);
+      std::cerr << "hilbench: no report written; " << dir << (previous ? " holds the previous run" : " holds no run") << "\n";
+    }
     return 1;
   } catch (const std::exception& e) {
     std::cerr << "hilbench: " << e.what() << "\n";

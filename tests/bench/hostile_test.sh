@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# hilbench under hostile conditions (issue of hostile conditions, bench side): a report set
-# that cannot be put in place leaves the previous set whole, and so does a scenario's set; two runs into one --out race
+# hilbench under hostile conditions (issue of hostile conditions, bench side): a run whose
+# set cannot be put in place leaves the whole of --out as it was (the campaign's files and
+# every scenario folder, byte for byte), and so does a scenario's set in the way or a merge
+# whose copy fails; two runs into one --out race
 # and exactly one writes, the other fails at once naming the holder; a full disk is an I/O
 # error (exit 1, errno text and path, no temporary, no verdict); files get the umask's
 # mode; scenario names read back from a summary.json are checked before they become paths;
@@ -24,19 +26,22 @@ sed -e 's/duration_s: 20/duration_s: 9/' -e '/^  - name: supervisor-crash/,$d' \
   "$src/fixtures/campaigns/smoke.yaml" >"$work/one.yaml"
 sed -e 's/^campaign: smoke/campaign: other/' -e 's/seed: 7/seed: 8/' "$work/one.yaml" >"$work/other.yaml"
 
-# 1. A report set is replaced whole or not at all: with report.html a directory, the new
-#    set cannot be put in place; the previous summary.json, junit.xml and traces stay.
+# 1. The whole of --out is replaced or nothing of it: with report.html a directory, the new
+#    set cannot be put in place; the previous summary.json, junit.xml, traces and every
+#    scenario folder stay, byte for byte.
 expect_exit 0 "first set" "$hilbench" run "$work/one.yaml" --out "$work/set" -q
 mkdir "$work/previous"
 for f in $set_files; do cp "$work/set/$f" "$work/previous/$f"; done
+cp -r "$work/set/scenarios" "$work/previous/scenarios"
 rm "$work/set/report.html"
 mkdir "$work/set/report.html"
 expect_exit 1 "set in the way" "$hilbench" run "$work/other.yaml" --out "$work/set" -q
 expect_err "set in the way" "report.html: Is a directory"
-expect_err "set in the way" "no report written; the folder holds the previous report set"
+expect_err "set in the way" "no report written; $work/set holds the previous run"
 for f in summary.json junit.xml trace.log trace.pcapng telemetry.lcmlog; do
   cmp -s "$work/set/$f" "$work/previous/$f" || fail "set in the way: $f was replaced"
 done
+diff -r "$work/set/scenarios" "$work/previous/scenarios" >/dev/null || fail "set in the way: a scenario folder changed"
 [ -z "$(leftovers "$work/set")" ] || fail "set in the way: left $(leftovers "$work/set")"
 # ... and the same run passes once the way is clear (the check above can fail).
 rmdir "$work/set/report.html"
@@ -56,8 +61,7 @@ scenario_in_the_way() {  # WHAT CAMPAIGN: a run with telemetry.lcmlog a director
   mkdir "$sdir/telemetry.lcmlog"
   expect_exit 1 "$1" "$hilbench" run "$2" --out "$work/set" -q
   expect_err "$1" "$sdir/telemetry.lcmlog: Is a directory"
-  expect_err "$1" "hilbench: $sdir holds the previous scenario set"
-  expect_err "$1" "no report written; the folder holds the previous report set"
+  expect_err "$1" "no report written; $work/set holds the previous run"
   for f in trace.bench trace.log trace.pcapng requirements.yaml; do
     cmp -s "$sdir/$f" "$work/previous-drive/$f" || fail "$1: $f was replaced or removed"
   done
@@ -117,8 +121,9 @@ if mount -t tmpfs -o size=256k tmpfs "$work/full" 2>"$work/mount-err"; then
   expect_exit 1 "full disk" "$hilbench" run "$work/one.yaml" --out "$work/full/out" -q
   expect_err "full disk" "No space left on device"
   expect_err "full disk" "$work/full/out/"
-  expect_err "full disk" "no report written; the folder holds no report set"
+  expect_err "full disk" "no report written; $work/full/out holds no run (there was none before)"
   grep -q "FAIL" "$work/out" && fail "full disk: a verdict was printed"
+  [ -e "$work/full/out/scenarios" ] && fail "full disk: a scenario folder was left"
   [ -z "$(leftovers "$work/full")" ] || fail "full disk: left $(leftovers "$work/full")"
   for f in $set_files; do [ -e "$work/full/out/$f" ] && fail "full disk: $f was written"; done
   # Room for the scenario but not for the campaign's set: the set is all or nothing.
@@ -129,8 +134,9 @@ if mount -t tmpfs -o size=256k tmpfs "$work/full" 2>"$work/mount-err"; then
     mounted=$work/full
     expect_exit 1 "full disk at the set" "$hilbench" run "$work/one.yaml" --out "$work/full/out" -q
     expect_err "full disk at the set" "No space left on device"
-    expect_err "full disk at the set" "no report written; the folder holds no report set"
+    expect_err "full disk at the set" "no report written; $work/full/out holds no run (there was none before)"
     for f in $set_files; do [ -e "$work/full/out/$f" ] && fail "full disk at the set: $f was written"; done
+    [ -e "$work/full/out/scenarios" ] && fail "full disk at the set: a scenario folder was left"
     [ -z "$(leftovers "$work/full")" ] || fail "full disk at the set: left $(leftovers "$work/full")"
     umount "$work/full" && mounted=""
   fi
@@ -186,6 +192,32 @@ grep -q '"not run: shard 2/2 missing from the merge"' "$work/merged/summary.json
 grep -q ' agv2 ' "$work/merged/trace.log" && fail "partial merge: the earlier run's supervisor-crash frames were joined"
 grep -q ' agv1 ' "$work/merged/trace.log" || fail "partial merge: drive's frames are missing"
 [ -z "$(leftovers "$work/merged")" ] || fail "partial merge: left $(leftovers "$work/merged")"
+[ -e "$work/merged/scenarios/supervisor-crash/trace.log" ] &&
+  fail "partial merge: the earlier run's supervisor-crash files stayed beside the new summary"
+
+# 8. A merge is one set with its scenario folders: when one copy fails (a file where a
+#    scenario's folder goes), the folders already copied are given up and OUT holds the
+#    previous merge byte for byte; with the way clear the same merge replaces all of it.
+expect_exit 0 "full merge again" "$hilbench" merge "$work/shard1" "$work/shard2" --out "$work/merged"
+rm -rf "$work/previous-merge"
+cp -r "$work/merged" "$work/previous-merge"
+sed -e 's/seed: 7/seed: 8/' -e 's/duration_s: 20/duration_s: 5/' "$src/fixtures/campaigns/smoke.yaml" >"$work/other-smoke.yaml"
+for k in 1 2; do
+  expect_exit 2 "other shard $k" "$hilbench" run "$work/other-smoke.yaml" --shard $k/2 --out "$work/other$k" -q
+done
+rm -r "$work/merged/scenarios/supervisor-crash"
+echo "in the way" >"$work/merged/scenarios/supervisor-crash"
+expect_exit 1 "merge copy fails" "$hilbench" merge "$work/other1" "$work/other2" --out "$work/merged"
+expect_err "merge copy fails" "$work/merged/scenarios/supervisor-crash: cannot create the folder: Not a directory"
+expect_err "merge copy fails" "no report written; $work/merged holds the previous run"
+rm "$work/merged/scenarios/supervisor-crash"
+cp -r "$work/previous-merge/scenarios/supervisor-crash" "$work/merged/scenarios/supervisor-crash"
+diff -r "$work/merged" "$work/previous-merge" >/dev/null || fail "merge copy fails: OUT changed"
+expect_exit 2 "merge cleared" "$hilbench" merge "$work/other1" "$work/other2" --out "$work/merged"
+for f in summary.json trace.log scenarios/drive/trace.log scenarios/supervisor-crash/trace.log; do
+  cmp -s "$work/merged/$f" "$work/previous-merge/$f" && fail "merge cleared: $f is the old one"
+done
+[ -z "$(leftovers "$work/merged")" ] || fail "merge cleared: left $(leftovers "$work/merged")"
 
 [ "$failures" -eq 0 ] && echo "bench hostile_test: all passed"
 exit "$failures"

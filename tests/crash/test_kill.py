@@ -5,7 +5,11 @@ For each command, a first run completes and leaves its reports; then runs of the
 command are killed at seeded random moments. After each kill every report in the output
 folder must be either the previous one, byte for byte, or a whole new one that parses
 (JSON, XML); a candump trace must parse to its end. A stray temporary file may remain
-(it is never a report's name).
+(it is never a report's name). For hilbench the whole of --out is one set: after each kill
+either every file of it (the campaign's and every scenario folder's) is the previous one
+(the same inode) or every one is new, unless the kill fell within the commit step itself,
+which leaves the previous files kept as .old. files (the documented residual case); and
+the next run removes the temporaries the killed ones left.
 """
 import argparse
 import json
@@ -48,7 +52,19 @@ def whole(name, data):
     return True
 
 
-def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None):
+def inodes(folder, names):
+    out = {}
+    for n in names:
+        p = os.path.join(folder, n)
+        out[n] = os.stat(p).st_ino if os.path.exists(p) else None
+    return out
+
+
+def stray(folder, kind):
+    return [os.path.join(d, f) for d, _, fs in os.walk(folder) for f in fs if kind in f]
+
+
+def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None, one_set=None):
     first = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     check(first.returncode in (0, 2), f"{label}: first run completes (exit {first.returncode})")
     previous = snapshot(out, names)
@@ -58,10 +74,18 @@ def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None):
     full_s = time.monotonic() - start
     for i in range(runs):
         delay = rng.uniform(0.0, full_s)
+        before = inodes(out, one_set) if one_set else None
         p = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(delay)
         p.send_signal(signal.SIGKILL)
         p.wait()
+        if one_set:
+            after = inodes(out, one_set)
+            changed = [n for n in one_set if after[n] != before[n]]
+            residual = bool(stray(out, ".old."))
+            check(len(changed) in (0, len(one_set)) or residual,
+                  f"{label}: kill {i} at {delay:.2f} s: all of --out previous or all new "
+                  f"({len(changed)} of {len(one_set)} replaced{', killed within the commit step' if residual else ''})")
         now = snapshot(out, names)
         for n in names:
             data = now[n]
@@ -71,6 +95,12 @@ def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None):
             r = subprocess.run([cananalyze, os.path.join(out, trace), "--out", os.path.join(out, "check"), "-q"],
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             check(r.returncode in (0, 2), f"{label}: kill {i}: {trace} parses to its end {r.stderr.strip()[:200]}")
+    if one_set:
+        # The next run into the folder removes what the killed ones left.
+        last = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        check(last.returncode in (0, 2), f"{label}: a run after the kills completes (exit {last.returncode})")
+        left = stray(out, ".tmp.")
+        check(not left, f"{label}: no temporary left after the next run {left[:3]}")
 
 
 def interrupt(hilbench, campaign, out):
@@ -123,8 +153,12 @@ def main():
     out = os.path.join(args.workdir, "analysis")
     kill_runs("cananalyze", [args.cananalyze, log, "--out", out, "-q"], out, reports, rng, 6, args.cananalyze)
     out = os.path.join(args.workdir, "campaign")
+    scenario_files = [f"scenarios/{s}/{f}" for s in ("drive", "supervisor-crash")
+                      for f in ("trace.bench", "trace.log", "trace.pcapng", "telemetry.lcmlog", "requirements.yaml")]
     kill_runs("hilbench", [args.hilbench, "run", args.campaign, "--out", out, "-q", "-j", "1"], out,
-              ["summary.json", "junit.xml", "report.html"], rng, 6, args.cananalyze, trace="trace.log")
+              ["summary.json", "junit.xml", "report.html"], rng, 6, args.cananalyze, trace="trace.log",
+              one_set=["summary.json", "junit.xml", "report.html", "trace.log", "trace.pcapng", "telemetry.lcmlog"]
+              + scenario_files)
     interrupt(args.hilbench, args.paper, os.path.join(args.workdir, "interrupted"))
     print(f"{'all' if failures == 0 else failures} {'checks passed' if failures == 0 else 'checks failed'}")
     return 1 if failures else 0

@@ -1,5 +1,6 @@
 #include "bench/campaign/runner.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -33,6 +34,23 @@ namespace hil::bench {
 namespace fs = std::filesystem;
 using run::kInterface;
 using run::kPcapngOptions;
+
+std::string RunFiles::give_up(const std::string& out, const std::vector<std::string>& scenarios) {
+  set_.discard();
+  // Nothing of the run is in place: what is there is of an earlier run, or nothing.
+  const auto there = [](const fs::path& p) {
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    return !ec && fs::exists(st) && !fs::is_directory(st);
+  };
+  bool previous = false;
+  for (const char* name : kCampaignFiles) previous = previous || there(fs::path(out) / name);
+  for (const std::string& s : scenarios) {
+    for (const char* name : kScenarioFiles) previous = previous || there(fs::path(out) / "scenarios" / s / name);
+  }
+  return previous ? fmt::format("{} holds the previous run", out)
+                  : fmt::format("{} holds no run (there was none before)", out);
+}
 
 ScenarioRun run_scenario(const Campaign& campaign, int index, const Catalogue& catalogue, const RunOptions& options) {
   run::Run run(campaign, index, catalogue, options);
@@ -157,20 +175,26 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   for (int j = 1; j < jobs; ++j) threads.emplace_back(worker);
   worker();
   for (auto& t : threads) t.join();
-  if (output_error) std::rethrow_exception(output_error);
+  if (output_error) {
+    if (options.files == nullptr) std::rethrow_exception(output_error);
+    // Every scenario staged so far goes too: OUT holds the previous run entirely.
+    std::vector<std::string> names;
+    for (const int i : mine) names.push_back(result.scenario_names[static_cast<std::size_t>(i)]);
+    try {
+      std::rethrow_exception(output_error);
+    } catch (const OutputError& e) {
+      throw OutputError(e.what(), options.files->give_up(options.out_dir, names));
+    }
+  }
   result.scenarios = std::move(results);
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return result;
 }
 
-void copy_scenario_files(const std::string& from, const std::string& to) {
-  {
-    std::error_code ec;
-    fs::create_directories(to, ec);
-    if (ec) throw OutputError(fmt::format("{}: cannot create the folder: {}", to, ec.message()));
-  }
+void copy_scenario_files(const std::string& from, const std::string& to, RunFiles* files) {
   can::AtomicFileSet set;
   try {
+    set.make_folders(to);
     char buffer[1 << 16];
     for (const char* name : kScenarioFiles) {
       const fs::path source = fs::path(from) / name;
@@ -193,26 +217,102 @@ void copy_scenario_files(const std::string& from, const std::string& to) {
     }
   }
   try {
-    set.commit();
+    if (files != nullptr) {
+      set.prepare();  // synced and closed; put in place with the campaign's set
+      files->add(set);
+    } else {
+      set.commit();
+    }
   } catch (const can::AtomicFileSetError& e) {
     throw OutputError(e.what(), e.holds_text("scenario set", to));
   }
 }
 
+namespace {
+
+// NAME.tmp.PID.N... of one of `names`, PID a process that is gone.
+template <std::size_t N>
+bool stale_temporary(const std::string& file, const char* const (&names)[N]) {
+  for (const char* name : names) {
+    const std::string prefix = std::string(name) + ".tmp.";
+    if (file.rfind(prefix, 0) != 0) continue;
+    std::size_t end = prefix.size();
+    while (end < file.size() && file[end] >= '0' && file[end] <= '9') ++end;
+    if (end == prefix.size() || end - prefix.size() > 9 || end >= file.size() || file[end] != '.') return false;
+    const pid_t pid = static_cast<pid_t>(std::stol(file.substr(prefix.size(), end - prefix.size())));
+    return pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH;
+  }
+  return false;
+}
+
+template <std::size_t N>
+std::size_t remove_stale_in(const fs::path& folder, const char* const (&names)[N]) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string file = it->path().filename().string();
+    if (!stale_temporary(file, names)) continue;
+    if (::unlink(it->path().c_str()) != 0) {
+      if (errno == ENOENT) continue;
+      throw std::system_error(errno, std::generic_category(), it->path().string() + ": cannot remove a stale temporary");
+    }
+    ++removed;
+  }
+  if (ec && ec != std::errc::no_such_file_or_directory) throw std::system_error(ec, folder.string() + ": cannot read");
+  return removed;
+}
+
+}  // namespace
+
+std::size_t remove_stale_temporaries(const std::string& out) {
+  std::size_t removed = remove_stale_in(out, kCampaignFiles);
+  const fs::path scenarios = fs::path(out) / "scenarios";
+  std::error_code ec;
+  for (fs::directory_iterator it(scenarios, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_directory() && !it->is_symlink()) removed += remove_stale_in(it->path(), kScenarioFiles);
+  }
+  if (ec && ec != std::errc::no_such_file_or_directory) throw std::system_error(ec, scenarios.string() + ": cannot read");
+  return removed;
+}
+
+void write_merged_outputs(const std::vector<std::string>& dirs, const std::vector<CampaignResult>& shards,
+                          const CampaignResult& merged, const std::string& out) {
+  // Every scenario folder copied is staged and put in place with the merged report set, in
+  // one step: a failure leaves OUT as it was.
+  RunFiles files;
+  try {
+    for (std::size_t i = 0; i < dirs.size() && i < shards.size(); ++i) {
+      for (const auto& s : shards[i].scenarios) {
+        if (!scenario_name_problem(s.name).empty()) throw std::invalid_argument("an unchecked scenario name");
+        const fs::path from = fs::path(dirs[i]) / "scenarios" / s.name;
+        const fs::path to = fs::path(out) / "scenarios" / s.name;
+        if (fs::exists(from) && fs::weakly_canonical(from) != fs::weakly_canonical(to)) {
+          copy_scenario_files(from.string(), to.string(), &files);  // one set, as a run writes it
+        }
+      }
+    }
+  } catch (const OutputError& e) {
+    throw OutputError(e.what(), files.give_up(out, merged.scenario_names));
+  }
+  write_campaign_outputs(merged, out, {}, &files);
+}
+
 std::string joined_interface(int index) { return fmt::format("{}{}", kInterface, index + 1); }
 
 void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
-                            const std::vector<std::pair<std::string, std::string>>& extra) {
+                            const std::vector<std::pair<std::string, std::string>>& extra, RunFiles* files) {
   const fs::path out(out_dir);
   {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (ec) throw std::system_error(ec, "cannot create the output folder " + out.string());
   }
-  // Everything the folder shows of the campaign, replaced as one set (can::AtomicFileSet):
-  // written and synced under temporary names first; a failure (a full disk, a member that
-  // cannot be put in place) leaves the previous set whole and no temporary.
-  can::AtomicFileSet set;
+  // Everything the folder shows of the campaign, replaced as one set (can::AtomicFileSet)
+  // with the scenario folders staged in `files`: written and synced under temporary names
+  // first; a failure (a full disk, a member that cannot be put in place) leaves the
+  // previous run whole and no temporary.
+  can::AtomicFileSet own;
+  can::AtomicFileSet& set = files != nullptr ? files->set() : own;
   try {
     can::AtomicFile& summary = set.add((out / "summary.json").string());
     can::AtomicFile& junit = set.add((out / "junit.xml").string());
@@ -224,10 +324,18 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     junit.write(junit_xml_text(result));
     html.write(report_html_text(result));
     for (const auto& [name, content] : extra) set.add((out / name).string()).write(content);
+    // A file of an earlier run's set this one lacks (certificate.json of a certify run)
+    // goes with the commit.
+    for (const char* name : kCampaignFiles) {
+      const std::string place = (out / name).string();
+      if (set.current_path(place) == place) set.leave_out(place);  // no member there
+    }
     // The joined traces: scenario k on its own interface agvK (its own bus in Wireshark and
-    // cananalyze), k x 1000 s after the start. The pcapng writer writes beside the member's
-    // temporary and renames onto it whole and synced; the LCM log writer opens the member's
-    // temporary by name. Either way the set puts the file in place with the others.
+    // cananalyze), k x 1000 s after the start, read from each scenario's staged temporaries
+    // (or its folder, where nothing is staged for it: a merge in place). The pcapng writer
+    // writes beside the member's temporary and renames onto it whole and synced; the LCM
+    // log writer opens the member's temporary by name. Either way the set puts the file in
+    // place with the others.
     {
       can::PcapngWriter pw(pcap.temp_path(), kPcapngOptions);
       lcm::LogFile joined(lcm_member.temp_path(), "w");
@@ -240,14 +348,23 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
       for (const auto& s : result.scenarios) pw.declare_interface(joined_interface(s.index));
       for (const auto& s : result.scenarios) {
         if (!scenario_name_problem(s.name).empty()) throw std::invalid_argument("an unchecked scenario name");
-        // A scenario that did not run (an error, an interrupted campaign, a shard missing
-        // from a merge) wrote no files: what its folder holds is of an earlier run.
-        if (!s.error.empty()) continue;
-        const std::string iface = joined_interface(s.index);
         const fs::path sdir = out / "scenarios" / s.name;
+        // A scenario that did not run (an error, an interrupted campaign, a shard missing
+        // from a merge) wrote no files: what its folder holds is of an earlier run, which
+        // is not joined and goes with the commit (the folder holds this run's nothing).
+        if (!s.error.empty()) {
+          for (const char* name : kScenarioFiles) {
+            const std::string place = (sdir / name).string();
+            if (set.current_path(place) == place) set.leave_out(place);
+          }
+          continue;
+        }
+        const std::string iface = joined_interface(s.index);
         const TimeNs offset = static_cast<TimeNs>(s.index) * kJoinedScenarioOffsetNs;
-        if (fs::exists(sdir / "trace.log")) {
-          can::CandumpReader rd((sdir / "trace.log").string());
+        const std::string trace = set.current_path((sdir / "trace.log").string());
+        const std::string telemetry = set.current_path((sdir / "telemetry.lcmlog").string());
+        if (fs::exists(trace)) {
+          can::CandumpReader rd(trace);
           can::TimedFrame tf;
           while (rd.next(tf)) {
             tf.time_ns += offset;
@@ -255,10 +372,10 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
             pw.write(tf, iface);
           }
         }
-        if (fs::exists(sdir / "telemetry.lcmlog")) {
+        if (fs::exists(telemetry)) {
           // Back to back: this scenario's log time 0 is the gap after the previous one's end.
           const std::int64_t start_us = telemetry_end_us < 0 ? 0 : telemetry_end_us + kJoinedTelemetryGapNs / 1000;
-          lcm::LogFile in((sdir / "telemetry.lcmlog").string(), "r");
+          lcm::LogFile in(telemetry, "r");
           while (const lcm::LogEvent* ev = in.readNextEvent()) {
             lcm::LogEvent copy = *ev;
             copy.eventnum = telemetry_events++;

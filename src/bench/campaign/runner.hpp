@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -24,8 +25,36 @@
 #include "bench/io/rt_scheduling.hpp"
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
+#include "can/atomic_file.hpp"
 
 namespace hil::bench {
+
+/// A run's files on their way into OUT: one can::AtomicFileSet spanning OUT and every
+/// scenario folder. Each scenario adds its folder's set when it ends (written, synced and
+/// closed under temporary names: on disk, not in memory, no descriptor held), and
+/// write_campaign_outputs adds the campaign's own files and puts all of them in place in
+/// one commit, so after any failure OUT holds the previous run entirely or the new one
+/// entirely. Whatever is still staged when it ends is removed (temporaries and the folders
+/// the run made).
+class RunFiles {
+ public:
+  /// Takes `set` (prepared), leaving it empty. Thread-safe.
+  void add(can::AtomicFileSet& set) {
+    std::lock_guard lock(mu_);
+    set_.absorb(set);
+  }
+  /// The whole set (write_campaign_outputs; not while scenarios add to it).
+  can::AtomicFileSet& set() { return set_; }
+  /// Gives the run up after an I/O error: removes everything staged, then says what OUT
+  /// holds: "OUT holds the previous run" when any file of the campaign's set or of the
+  /// folder of one of `scenarios` (names) is there, else "OUT holds no run (there was none
+  /// before)".
+  std::string give_up(const std::string& out, const std::vector<std::string>& scenarios);
+
+ private:
+  std::mutex mu_;
+  can::AtomicFileSet set_;
+};
 
 struct RunOptions {
   std::string out_dir;        // "" = write no files (tests)
@@ -54,6 +83,9 @@ struct RunOptions {
   /// When set (SIGINT), scenarios not yet started are reported as not run; those running
   /// finish, so every verdict written is a whole one.
   const std::atomic<bool>* stop = nullptr;
+  /// Where each scenario's folder set goes when the scenario ends, staged (see RunFiles);
+  /// null: the set is put in place at once (a scenario run on its own).
+  RunFiles* files = nullptr;
   std::string version;        // of the bench, in summary.json (merge refuses mixed ones)
   /// Real-time runs: added to every 100 ms slice's measured host delay D_j, as if the
   /// kernel had kept the firmware waiting that much longer (tests: a host delay injected
@@ -65,15 +97,18 @@ struct RunOptions {
 };
 
 /// Writing the run's own files failed (a full disk, an I/O error, a folder in the way):
-/// never a verdict. The campaign stops (scenarios not started are not run), no campaign
-/// report is written, and hilbench exits 1 with the errno text and the path.
+/// never a verdict. The campaign stops (scenarios not started are not run), everything
+/// staged in RunOptions::files is given up, no campaign report is written, and hilbench
+/// exits 1 with the errno text and the path.
 class OutputError : public std::runtime_error {
  public:
   explicit OutputError(const std::string& what, std::string folder_holds = {})
       : std::runtime_error(what), folder_holds_(std::move(folder_holds)) {}
-  /// What the scenario's folder holds now, when the failure was one of its set's files:
-  /// "OUT/scenarios/NAME holds the previous scenario set" (or "no scenario set"; "a mix"
-  /// only if undoing failed too). Empty when the folder could not even be made.
+  /// What the folder holds now: from run_campaign with RunOptions::files (and merge), all
+  /// of OUT ("OUT holds the previous run", or "no run"; RunFiles::give_up); from a scenario
+  /// run on its own, its folder ("OUT/scenarios/NAME holds the previous scenario set", or
+  /// "no scenario set"; "a mix" only if undoing failed too). Empty when the folder could
+  /// not even be made.
   const std::string& folder_holds() const { return folder_holds_; }
 
  private:
@@ -87,7 +122,8 @@ struct ScenarioRun {
 };
 
 /// Runs scenario `index` of `campaign`. Writes its files under
-/// options.out_dir/scenarios/NAME/ when out_dir is set.
+/// options.out_dir/scenarios/NAME/ when out_dir is set (into options.files, staged, when
+/// that is set).
 ScenarioRun run_scenario(const Campaign& campaign, int index, const Catalogue& catalogue,
                          const RunOptions& options);
 
@@ -101,7 +137,9 @@ std::string apply_rt_scheduling(RunOptions& options);
 using ProgressFn = std::function<void(const ScenarioResult&, int done, int total)>;
 
 /// Runs the scenarios of this shard (index % N == K - 1), in parallel over options.jobs
-/// threads; returns them in campaign order.
+/// threads; returns them in campaign order. With out_dir set, options.files should be set
+/// too (then nothing is in place before write_campaign_outputs); without it each scenario's
+/// folder is replaced when the scenario ends.
 CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue,
                             const RunOptions& options, const ProgressFn& progress = {});
 
@@ -114,12 +152,20 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
 /// The interface name of scenario `index` (0-based) in the joined traces: agv1, agv2, ...
 std::string joined_interface(int index);
 
-/// Writes OUT's set (summary.json, junit.xml, report.html, the joined trace.log,
-/// trace.pcapng and telemetry.lcmlog, and `extra` files: name and content, e.g.
-/// certificate.json) all together or not at all; throws can::AtomicFileSetError saying
-/// what the folder holds after a failure.
+/// The files of OUT itself: summary.json, junit.xml, report.html, the joined trace.log,
+/// trace.pcapng and telemetry.lcmlog, and certificate.json (certify only). A run that does
+/// not write one of them removes a previous one with its commit.
+inline constexpr const char* kCampaignFiles[] = {"summary.json", "junit.xml",        "report.html",     "trace.log",
+                                                 "trace.pcapng", "telemetry.lcmlog", "certificate.json"};
+
+/// Writes OUT's set (kCampaignFiles: the first six, and `extra` files, name and content,
+/// e.g. certificate.json) and puts it in place with everything staged in `files` (the
+/// scenario folders; the joined traces are read from their temporaries), all together or
+/// not at all; throws can::AtomicFileSetError saying what the places hold after a failure
+/// (holds_text("run", OUT)).
 void write_campaign_outputs(const CampaignResult& result, const std::string& out_dir,
-                            const std::vector<std::pair<std::string, std::string>>& extra = {});
+                            const std::vector<std::pair<std::string, std::string>>& extra = {},
+                            RunFiles* files = nullptr);
 
 /// The files of a scenario's folder (OUT/scenarios/NAME/), one set replaced all together
 /// or not at all: what run_scenario writes there (requirements.yaml only when the scenario
@@ -129,8 +175,26 @@ inline constexpr const char* kScenarioFiles[] = {"trace.bench", "trace.log", "tr
 
 /// Copies the scenario set in folder `from` into folder `to` (made if missing) as one set
 /// (can::AtomicFileSet): each of kScenarioFiles that `from` has, and none it lacks (one left
-/// in `to` goes). Throws OutputError saying what `to` holds after a failure.
-void copy_scenario_files(const std::string& from, const std::string& to);
+/// in `to` goes). Staged into `files` when given (put in place by write_campaign_outputs),
+/// else put in place at once. Throws OutputError saying what `to` holds after a failure.
+void copy_scenario_files(const std::string& from, const std::string& to, RunFiles* files = nullptr);
+
+/// Removes the temporaries a killed run left in OUT: PATH.tmp.PID.N (and the pcapng and
+/// LCM writers' own PATH.tmp.PID.N.tmp.PID.M) of the files of OUT's set (kCampaignFiles)
+/// and of its scenario folders (kScenarioFiles), where process PID is gone. Called by a run
+/// that holds OUT (can::FolderLock) before it writes anything; files of other names (a
+/// cananalyze report set written into a scenario folder) are left alone, and so are the
+/// PATH.old.PID.N a kill within a commit left (the previous files; docs/bench.md). Returns
+/// how many it removed; throws std::system_error when a folder cannot be read.
+std::size_t remove_stale_temporaries(const std::string& out);
+
+/// hilbench merge's files: copies the scenario folders of each shard (dirs[i]/scenarios/NAME
+/// for the scenarios of shards[i]; none where that is OUT's own folder) into OUT, staged,
+/// and puts them in place with `merged`'s set (write_campaign_outputs) in one commit.
+/// Throws OutputError (a copy failed) or can::AtomicFileSetError (the commit failed), after
+/// which OUT holds the previous run entirely (or none), as the error says.
+void write_merged_outputs(const std::vector<std::string>& dirs, const std::vector<CampaignResult>& shards,
+                          const CampaignResult& merged, const std::string& out);
 
 /// Parses "K/N" (1 <= K <= N); throws std::invalid_argument.
 std::pair<int, int> parse_shard(const std::string& text);

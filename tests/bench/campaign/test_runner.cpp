@@ -14,6 +14,9 @@
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -21,6 +24,7 @@
 #include "agvlcm/agv_pose_t.hpp"
 #include "agvlcm/agv_verdict_t.hpp"
 #include "analyzer/catalogue.hpp"
+#include "analyzer/requirements.hpp"
 #include "analyzer/rta.hpp"
 
 namespace {
@@ -429,6 +433,285 @@ TEST(Runner, ScenarioFolderIsCopiedAsOneSet) {
   want.erase("notes.txt");
   EXPECT_EQ(files_in(to), want);  // the shard's set exactly: no requirements.yaml, no notes.txt
   fs::remove_all(base);
+}
+
+// The whole of --out is one set (RunFiles): every scenario's folder waits, staged, until
+// the campaign's own files are written, and all go in place in one commit.
+Campaign short_smoke(std::uint64_t seed_add) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/smoke.yaml");
+  for (auto& s : c.scenarios) {
+    s.duration_ns = 3'000'000'000;
+    s.seed += seed_add;
+  }
+  return c;
+}
+
+// Every regular file under `root` (relative path -> content), temporaries included.
+std::map<std::string, std::string> tree(const fs::path& root) {
+  std::map<std::string, std::string> files;
+  if (!fs::exists(root)) return files;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    files[fs::relative(e.path(), root).string()] = text.str();
+  }
+  return files;
+}
+
+CampaignResult run_into(const Campaign& c, const fs::path& out, RunFiles& files, int shard = 1, int shards = 1) {
+  RunOptions opt;
+  opt.out_dir = out.string();
+  opt.jobs = 2;
+  opt.files = &files;
+  opt.shard_index = shard;
+  opt.shard_count = shards;
+  return run_campaign(c, catalogue(), opt);
+}
+
+void run_and_write(const Campaign& c, const fs::path& out) {
+  RunFiles files;
+  const CampaignResult r = run_into(c, out, files);
+  write_campaign_outputs(r, out.string(), {}, &files);
+}
+
+// The files a run replaces: each must differ from the previous run's after a success.
+const std::vector<std::string> kReplaced{"summary.json",
+                                         "trace.log",
+                                         "scenarios/drive/trace.bench",
+                                         "scenarios/drive/trace.log",
+                                         "scenarios/drive/trace.pcapng",
+                                         "scenarios/drive/telemetry.lcmlog",
+                                         "scenarios/supervisor-crash/trace.bench",
+                                         "scenarios/supervisor-crash/trace.log"};
+
+void expect_all_new(const std::map<std::string, std::string>& previous, const std::map<std::string, std::string>& now) {
+  for (const std::string& name : kReplaced) {
+    ASSERT_EQ(now.count(name), 1U) << name;
+    ASSERT_EQ(previous.count(name), 1U) << name;
+    EXPECT_NE(now.at(name), previous.at(name)) << name << " is the previous run's";
+  }
+  for (const auto& [name, text] : now) {
+    EXPECT_EQ(name.find(".tmp."), std::string::npos) << name;
+    EXPECT_EQ(name.find(".old."), std::string::npos) << name;
+  }
+}
+
+TEST(Runner, CampaignSetFailureLeavesEveryScenarioFolderOfThePreviousRun) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_set_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  run_and_write(short_smoke(0), out);
+  std::map<std::string, std::string> previous = tree(out);
+  ASSERT_EQ(previous.count("scenarios/supervisor-crash/telemetry.lcmlog"), 1U);
+  fs::remove(out / "report.html");
+  fs::create_directory(out / "report.html");  // the campaign's set cannot be put in place
+  {
+    RunFiles files;
+    const CampaignResult r = run_into(short_smoke(1), out, files);
+    try {
+      write_campaign_outputs(r, out.string(), {}, &files);
+      ADD_FAILURE() << "expected an AtomicFileSetError";
+    } catch (const hil::can::AtomicFileSetError& e) {
+      EXPECT_EQ(e.holds_text("run", out.string()), out.string() + " holds the previous run");
+      EXPECT_NE(std::string(e.what()).find((out / "report.html").string() + ": Is a directory"), std::string::npos)
+          << e.what();
+    }
+  }
+  std::map<std::string, std::string> kept = previous;
+  kept.erase("report.html");
+  EXPECT_EQ(tree(out), kept);  // every scenario folder byte for byte; no temporary, no backup
+
+  // With the way clear the same run replaces all of it.
+  fs::remove(out / "report.html");
+  run_and_write(short_smoke(1), out);
+  expect_all_new(previous, tree(out));
+  fs::remove_all(out);
+}
+
+TEST(Runner, FirstRunWhoseSetFailsLeavesNoScenarioFolder) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_first_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  fs::create_directories(out / "junit.xml");
+  {
+    RunFiles files;
+    const CampaignResult r = run_into(short_smoke(0), out, files);
+    EXPECT_TRUE(fs::is_directory(out / "scenarios" / "drive"));  // staged meanwhile
+    try {
+      write_campaign_outputs(r, out.string(), {}, &files);
+      ADD_FAILURE() << "expected an AtomicFileSetError";
+    } catch (const hil::can::AtomicFileSetError& e) {
+      EXPECT_EQ(e.holds_text("run", out.string()), out.string() + " holds no run (there was none before)");
+    }
+  }
+  EXPECT_FALSE(fs::exists(out / "scenarios"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1);  // junit.xml, in the way
+  fs::remove(out / "junit.xml");
+  run_and_write(short_smoke(0), out);
+  EXPECT_TRUE(fs::is_regular_file(out / "scenarios" / "drive" / "trace.log"));
+  EXPECT_TRUE(fs::is_regular_file(out / "summary.json"));
+  fs::remove_all(out);
+}
+
+// A scenario whose own files cannot be written stops the campaign, and the scenarios
+// staged meanwhile are given up too: OUT holds the previous run entirely.
+TEST(Runner, ScenarioOutputFailureGivesUpTheWholeRun) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_give_up_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  run_and_write(short_smoke(0), out);
+  const std::map<std::string, std::string> previous = tree(out);
+  const fs::path crash = out / "scenarios" / "supervisor-crash";
+  const std::map<std::string, std::string> crash_files = tree(crash);
+  fs::remove_all(crash);
+  std::ofstream(crash) << "a file where the folder goes";
+  {
+    RunFiles files;
+    try {
+      run_into(short_smoke(1), out, files);
+      ADD_FAILURE() << "expected an OutputError";
+    } catch (const OutputError& e) {
+      EXPECT_EQ(e.folder_holds(), out.string() + " holds the previous run");
+      EXPECT_NE(std::string(e.what()).find(crash.string() + ": cannot create the folder: Not a directory"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(files.set().size(), 0U);
+  }
+  std::map<std::string, std::string> kept;
+  for (const auto& [name, text] : previous)
+    if (name.rfind("scenarios/supervisor-crash/", 0) != 0) kept[name] = text;
+  kept["scenarios/supervisor-crash"] = "a file where the folder goes";
+  EXPECT_EQ(tree(out), kept);  // drive's folder as it was, whether it ran before or after
+  fs::remove_all(out);
+}
+
+// hilbench merge: the shards' scenario folders are copied, staged, and put in place with the
+// merged set. A copy that fails, or a merged set that cannot be put in place, leaves every
+// scenario folder of OUT as it was.
+TEST(Runner, MergeIsOneSetWithItsScenarioFolders) {
+  const fs::path base = fs::temp_directory_path() / ("agv_merge_set_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  const auto shards_of = [&](std::uint64_t seed_add, const std::string& tag) {
+    std::vector<std::string> dirs;
+    std::vector<CampaignResult> results;
+    for (int k = 1; k <= 2; ++k) {
+      const fs::path dir = base / (tag + std::to_string(k));
+      RunFiles files;
+      results.push_back(run_into(short_smoke(seed_add), dir, files, k, 2));
+      write_campaign_outputs(results.back(), dir.string(), {}, &files);
+      dirs.push_back(dir.string());
+    }
+    return std::make_pair(dirs, results);
+  };
+  const fs::path out = base / "merged";
+  const auto [dirs0, shards0] = shards_of(0, "a");
+  write_merged_outputs(dirs0, shards0, merge_results(shards0), out.string());
+  const std::map<std::string, std::string> previous = tree(out);
+  ASSERT_EQ(previous.count("scenarios/supervisor-crash/trace.log"), 1U);
+  const auto [dirs1, shards1] = shards_of(1, "b");
+  const CampaignResult merged1 = merge_results(shards1);
+
+  // A copy fails (a file where the second scenario's folder goes).
+  const fs::path crash = out / "scenarios" / "supervisor-crash";
+  fs::remove_all(crash);
+  std::ofstream(crash) << "in the way";
+  try {
+    write_merged_outputs(dirs1, shards1, merged1, out.string());
+    ADD_FAILURE() << "expected an OutputError";
+  } catch (const OutputError& e) {
+    EXPECT_EQ(e.folder_holds(), out.string() + " holds the previous run");
+  }
+  std::map<std::string, std::string> kept;
+  for (const auto& [name, text] : previous)
+    if (name.rfind("scenarios/supervisor-crash/", 0) != 0) kept[name] = text;
+  kept["scenarios/supervisor-crash"] = "in the way";
+  EXPECT_EQ(tree(out), kept);
+  fs::remove(crash);
+  fs::create_directories(crash);
+  for (const auto& [name, text] : previous) {
+    if (name.rfind("scenarios/supervisor-crash/", 0) == 0) std::ofstream(out / name, std::ios::binary) << text;
+  }
+  ASSERT_EQ(tree(out), previous);
+
+  // The merged set fails after every copy succeeded.
+  fs::remove(out / "trace.pcapng");
+  fs::create_directory(out / "trace.pcapng");
+  try {
+    write_merged_outputs(dirs1, shards1, merged1, out.string());
+    ADD_FAILURE() << "expected an AtomicFileSetError";
+  } catch (const hil::can::AtomicFileSetError& e) {
+    EXPECT_EQ(e.holds_text("run", out.string()), out.string() + " holds the previous run");
+  }
+  kept = previous;
+  kept.erase("trace.pcapng");
+  EXPECT_EQ(tree(out), kept);
+
+  // The way clear: all of it is the new merge.
+  fs::remove(out / "trace.pcapng");
+  write_merged_outputs(dirs1, shards1, merged1, out.string());
+  expect_all_new(previous, tree(out));
+  EXPECT_EQ(tree(out / "scenarios" / "drive"), tree(fs::path(dirs1[0]) / "scenarios" / "drive"));
+  fs::remove_all(base);
+}
+
+// A scenario's requirements.yaml names the signals the bench's report plots for it, so
+// that cananalyze on the scenario's folder (with the DBC) plots the same ones; a scenario
+// without its own plots the defaults both tools share, and its file needs no DBC.
+TEST(Runner, RequirementsFileNamesTheScenariosPlotSignals) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_plot_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  Campaign c = short_smoke(0);
+  c.scenarios[0].plot_signals = {{"WHEEL1_STATUS", "EncoderPulseRate", 0, 0}, {"TASK", "Task", 0, 0}};
+  RunOptions opt;
+  opt.out_dir = out.string();
+  for (int i = 0; i < 2; ++i) run_scenario(c, i, catalogue(), opt);
+  const auto text_of = [&](const std::string& name) {
+    std::ifstream in(out / "scenarios" / name / "requirements.yaml");
+    std::ostringstream t;
+    t << in.rdbuf();
+    return t.str();
+  };
+  const std::string own = text_of(c.scenarios[0].name);
+  const hil::analyzer::Requirements r = hil::analyzer::parse_requirements(own, "requirements.yaml", &catalogue().db());
+  const std::vector<hil::analyzer::SignalName> want{{"WHEEL1_STATUS", "EncoderPulseRate"}, {"TASK", "Task"}};
+  EXPECT_EQ(r.plot_signals, want) << own;
+  EXPECT_FALSE(r.load_peak_max.empty());  // the bus criteria are still there
+  // The names need the DBC: cananalyze says so rather than plot something else.
+  EXPECT_THROW(hil::analyzer::parse_requirements(own, "requirements.yaml"), std::exception);
+
+  const std::string defaults = text_of(c.scenarios[1].name);
+  EXPECT_EQ(defaults.find("plot_signals"), std::string::npos) << defaults;
+  EXPECT_TRUE(hil::analyzer::parse_requirements(defaults, "requirements.yaml").plot_signals.empty());
+  fs::remove_all(out);
+}
+
+// A killed run leaves its staged temporaries; the next run into the folder removes them
+// (those of processes that are gone, of the run's own files only).
+TEST(Runner, StaleTemporariesOfAKilledRunAreRemoved) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_stale_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  fs::create_directories(out / "scenarios" / "drive");
+  const pid_t gone = ::fork();
+  ASSERT_GE(gone, 0);
+  if (gone == 0) ::_exit(0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(gone, &status, 0), gone);
+  const std::string dead = std::to_string(gone), alive = std::to_string(::getpid());
+  const std::vector<fs::path> stale{out / ("summary.json.tmp." + dead + ".3"),
+                                    out / "scenarios" / "drive" / ("trace.bench.tmp." + dead + ".0"),
+                                    out / "scenarios" / "drive" / ("trace.pcapng.tmp." + dead + ".1.tmp." + dead + ".2")};
+  const std::vector<fs::path> kept{out / "summary.json",
+                                   out / ("junit.xml.tmp." + alive + ".4"),  // a live process's
+                                   out / "scenarios" / "drive" / ("report.json.tmp." + dead + ".5"),  // not the run's
+                                   out / ("summary.json.old." + dead + ".6"),  // a previous file
+                                   out / "scenarios" / "drive" / ("trace.log.tmp.x" + dead + ".7")};
+  for (const auto& p : stale) std::ofstream(p) << "x";
+  for (const auto& p : kept) std::ofstream(p) << "x";
+  EXPECT_EQ(remove_stale_temporaries(out.string()), stale.size());
+  for (const auto& p : stale) EXPECT_FALSE(fs::exists(p)) << p;
+  for (const auto& p : kept) EXPECT_TRUE(fs::exists(p)) << p;
+  EXPECT_EQ(remove_stale_temporaries(out.string()), 0U);
+  fs::remove_all(out);
 }
 
 // Telemetry published while two scenarios run side by side (-j 2), paced: a subscriber on

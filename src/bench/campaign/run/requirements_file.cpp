@@ -50,7 +50,7 @@ std::string requirements_file(const criteria::RunView& v) {
 
   std::string s = fmt::format(
       "# The bus criteria of scenario {} as cananalyze requirements, written by hilbench after the run:\n"
-      "#   cananalyze trace.bench --requirements requirements.yaml --out DIR\n"
+      "#   cananalyze trace.bench --dbc DBC --requirements requirements.yaml --out DIR\n"
       "# gives the pass/fail the bench gave each criterion (docs/bench.md):\n"
       "#   bus_load_max  -> bus.load_peak_max over 1000 ms windows\n"
       "#   jitter_max    -> jitter_std_max_us of each message the bench judged\n"
@@ -65,6 +65,13 @@ std::string requirements_file(const criteria::RunView& v) {
                      number(*bus_load_max_pct / 100.0), number(*bus_load_max_pct));
   }
   if (!ids_text.empty()) s += "ids:\n" + ids_text;
+  // The signals the scenario names for its plots (the campaign's plot_signals), so that
+  // cananalyze's report.html plots what the bench's does; without them both plot the same
+  // defaults (analyzer/signals.hpp) and the file needs no DBC.
+  if (!v.scenario.plot_signals.empty()) {
+    s += "# The signals the bench's report.html plots for this scenario (names resolved with --dbc).\nplot_signals:\n";
+    for (const Scenario::PlotSignal& ps : v.scenario.plot_signals) s += fmt::format("  - {}.{}\n", ps.message, ps.signal);
+  }
   return s;
 }
 

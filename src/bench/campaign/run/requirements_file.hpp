@@ -1,9 +1,11 @@
 #pragma once
 // The requirements file of a scenario (OUT/scenarios/NAME/requirements.yaml): the bus
 // criteria of the scenario in cananalyze's requirement format (docs/analyzer.md), so that
-//   cananalyze trace.bench --requirements requirements.yaml
+//   cananalyze trace.bench --dbc DBC --requirements requirements.yaml
 // judges the run's own exact trace as the bench judged it (docs/bench.md, "The bench and
-// the analyzer agree"). Criteria and what they become:
+// the analyzer agree") and plots the signals the bench's report plots for it: the
+// scenario's own plot_signals, written as the file's `plot_signals` (which then need the
+// DBC), or, without them, the defaults both tools share. Criteria and what they become:
 //   bus_load_max  ->  bus.load_peak_max over 1000 ms windows, max = the percentage / 100
 //   jitter_max    ->  ids[].jitter_std_max_us of every message the bench judged
 //   latency_max   ->  ids[].latency_max_us of every message the bench judged

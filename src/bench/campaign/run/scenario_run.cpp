@@ -224,13 +224,9 @@ void Run::open_files() {
   // The name was checked when the campaign was read (scenario_name_problem): no "..",
   // no '/', no empty name, at most 64 characters.
   dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
+  files_ = std::make_unique<can::AtomicFileSet>();
   try {
-    fs::create_directories(dir_);
-  } catch (const std::exception& e) {
-    throw OutputError(e.what());  // no folder: nothing of it was touched
-  }
-  try {
-    files_ = std::make_unique<can::AtomicFileSet>();
+    files_->make_folders(dir_);  // the set removes them again if it is given up
     const fs::path dir(dir_);
     bench_file_ = &files_->add((dir / "trace.bench").string());
     candump_file_ = &files_->add((dir / "trace.log").string());
@@ -259,7 +255,8 @@ void Run::output_failed(const std::exception& cause) {
 
 void Run::write_files(const ScenarioResult& r) {
   // Every file whole and synced under its temporary name, then all put in place together
-  // (files_->commit()): a failure on the way leaves the previous set whole.
+  // (files_->commit()), or with the rest of the run (RunOptions::files): a failure on the
+  // way leaves the previous set whole.
   bench_file_->write(recorder_.bench_trace_);
   candump_file_->write(recorder_.candump_);
   {
@@ -290,7 +287,12 @@ void Run::write_files(const ScenarioResult& r) {
     telemetry_->write("AGV_VERDICT", end_ns_, v);
   }
   telemetry_->commit();  // onto its member's temporary, synced
-  files_->commit();
+  if (opt_.files != nullptr) {
+    files_->prepare();        // every member synced and closed under its temporary name
+    opt_.files->add(*files_);  // put in place with the campaign's set
+  } else {
+    files_->commit();
+  }
 }
 
 void Run::sample_host_timing() {

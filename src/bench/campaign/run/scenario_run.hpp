@@ -84,7 +84,9 @@ class Run {
   std::array<std::unique_ptr<NodeFirmware>, kNodeCount> fw_{};
   // The scenario's folder is one set, as the campaign's is: its files are members of
   // files_ from the start (the telemetry log is written into its member all along) and are
-  // put in place together by write_files(); any failure gives the set up (output_failed).
+  // put in place together by write_files(), or handed, synced and closed, to
+  // RunOptions::files to be put in place with the whole run; any failure gives the set up
+  // (output_failed), and the folders it made go with it.
   std::string dir_;
   std::unique_ptr<can::AtomicFileSet> files_;
   can::AtomicFile* bench_file_ = nullptr;      // trace.bench
