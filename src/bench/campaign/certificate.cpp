@@ -87,16 +87,7 @@ json certificate_json(const CertificateInput& in, const CampaignResult& result) 
     }
     if (!s.error.empty()) failed.push_back(fmt::format("{}: could not run: {}", s.name, s.error));
     json messages = json::array();
-    for (const auto& m : s.messages) {
-      messages.push_back({{"name", m.name},
-                          {"id", m.id},
-                          {"sender", m.sender},
-                          {"count", m.count},
-                          {"period_mean_ms", m.period_mean_ms},
-                          {"period_max_ms", m.period_max_ms},
-                          {"jitter_std_ms", m.jitter_std_ms},
-                          {"cycle_ms", m.cycle_ms}});
-    }
+    for (const auto& m : s.messages) messages.push_back(message_timing_json(m));
     scenarios.push_back({{"name", s.name},
                          {"verdict", verdict_name(s.verdict)},
                          {"error", s.error},

@@ -106,6 +106,17 @@ double CampaignResult::sim_s() const {
   return t;
 }
 
+json message_timing_json(const MessageFigures& m) {
+  return {{"name", m.name},
+          {"id", m.id},
+          {"sender", m.sender},
+          {"count", m.count},
+          {"period_mean_ms", m.period_mean_ms},
+          {"period_max_ms", m.period_max_ms},
+          {"jitter_std_ms", m.jitter_std_ms},
+          {"cycle_ms", m.cycle_ms}};
+}
+
 namespace {
 
 json rect_json(const Rect& r) { return {{"x_m", r.x_m}, {"y_m", r.y_m}, {"w_m", r.w_m}, {"h_m", r.h_m}}; }
@@ -139,19 +150,13 @@ std::vector<std::pair<double, double>> points_from(const json& j) {
 // What report.html shows beyond the verdicts (per-message timing, signals), kept so that
 // `hilbench merge` draws the page a one-process run draws.
 json message_json(const MessageFigures& m) {
-  return {{"name", m.name},
-          {"id", m.id},
-          {"sender", m.sender},
-          {"count", m.count},
-          {"period_mean_ms", m.period_mean_ms},
-          {"period_max_ms", m.period_max_ms},
-          {"jitter_std_ms", m.jitter_std_ms},
-          {"cycle_ms", m.cycle_ms},
-          {"response_max_ms", m.response_max_ms},
-          {"longest_gap_at_s", m.longest_gap_at_s},
-          {"periods", bins_json(m.periods)},
-          {"latencies", bins_json(m.latencies)},
-          {"period_series", points_json(m.period_series)}};
+  json j = message_timing_json(m);  // the fields certificate.json has too
+  j["response_max_ms"] = m.response_max_ms;
+  j["longest_gap_at_s"] = m.longest_gap_at_s;
+  j["periods"] = bins_json(m.periods);
+  j["latencies"] = bins_json(m.latencies);
+  j["period_series"] = points_json(m.period_series);
+  return j;
 }
 MessageFigures message_from(const json& j) {
   MessageFigures m;

@@ -233,6 +233,11 @@ std::string summary_table(const CampaignResult& r);
 /// result as not run.
 CampaignResult merge_results(const std::vector<CampaignResult>& shards, bool allow_partial = false);
 
+/// A message's timing figures as JSON: name, id, sender, count, period_mean_ms,
+/// period_max_ms, jitter_std_ms, cycle_ms. Their one home: summary.json's "messages" (which
+/// add the response time and histograms) and certificate.json's "bus.messages" use it.
+nlohmann::json message_timing_json(const MessageFigures& m);
+
 /// The host's timing error as JSON (summary.json and certificate.json); null when not measured.
 nlohmann::json host_timing_json(const HostTiming& h);
 

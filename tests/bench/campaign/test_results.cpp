@@ -1,6 +1,7 @@
 // Reports (campaign/results.hpp): inconclusive everywhere, every failed criterion in the
 // JUnit failure, numbers to their precision.
 #include "bench/campaign/results.hpp"
+#include "bench/campaign/certificate.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -153,6 +154,32 @@ TEST(Results, SummaryKeepsWhatThePageDraws) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("s.json: scenario 'b': unknown event kind 'weather'"), std::string::npos) << e.what();
   }
+}
+
+// A message's timing figures have one home (message_timing_json): summary.json's entry
+// holds them and adds its own; certificate.json's bus.messages entry is exactly them.
+TEST(Results, MessageTimingFieldsHaveOneHome) {
+  CampaignResult r = two_scenarios(Verdict::pass);
+  MessageFigures m;
+  m.name = "WHEEL2_STATUS";
+  m.id = 0x62;
+  m.sender = "WHEEL2";
+  m.count = 300;
+  m.period_mean_ms = 10.02;
+  m.period_max_ms = 11.5;
+  m.jitter_std_ms = 0.31;
+  m.cycle_ms = 10;
+  m.response_max_ms = 0.9;
+  r.scenarios[1].messages = {m};
+  const nlohmann::json timing = message_timing_json(m);
+  ASSERT_EQ(timing.size(), 8U);
+  EXPECT_EQ(timing.at("jitter_std_ms"), 0.31);
+  const nlohmann::json summary = to_json(r).at("scenarios").at(1).at("messages").at(0);
+  for (const auto& [key, value] : timing.items()) EXPECT_EQ(summary.at(key), value) << key;
+  EXPECT_EQ(summary.at("response_max_ms"), 0.9);  // summary.json's own
+  const std::string fixture = AGV_FIXTURES_DIR "/agv.dbc";  // any file: its hash is taken
+  const nlohmann::json cert = certificate_json({"fw", fixture, 2, fixture, "test", fixture}, r);
+  EXPECT_EQ(cert.at("scenarios").at(1).at("bus").at("messages").at(0), timing);
 }
 
 }  // namespace
