@@ -35,6 +35,7 @@ agv_fuzz_target(fuzz_trc LIBS agv::can SEEDS ${F}/traces/peak-v2.1.trc ${F}/trac
 agv_fuzz_target(fuzz_candump_screen LIBS agv::can SEEDS ${R}/fuzz_candump_screen)
 agv_fuzz_target(fuzz_bench_trace LIBS agv::can SEEDS ${R}/fuzz_bench_trace)
 agv_fuzz_target(fuzz_requirements LIBS agv::analyzer SEEDS ${F}/requirements ${R}/fuzz_requirements)
+target_compile_definitions(fuzz_requirements PRIVATE AGV_FUZZ_DBC="${F}/agv.dbc")  # names resolve against it
 agv_fuzz_target(fuzz_trace_stream LIBS agv::analyzer SEEDS ${F}/traces ${R}/fuzz_trace_stream)
 if(NOT AGV_BUILD_ANALYZER_ONLY)
   agv_fuzz_target(fuzz_socketcand LIBS agv::bench SEEDS ${R}/fuzz_socketcand)

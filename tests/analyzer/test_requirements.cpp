@@ -318,6 +318,26 @@ TEST(Requirements, AMessageAndANodeOfTheDbcAreResolvedByName) {
   EXPECT_FALSE(r.ids[0].extended);
 }
 
+// The fuzz target's seeds that use the DBC's names (tests/fuzz_regressions/fuzz_requirements,
+// read there with fixtures/agv.dbc): one resolves every kind of name, so the fuzzer starts
+// from inputs that reach past resolution; the near misses stop at the first with its
+// nearest name; neither reads without the DBC.
+TEST(Requirements, FuzzSeedsWithNamesResolveAgainstTheDbc) {
+  const std::string dir = AGV_SOURCE_DIR "/tests/fuzz_regressions/fuzz_requirements/";
+  const Requirements r = load_requirements(dir + "names.yaml", &agv_dbc());
+  ASSERT_EQ(r.ids.size(), 3U);
+  EXPECT_EQ(r.ids[0].id, 0x041U);  // WHEEL1_CMD
+  EXPECT_EQ(r.ids[1].id, 0x020U);  // TASK
+  EXPECT_EQ(r.plot_signals.size(), 2U);
+  EXPECT_THROW(load_requirements(dir + "names.yaml"), RequirementsError);
+  try {
+    load_requirements(dir + "misspelt-names.yaml", &agv_dbc());
+    ADD_FAILURE() << "misspelt names were accepted";
+  } catch (const RequirementsError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean WHEEL1_CMD?"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Requirements, AnUnknownNameIsAnErrorWithTheNearestName) {
   EXPECT_EQ(error_with_dbc("ids:\n  - {id: WHEEL1_CDM, gap_max_ms: 100}\n"),
             "req.yaml:2:10: error: unknown message 'WHEEL1_CDM' (did you mean WHEEL1_CMD?)");
