@@ -106,19 +106,22 @@ def kill_runs(label, argv, out, names, rng, runs, cananalyze, trace=None, one_se
 def interrupt(hilbench, campaign, out):
     """SIGINT stops a campaign cleanly: finished scenarios keep their verdicts, the others
     are reported as not run, the reports are whole, and the exit status says so (130)."""
-    # A folder left by an earlier run would end the wait below before hilbench has even
-    # installed its handler.
+    # A first run into an empty folder: no earlier summary.json to mistake for this one's.
     shutil.rmtree(out, ignore_errors=True)
-    p = subprocess.Popen([hilbench, "run", campaign, "--out", out, "-q", "-j", "1"],
+    p = subprocess.Popen([hilbench, "run", campaign, "--out", out, "-j", "1"],
                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    # Interrupt once the first scenario has finished, so some are done and some are not.
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and p.poll() is None and \
-            not os.path.exists(os.path.join(out, "scenarios", "nominal", "trace.log")):
-        time.sleep(0.05)
+    # Interrupt once the first scenario has finished (its progress line; its files are only
+    # staged until the campaign's set is written), so some are done and some are not.
+    head = ""
+    while p.poll() is None:
+        line = p.stderr.readline()
+        head += line
+        if not line or line.startswith("[1/"):
+            break
     time.sleep(0.2)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=300)
+    err = head + err
     check(p.returncode == 130, f"SIGINT: exit status {p.returncode} (130 expected)")
     check("interrupted" in err, "SIGINT: says it was interrupted")
     summary = json.load(open(os.path.join(out, "summary.json")))
