@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <system_error>
@@ -203,9 +204,13 @@ AtomicFileSetError::Holds AtomicFileSet::untouched_holds() const {
   return AtomicFileSetError::Holds::none;
 }
 
-// The folders make_folders made, deepest first; one that holds anything now stays.
+// The folders make_folders made, deepest first (a folder's path is longer than its
+// parent's; sets absorbed from several threads list them in no such order); one that holds
+// anything now stays.
 void AtomicFileSet::remove_folders() noexcept {
-  for (auto it = folders_.rbegin(); it != folders_.rend(); ++it) ::rmdir(it->c_str());  // ENOTEMPTY: kept
+  std::stable_sort(folders_.begin(), folders_.end(),
+                   [](const std::string& a, const std::string& b) { return a.size() > b.size(); });
+  for (const std::string& f : folders_) ::rmdir(f.c_str());  // ENOTEMPTY: kept
   folders_.clear();
 }
 

@@ -364,6 +364,21 @@ TEST_F(AtomicFileTest, FirstSetAcrossFoldersLeavesNoFolderAfterAFailure) {
   EXPECT_FALSE(fs::exists(dir / "scenarios"));
 }
 
+// Sets made on several threads: the one that made the parent folder may be absorbed after
+// one that only made a child in it; a failure still removes all of them, children first.
+TEST_F(AtomicFileTest, FoldersOfAbsorbedSetsAreRemovedChildrenFirst) {
+  AtomicFileSet b;  // makes scenarios/ and scenarios/b
+  b.make_folders((dir / "scenarios" / "b").string());
+  AtomicFileSet a;  // finds scenarios/ made, makes scenarios/a
+  a.make_folders((dir / "scenarios" / "a").string());
+  AtomicFileSet run;
+  run.absorb(a);
+  run.absorb(b);
+  run.discard();
+  EXPECT_FALSE(fs::exists(dir / "scenarios"));
+  EXPECT_EQ(entries(), 0U);
+}
+
 TEST_F(AtomicFileTest, MakeFoldersRefusesAFileInTheWay) {
   write_file_atomically((dir / "scenarios").string(), "a file");
   AtomicFileSet set;
