@@ -32,7 +32,8 @@
 // and where its previous one is kept. A process killed (SIGKILL, power loss) within the
 // rename phase leaves a mix too, with the previous files of the places done so far kept
 // beside them as PATH.old.PID.N; a kill before it leaves the previous files and
-// temporaries (PATH.tmp.PID.N) only.
+// temporaries (PATH.tmp.PID.N) only. The folders are not synced after the renames: a
+// power loss soon after a commit may undo some of them, each file still whole.
 
 #include <cstdio>
 #include <functional>
