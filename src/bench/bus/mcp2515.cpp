@@ -40,10 +40,12 @@ int Mcp2515::check_tx(int buffer) {
 void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns) {
   bus_.request_gone(*this, slot);  // the babble slot is loaded over its request
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
-  s.frame = frame;
+  if (s.pinned == s.cur) s.cur ^= 1;  // loaded from the callback that reports the record
+  s.rec().buffer = slot;
+  s.rec().frame = frame;
   s.arb_key = arbitration_key(frame);
   s.serial = next_serial_++;
-  s.queued_ns = queued_ns;
+  s.rec().queued_ns = queued_ns;
   s.bits = can::frame_bits_exact(frame);
   s.txp = txp;
   s.attempts = 0;
@@ -78,7 +80,7 @@ int Mcp2515::submit_any(const can::Frame& frame, int txp) {
 
 bool Mcp2515::tx_pending(int buffer) const { return tx_[check_tx(buffer)].pending; }
 
-void Mcp2515::update_offer() {
+bool Mcp2515::pick_offer() {
   int best = -1;
   if (tx_[kBabbleSlot].pending) {
     best = kBabbleSlot;
@@ -88,12 +90,17 @@ void Mcp2515::update_offer() {
       if (tx_[b].pending && (best < 0 || tx_[b].txp > tx_[best].txp)) best = b;
     }
   }
-  if (best != offered_ || best >= 0) {
-    offered_ = best;
-    if (best >= 0) {
-      offer_key_ = tx_[static_cast<std::size_t>(best)].arb_key;
-      offer_serial_ = tx_[static_cast<std::size_t>(best)].serial;
-    }
+  if (best == offered_ && best < 0) return false;
+  offered_ = best;
+  if (best >= 0) {
+    offer_key_ = tx_[static_cast<std::size_t>(best)].arb_key;
+    offer_serial_ = tx_[static_cast<std::size_t>(best)].serial;
+  }
+  return true;
+}
+
+void Mcp2515::update_offer() {
+  if (pick_offer()) {
     bus_.sync_hot(*this);
     bus_.offer_changed(*this);
   }
@@ -114,10 +121,23 @@ void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
     }
   }
   if (outcome != TxOutcome::sent && bus_.tracing()) {
-    bus_.emit(can::BenchDropEvent{time_ns, index_, slot, s.queued_ns, to_string(outcome), s.frame});
+    bus_.emit(can::BenchDropEvent{time_ns, index_, slot, s.rec().queued_ns, to_string(outcome), s.rec().frame});
   }
   if (on_tx_ && slot < kTxBufferCount && !silent_) {
-    on_tx_(TxResult{slot, outcome, s.frame, s.queued_ns, time_ns});
+    TxResult& r = s.rec();
+    r.outcome = outcome;
+    r.time_ns = time_ns;
+    if (s.pinned >= 0) {
+      const TxResult copy = r;  // a report inside the callback of another
+      on_tx_(copy);
+    } else {
+      s.pinned = s.cur;
+      struct Unpin {
+        TxSlot& slot;
+        ~Unpin() { slot.pinned = -1; }
+      } unpin{s};
+      on_tx_(r);
+    }
   }
 }
 
@@ -233,7 +253,12 @@ void Mcp2515::receive(const can::Frame& frame, TimeNs eof_ns) {
   r.full = true;
   r.reading = false;
   r.order = ++rx_order_;
-  r.message = RxMessage{frame, eof_ns, target, hit};
+  // Field by field: a whole RxMessage built on the stack and copied in stalled the copy's
+  // loads on the temporary's just written fields (store forwarding).
+  r.message.frame = frame;
+  r.message.eof_ns = eof_ns;
+  r.message.rx_buffer = target;
+  r.message.filter_hit = hit;
   intf_ |= target == 0 ? kIntRx0 : kIntRx1;
   ++frames_received_;
   if (silent_) return;
