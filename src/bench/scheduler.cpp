@@ -14,7 +14,16 @@ Scheduler::EventId Scheduler::schedule_at(TimeNs at_ns, Action action) {
         fmt::format("event scheduled in the past: {} ns < now {} ns", at_ns, now_ns_));
   }
   const EventId id = next_id_++;
-  queue_.push(Event{at_ns, id, std::move(action)});
+  std::uint32_t slot = 0;
+  if (!free_slots_.empty()) {
+    slot = free_slots_.back();
+    free_slots_.pop_back();
+    actions_[slot] = std::move(action);
+  } else {
+    slot = static_cast<std::uint32_t>(actions_.size());
+    actions_.push_back(std::move(action));
+  }
+  queue_.push(Key{at_ns, id, slot});
   return id;
 }
 
@@ -28,8 +37,15 @@ void Scheduler::drop_cancelled_head() {
     auto it = std::lower_bound(cancelled_.begin(), cancelled_.end(), queue_.top().id);
     if (it == cancelled_.end() || *it != queue_.top().id) return;
     cancelled_.erase(it);
-    queue_.pop();
+    pop_head();
   }
+}
+
+void Scheduler::pop_head() {
+  const std::uint32_t slot = queue_.top().slot;
+  queue_.pop();
+  actions_[slot] = nullptr;  // a cancelled action's captures go now, as they did with the event
+  free_slots_.push_back(slot);
 }
 
 TimeNs Scheduler::next_event_time() {
@@ -40,11 +56,14 @@ TimeNs Scheduler::next_event_time() {
 bool Scheduler::step() {
   drop_cancelled_head();
   if (queue_.empty()) return false;
-  // Move the action out before popping: it may schedule new events.
-  Event event = std::move(const_cast<Event&>(queue_.top()));
+  // Move the action out and free its slot before running it: it may schedule new events.
+  const Key key = queue_.top();
   queue_.pop();
-  now_ns_ = event.at_ns;
-  event.action();
+  Action action = std::move(actions_[key.slot]);
+  actions_[key.slot] = nullptr;
+  free_slots_.push_back(key.slot);
+  now_ns_ = key.at_ns;
+  action();
   return true;
 }
 

@@ -47,19 +47,24 @@ class Scheduler {
   std::size_t pending() const { return queue_.size(); }
 
  private:
-  struct Event {
+  // The heap holds small keys; the actions wait in slots (reused through a free list), so
+  // reordering the heap moves 24 bytes per entry and never a std::function.
+  struct Key {
     TimeNs at_ns;
     EventId id;  // also the tie-breaker: scheduling order
-    Action action;
+    std::uint32_t slot;
   };
   struct Later {
-    bool operator()(const Event& a, const Event& b) const {
+    bool operator()(const Key& a, const Key& b) const {
       return a.at_ns != b.at_ns ? a.at_ns > b.at_ns : a.id > b.id;
     }
   };
   void drop_cancelled_head();
+  void pop_head();
 
-  std::priority_queue<Event, std::vector<Event>, Later> queue_;
+  std::priority_queue<Key, std::vector<Key>, Later> queue_;
+  std::vector<Action> actions_;
+  std::vector<std::uint32_t> free_slots_;
   std::vector<EventId> cancelled_;  // sorted ids of pending cancelled events
   EventId next_id_ = 1;
   TimeNs now_ns_ = 0;

@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include "can/cansend.hpp"
@@ -70,9 +71,13 @@ void format_bench_event(const BenchEvent& event, std::string& out) {
       [&](const auto& e) {
         using T = std::decay_t<decltype(e)>;
         if constexpr (std::is_same_v<T, BenchFrameEvent>) {
-          fmt::format_to(o, "frame {} {} {} {} {} {} {} {} ", e.eof_ns, e.node, e.buffer,
-                         e.queued_ns, e.sof_ns, e.bits, e.lost, e.errors);
-          format_candump_frame(e.frame, out);
+          // The line of every frame: formatted into one buffer with a compiled format,
+          // then appended once.
+          char buf[8 * 21 + 6 + kMaxCansendChars];
+          char* end = fmt::format_to(buf, FMT_COMPILE("frame {} {} {} {} {} {} {} {} "), e.eof_ns, e.node,
+                                     e.buffer, e.queued_ns, e.sof_ns, e.bits, e.lost, e.errors);
+          end += format_cansend(e.frame, end);
+          out.append(buf, static_cast<std::size_t>(end - buf));
         } else if constexpr (std::is_same_v<T, BenchErrorEvent>) {
           fmt::format_to(o, "error {} {} {} {} {} {} {} {} {} {} {} ", e.end_ns, e.segment, e.node,
                          e.buffer, e.sof_ns, e.flag_ns, e.kind, e.bit, to_string(e.field), e.tec,

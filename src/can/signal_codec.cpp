@@ -248,3 +248,84 @@ Frame encode_message(const Message& m, const std::map<std::string, double, std::
 }
 
 }  // namespace hil::can
+
+namespace hil::can {
+
+MessageEncoder::MessageEncoder(const Message& message, std::span<const std::string_view> signals,
+                               const EncodeOptions& options)
+    : message_(&message), options_(options), given_(signals.size()) {
+  slots_.reserve(message.signals.size());
+  const Signal* mux = top_multiplexor(message);
+  for (const Signal& s : message.signals) {
+    Slot slot;
+    slot.signal = &s;
+    const auto bytes = static_cast<std::size_t>(s.bytes_needed());
+    slot.fits = bytes <= message.dlc && bytes <= 8;
+    slot.motorola = s.byte_order == ByteOrder::motorola;
+    slot.mask = low_mask(s.length);
+    if (slot.fits) slot.shift = slot.motorola ? 64U - motorola_msb(s) - s.length : s.start_bit;
+    if (s.value_type == SignalValueType::integer) {
+      slot.fill = start_bits(s);
+    } else {
+      slot.fill_computed = false;  // a float's start value goes through physical_to_bits: when needed
+    }
+    if (&s == mux) mux_ = static_cast<int>(slots_.size());
+    slots_.push_back(slot);
+  }
+  for (std::size_t i = 0; i < signals.size(); ++i) {
+    const auto it = std::find_if(slots_.begin(), slots_.end(),
+                                 [&](const Slot& sl) { return sl.signal->name == signals[i]; });
+    if (it == slots_.end())
+      throw EncodeError(fmt::format("message '{}' has no signal '{}'", message.name, signals[i]));
+    if (it->value >= 0)
+      throw EncodeError(fmt::format("message '{}': signal '{}' is given twice", message.name, signals[i]));
+    it->value = static_cast<int>(i);
+  }
+}
+
+Frame MessageEncoder::encode(std::span<const double> values) const {
+  if (message_ == nullptr) throw std::invalid_argument("MessageEncoder: no message (default-constructed)");
+  if (values.size() != given_) {
+    throw std::invalid_argument(fmt::format("message '{}': {} values for the encoder's {} signals", message_->name,
+                                            values.size(), given_));
+  }
+  const Message& m = *message_;
+  // The order of encode_message: the multiplexor's bits first, then every signal of the
+  // active group in the message's order (each value's errors before its placement's).
+  auto bits_of = [&](const Slot& sl) -> std::uint64_t {
+    if (sl.value >= 0) return physical_to_bits(*sl.signal, values[static_cast<std::size_t>(sl.value)], options_);
+    if (!options_.fill_missing)
+      throw EncodeError(fmt::format("message '{}': no value for signal '{}'", m.name, sl.signal->name));
+    return sl.fill_computed ? sl.fill : start_bits(*sl.signal);
+  };
+  std::uint64_t mux_bits = 0;
+  if (mux_ >= 0) mux_bits = bits_of(slots_[static_cast<std::size_t>(mux_)]);
+  std::uint64_t word = 0;  // the payload, little-endian
+  for (std::size_t i = 0; i < slots_.size(); ++i) {
+    const Slot& sl = slots_[i];
+    if (!present(*sl.signal, mux_ >= 0, mux_bits)) {
+      if (sl.value >= 0)
+        throw EncodeError(fmt::format("message '{}': signal '{}' belongs to multiplexer value {}, "
+                                      "not {}", m.name, sl.signal->name, *sl.signal->multiplexer_value, mux_bits));
+      continue;
+    }
+    const std::uint64_t bits = (static_cast<int>(i) == mux_ ? mux_bits : bits_of(sl)) & sl.mask;
+    if (!sl.fits) check_fits(*sl.signal, m.dlc);  // throws as write_bits does
+    if (sl.motorola) {
+      const std::uint64_t be = __builtin_bswap64(word);
+      word = __builtin_bswap64((be & ~(sl.mask << sl.shift)) | (bits << sl.shift));
+    } else {
+      word = (word & ~(sl.mask << sl.shift)) | (bits << sl.shift);
+    }
+  }
+  if (m.dlc > 8) {
+    // Frame::make_data refuses more than 8 bytes, as encode_message's frame does.
+    static constexpr std::array<std::uint8_t, 64> kZero{};
+    return Frame::make_data(m.id, std::span<const std::uint8_t>(kZero.data(), m.dlc), m.extended);
+  }
+  std::array<std::uint8_t, 8> data{};
+  for (std::size_t i = 0; i < 8; ++i) data[i] = static_cast<std::uint8_t>(word >> (8 * i));
+  return Frame::make_data(m.id, std::span<const std::uint8_t>(data.data(), m.dlc), m.extended);
+}
+
+}  // namespace hil::can

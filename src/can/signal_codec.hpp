@@ -16,6 +16,7 @@
 // NaN is always an error; infinities are errors, or clamped in clamp mode.
 
 #include <cstdint>
+#include <initializer_list>
 #include <map>
 #include <span>
 #include <stdexcept>
@@ -93,5 +94,51 @@ std::vector<DecodedSignal> decode_message(const Message& message,
 /// the message does not have, is an EncodeError.
 Frame encode_message(const Message& message, const std::map<std::string, double, std::less<>>& physical,
                      const EncodeOptions& options = {});
+
+/// encode_message with the signal layout resolved once: the signals are named when the
+/// encoder is built, and each encode() takes their physical values by position, in that
+/// order. For the same values it builds the frame encode_message builds (the same bits,
+/// the same errors in the same order), without a lookup by name or an allocation per
+/// frame. The message must outlive the encoder.
+class MessageEncoder {
+ public:
+  MessageEncoder() = default;
+  /// EncodeError if the message has no signal of a name, or a name is given twice.
+  MessageEncoder(const Message& message, std::span<const std::string_view> signals,
+                 const EncodeOptions& options = {});
+  MessageEncoder(const Message& message, std::initializer_list<std::string_view> signals,
+                 const EncodeOptions& options = {})
+      : MessageEncoder(message, std::span<const std::string_view>(signals.begin(), signals.size()), options) {}
+
+  /// `values[i]` is the physical value of the i-th signal named at construction;
+  /// std::invalid_argument if the count differs.
+  Frame encode(std::span<const double> values) const;
+  Frame encode(std::initializer_list<double> values) const {
+    return encode(std::span<const double>(values.begin(), values.size()));
+  }
+
+  const Message* message() const { return message_; }
+  /// The number of values encode() takes.
+  std::size_t size() const { return given_; }
+
+ private:
+  /// One signal of the message, in the message's order, with its place in the payload as
+  /// a 64-bit little-endian word: the payload's bits = (word & keep) | place(bits).
+  struct Slot {
+    const Signal* signal = nullptr;
+    int value = -1;              // index into encode()'s values; -1: not given
+    bool fits = true;            // false: write_bits would refuse it (thrown when written)
+    bool motorola = false;
+    unsigned shift = 0;          // of the signal's LSB in the little- or big-endian word
+    std::uint64_t mask = 0;      // the signal's low `length` bits
+    std::uint64_t fill = 0;      // the bits of a signal not given (its start value)
+    bool fill_computed = true;   // false: `fill` is computed when needed (float signals)
+  };
+  const Message* message_ = nullptr;
+  EncodeOptions options_;
+  std::vector<Slot> slots_;
+  int mux_ = -1;  // the slot of the top multiplexor, -1: none
+  std::size_t given_ = 0;
+};
 
 }  // namespace hil::can

@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <limits>
+#include <optional>
 #include <random>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -322,6 +327,121 @@ TEST(SignalCodec, RoundTripEveryMessageOfAgvDbc) {
       for (const auto& d : out) EXPECT_EQ(d.value.physical, values.at(d.signal->name)) << m.name;
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// MessageEncoder: the layout resolved once, against encode_message
+
+// A frame, or the type and text of what was thrown building it.
+struct Outcome {
+  std::optional<Frame> frame;
+  std::string error;
+  bool operator==(const Outcome&) const = default;
+};
+template <typename F>
+Outcome outcome_of(F&& build) {
+  try {
+    return {build(), {}};
+  } catch (const EncodeError& e) {
+    return {std::nullopt, std::string("EncodeError: ") + e.what()};
+  } catch (const std::invalid_argument& e) {
+    return {std::nullopt, std::string("invalid_argument: ") + e.what()};
+  }
+}
+
+// A physical value for `s`: mostly on the raw grid within its range, sometimes off the
+// grid, beyond the range or the bits, or not a number.
+double random_value(const Signal& s, std::mt19937_64& rng) {
+  std::uniform_int_distribution<int> kind(0, 19);
+  const int k = kind(rng);
+  if (k == 0) return std::numeric_limits<double>::quiet_NaN();
+  if (k == 1) return (rng() & 1U) ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  const double lo = raw_min(s), hi = raw_max(s);
+  if (k <= 4) {  // beyond the bits or the range
+    std::uniform_real_distribution<double> far(-4.0, 4.0);
+    return far(rng) * (hi - lo + 1) * s.factor + s.offset;
+  }
+  std::uniform_real_distribution<double> raw(lo, hi);
+  const double r = k <= 7 ? raw(rng) : std::nearbyint(raw(rng));
+  return r * s.factor + s.offset;
+}
+
+std::vector<std::string> codec_dbcs() {
+  std::vector<std::string> paths = {std::string(AGV_FIXTURES_DIR) + "/agv.dbc",
+                                    std::string(AGV_FIXTURES_DIR) + "/dbc/codec_mix.dbc"};
+  for (const auto& e : std::filesystem::directory_iterator(std::string(AGV_FIXTURES_DIR) + "/dbc/corpus"))
+    if (e.path().extension() == ".dbc") paths.push_back(e.path().string());
+  std::sort(paths.begin() + 2, paths.end());
+  return paths;
+}
+
+TEST(MessageEncoder, BuildsTheFrameOrTheErrorOfEncodeMessageForRandomValues) {
+  std::mt19937_64 rng(20261215);
+  int frames = 0, errors = 0;
+  for (const std::string& path : codec_dbcs()) {
+    const Database db = load_dbc(path);
+    for (const Message& m : db.messages) {
+      for (int trial = 0; trial < 300; ++trial) {
+        // A random subset of the signals, in a random order (the encoder's order is its own).
+        std::vector<std::string_view> names;
+        for (const Signal& s : m.signals)
+          if (rng() % 4 != 0) names.emplace_back(s.name);
+        std::shuffle(names.begin(), names.end(), rng);
+        std::vector<double> values;
+        std::map<std::string, double, std::less<>> physical;
+        for (const std::string_view n : names) {
+          const Signal& s = *m.find_signal(n);
+          // A multiplexor takes one of its groups (or none of them) most of the time.
+          const double v = s.is_multiplexor && rng() % 4 != 0 ? static_cast<double>(rng() % 3) : random_value(s, rng);
+          values.push_back(v);
+          physical.emplace(std::string(n), v);
+        }
+        const EncodeOptions options{rng() % 2 ? OutOfRange::clamp : OutOfRange::error, rng() % 4 != 0};
+        const MessageEncoder encoder(m, names, options);
+        ASSERT_EQ(encoder.size(), names.size());
+        const Outcome expected = outcome_of([&] { return encode_message(m, physical, options); });
+        const Outcome got = outcome_of([&] { return encoder.encode(values); });
+        ASSERT_EQ(got, expected) << path << " " << m.name << " trial " << trial << ": expected "
+                                 << (expected.frame ? "a frame" : expected.error) << ", got "
+                                 << (got.frame ? "a frame" : got.error);
+        ++(expected.frame ? frames : errors);
+      }
+    }
+  }
+  // Both sides of the comparison were exercised: frames built and errors thrown.
+  EXPECT_GT(frames, 5000);
+  EXPECT_GT(errors, 2000);
+}
+
+TEST(MessageEncoder, TheSameEncoderEncodesEachCallsValues) {
+  const auto db = load_dbc(std::string(AGV_FIXTURES_DIR) + "/agv.dbc");
+  const Message& m = *db.find("WHEEL1_CMD");
+  const MessageEncoder enc(m, {"TargetSpeed", "Enable", "CmdCounter"}, {OutOfRange::clamp, true});
+  for (const double speed : {-3.0, 0.0, 2.5}) {
+    const Frame f = enc.encode({speed, 1, 7});
+    const Frame g = encode_message(m, {{"TargetSpeed", speed}, {"Enable", 1}, {"CmdCounter", 7}}, {OutOfRange::clamp, true});
+    EXPECT_EQ(f, g);
+    std::vector<DecodedSignal> out;
+    decode_message(m, f.payload(), out);
+    for (const auto& d : out) {
+      if (d.signal->name == "TargetSpeed") {
+        EXPECT_NEAR(d.value.physical, speed, d.signal->factor);
+      }
+    }
+  }
+}
+
+TEST(MessageEncoder, RefusesUnknownOrRepeatedNamesAndAWrongNumberOfValues) {
+  const auto db = parse_dbc(kMux, "mux.dbc");
+  const auto& m = db.messages.at(0);
+  EXPECT_THROW((void)MessageEncoder(m, {"Sel", "Nope"}), EncodeError);
+  EXPECT_THROW((void)MessageEncoder(m, {"Sel", "Sel"}), EncodeError);
+  const MessageEncoder enc(m, {"Sel", "Id", "Y", "Z"});
+  EXPECT_THROW((void)enc.encode({1, 5, -1.0}), std::invalid_argument);
+  // The multiplexed example above, by position; X is not in Sel = 1's group.
+  EXPECT_TRUE(std::ranges::equal(enc.encode({1, 5, -1.0, 7}).payload(), Bytes{0x15, 0x9C, 0xFF, 0x07, 0, 0, 0, 0}));
+  EXPECT_THROW((void)MessageEncoder(m, {"Sel", "X"}).encode({1, 1.0}), EncodeError);
+  EXPECT_THROW((void)MessageEncoder().encode(std::span<const double>()), std::invalid_argument);
 }
 
 }  // namespace

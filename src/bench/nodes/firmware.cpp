@@ -94,7 +94,7 @@ class WheelNode final : public NodeFirmware {
   void status() {
     const std::int64_t counts = hw_.encoder_counts();
     const int mode = hw_.wheel_mode();
-    send(cat_.encode(status_name_,
+    send(cat_.encode(status_enc_, status_name_,
                      {{"EncoderPulseRate", pulse_rate_},
                       {"EncoderCount", static_cast<double>(((counts % 65536) + 65536) % 65536)},
                       {"MotorCurrent", hw_.current_a()},
@@ -108,6 +108,7 @@ class WheelNode final : public NodeFirmware {
   static constexpr double kKi = 30.0;  // V per rad of integrated error
   WheelHw hw_;
   std::string cmd_name_, status_name_;
+  EncoderCache status_enc_;
   double target_rad_s_ = 0, ramped_ = 0, accel_limit_ = 20, integral_ = 0;
   double pulse_rate_ = 0, measured_rad_s_ = 0;
   bool enabled_ = false, timed_out_ = true;
@@ -310,7 +311,7 @@ class InertialNode final : public NodeFirmware {
   bool valid() const { return imu_ok_ && calibrated_; }
 
   void send_motion() {
-    send(cat_.encode("IMU_MOTION", {{"AccelX", -ay_},  // catalogue x' = right
+    send(cat_.encode(motion_enc_, "IMU_MOTION", {{"AccelX", -ay_},  // catalogue x' = right
                                     {"AccelY", ax_},   // catalogue y' = forward
                                     {"YawRate", yaw_rate_},
                                     {"Heading", wrap_2pi(pose_.yaw_rad)},
@@ -319,14 +320,14 @@ class InertialNode final : public NodeFirmware {
                                     {"RoughFloor", valid() && rough_.rough() ? 1 : 0}}));
   }
   void send_velocity() {
-    send(cat_.encode("IMU_VELOCITY", {{"VelocityX", -vy_},
+    send(cat_.encode(velocity_enc_, "IMU_VELOCITY", {{"VelocityX", -vy_},
                                       {"VelocityY", vx_},
                                       {"SlipSpeed", slip_speed_},
                                       {"EncoderVelocityValid", all_wheels_ ? 1 : 0},
                                       {"ImuCounter", counter_++}}));
   }
   void send_pose() {
-    send(cat_.encode("MAP_POSE", {{"PoseX", pose_.x_m},
+    send(cat_.encode(pose_enc_, "MAP_POSE", {{"PoseX", pose_.x_m},
                                   {"PoseY", pose_.y_m},
                                   {"PoseHeading", wrap_2pi(pose_.yaw_rad)},
                                   {"PoseValid", valid() ? 1 : 0},
@@ -341,6 +342,7 @@ class InertialNode final : public NodeFirmware {
   static constexpr std::size_t kRing = 80;      // 400 ms of samples
   static constexpr std::size_t kEnd = 10;       // 50 ms averaged at each end
   ImuHw hw_;
+  EncoderCache motion_enc_, velocity_enc_, pose_enc_;
   WheelJacobian j_;
   RoughDetector rough_;
   Pose2 pose_;
@@ -471,7 +473,7 @@ class LaserNode final : public NodeFirmware {
   }
 
   void send_obstacles() {
-    send(cat_.encode("LASER_OBSTACLES", {{"Sector1Distance", sectors_[0]},
+    send(cat_.encode(obstacles_enc_, "LASER_OBSTACLES", {{"Sector1Distance", sectors_[0]},
                                          {"Sector2Distance", sectors_[1]},
                                          {"Sector3Distance", sectors_[2]},
                                          {"Sector4Distance", sectors_[3]},
@@ -481,6 +483,7 @@ class LaserNode final : public NodeFirmware {
   }
 
   LaserHw hw_;
+  EncoderCache obstacles_enc_;
   lms::TelegramParser parser_;
   Stage stage_ = Stage::idle;
   TimeNs sent_ns_ = 0;
@@ -505,7 +508,7 @@ class RfBatteryNode final : public NodeFirmware {
  private:
   void send_rf() {
     const RfReadingHw r = hw_.read_rf();
-    send(cat_.encode("RFWIRE_GUIDE", {{"LateralOffset", -r.offset_left_m},  // + = right
+    send(cat_.encode(rf_enc_, "RFWIRE_GUIDE", {{"LateralOffset", -r.offset_left_m},  // + = right
                                       {"WireHeadingError", r.heading_rad},
                                       {"SignalStrength", r.strength_pct},
                                       {"OnWire", r.ok && r.on_wire ? 1 : 0},
@@ -515,7 +518,7 @@ class RfBatteryNode final : public NodeFirmware {
   void send_battery() {
     const std::optional<double> v = hw_.battery_no_load_v();
     if (!v) return;  // a failed battery sensor sends nothing
-    send(cat_.encode("BATTERY_STATUS", {{"NoLoadVoltage", *v},
+    send(cat_.encode(battery_enc_, "BATTERY_STATUS", {{"NoLoadVoltage", *v},
                                         {"StateOfCharge", 100.0 * hw_.battery_soc()},
                                         {"BatteryLow", *v < cfg_.low_battery_v ? 1 : 0},
                                         {"BatteryCritical", *v < cfg_.low_battery_v - 1.0 ? 1 : 0},
@@ -525,6 +528,7 @@ class RfBatteryNode final : public NodeFirmware {
   }
 
   RfBatteryHw hw_;
+  EncoderCache rf_enc_, battery_enc_;
   std::uint8_t rf_counter_ = 0, battery_counter_ = 0;
 };
 
@@ -546,7 +550,7 @@ class UltrasonicNode final : public NodeFirmware {
     const UltrasonicReadingHw r = hw_.read();
     ok_ = r.ok;
     auto clampr = [](double m) { return std::isfinite(m) ? std::min(m, 8.19) : 8.19; };
-    send(cat_.encode("ULTRASONIC_RANGE", {{"RangeFront", clampr(r.range_m[0])},
+    send(cat_.encode(range_enc_, "ULTRASONIC_RANGE", {{"RangeFront", clampr(r.range_m[0])},
                                           {"RangeLeft", clampr(r.range_m[1])},
                                           {"RangeRight", clampr(r.range_m[2])},
                                           {"RangeRear", clampr(r.range_m[3])},
@@ -554,6 +558,7 @@ class UltrasonicNode final : public NodeFirmware {
                                           {"UltrasonicValid", r.ok ? 1 : 0}}));
   }
   UltrasonicHw hw_;
+  EncoderCache range_enc_;
   bool ok_ = false;
   std::uint8_t counter_ = 0;
 };

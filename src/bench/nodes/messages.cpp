@@ -1,22 +1,52 @@
 #include "bench/nodes/messages.hpp"
 
-#include <map>
+#include <algorithm>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
 namespace hil::bench {
 
+namespace {
+// The signal that selects the multiplexed groups (as can::decode_message takes it).
+const can::Signal* top_multiplexor(const can::Message& m) {
+  for (const auto& s : m.signals)
+    if (s.is_multiplexor && !s.multiplexer_value) return &s;
+  return nullptr;
+}
+}  // namespace
+
 double Decoded::get(std::string_view signal) const {
-  for (const auto& s : signals) {
-    if (s.signal->name == signal) return s.value.physical;
+  if (message != nullptr) {
+    for (const auto& s : message->signals) {
+      if (s.name != signal) continue;
+      if (s.multiplexer_value) {  // present only when the multiplexor selects its group
+        const can::Signal* mux = top_multiplexor(*message);
+        if (mux == nullptr || can::read_bits(*mux, payload()) != *s.multiplexer_value) continue;
+      }
+      return can::decode_signal(s, payload()).physical;
+    }
   }
   throw std::out_of_range(fmt::format("message {} has no signal {}",
                                       message ? message->name : "?", signal));
 }
 
-Catalogue::Catalogue(const std::string& dbc_path) : db_(can::load_dbc(dbc_path)) {}
-Catalogue::Catalogue(can::Database db) : db_(std::move(db)) {}
+std::vector<can::DecodedSignal> Decoded::signals() const {
+  if (message == nullptr) return {};
+  return can::decode_message(*message, payload());
+}
+
+Catalogue::Catalogue(const std::string& dbc_path) : db_(can::load_dbc(dbc_path)) { index_messages(); }
+Catalogue::Catalogue(can::Database db) : db_(std::move(db)) { index_messages(); }
+
+void Catalogue::index_messages() {
+  decodable_.clear();
+  for (const auto& m : db_.messages) {
+    bool fits = m.dlc <= 8;
+    for (const auto& s : m.signals) fits = fits && s.bytes_needed() <= m.dlc;
+    decodable_.push_back(fits);
+  }
+}
 
 const can::Message& Catalogue::message(std::string_view name) const {
   const can::Message* m = db_.find(name);
@@ -24,21 +54,66 @@ const can::Message& Catalogue::message(std::string_view name) const {
   return *m;
 }
 
-can::Frame Catalogue::encode(const can::Message& message, Values values) const {
-  std::map<std::string, double, std::less<>> physical;
-  for (const auto& [k, v] : values) physical.emplace(std::string(k), v);
+namespace {
+can::EncodeOptions catalogue_options() {
   can::EncodeOptions options;
   options.out_of_range = can::OutOfRange::clamp;
-  return can::encode_message(message, physical, options);
+  return options;
+}
+
+// The values of a call, by position, without an allocation for any message of up to 64 signals.
+template <typename F>
+can::Frame with_values(Catalogue::Values values, F&& encode) {
+  std::array<double, 64> small{};
+  std::vector<double> large;
+  std::span<double> out(small.data(), values.size());
+  if (values.size() > small.size()) {
+    large.resize(values.size());
+    out = large;
+  }
+  std::size_t i = 0;
+  for (const auto& [name, v] : values) out[i++] = v;
+  return encode(std::span<const double>(out));
+}
+}  // namespace
+
+can::MessageEncoder Catalogue::encoder(const can::Message& message, std::span<const std::string_view> signals) const {
+  return can::MessageEncoder(message, signals, catalogue_options());
+}
+
+can::Frame Catalogue::encode(const can::Message& message, Values values) const {
+  std::vector<std::string_view> names;
+  names.reserve(values.size());
+  for (const auto& [k, v] : values) names.push_back(k);
+  const can::MessageEncoder enc = encoder(message, names);
+  return with_values(values, [&](std::span<const double> v) { return enc.encode(v); });
+}
+
+can::Frame Catalogue::encode(EncoderCache& cache, std::string_view name, Values values) const {
+  bool same = cache.encoder_.message() != nullptr && cache.encoder_.message()->name == name &&
+              cache.names_.size() == values.size();
+  for (std::size_t i = 0; same && i < values.size(); ++i) same = cache.names_[i] == values.begin()[i].first;
+  if (!same) {
+    std::vector<std::string_view> names;
+    for (const auto& [k, v] : values) names.push_back(k);
+    cache.encoder_ = encoder(message(name), names);
+    cache.names_.assign(names.begin(), names.end());
+  }
+  return with_values(values, [&](std::span<const double> v) { return cache.encoder_.encode(v); });
 }
 
 bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
   out.message = frame.is_data() ? db_.find(frame) : nullptr;
-  if (out.message == nullptr) {
-    out.signals.clear();
-    return false;
+  if (out.message == nullptr) return false;
+  const std::span<const std::uint8_t> payload = frame.payload();
+  const auto index = static_cast<std::size_t>(out.message - db_.messages.data());
+  if (!decodable_[index] || payload.size() < out.message->dlc) {
+    // Decoded whole, as can::decode_message does: it throws for a payload that cannot
+    // hold a signal the frame selects.
+    (void)can::decode_message(*out.message, payload);
   }
-  can::decode_message(*out.message, frame.payload(), out.signals);
+  out.size_ = static_cast<std::uint8_t>(std::min<std::size_t>(payload.size(), out.payload_.size()));
+  std::copy_n(payload.begin(), out.size_, out.payload_.begin());
   return true;
 }
 

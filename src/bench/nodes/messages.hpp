@@ -7,8 +7,10 @@
 // and the supervisor use the plant's (x forward, y left); the conversions live in the
 // node code next to each message and are named there.
 
+#include <array>
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -20,13 +22,33 @@
 
 namespace hil::bench {
 
-/// One decoded frame: the message and its signal values.
-struct Decoded {
+/// One frame of a catalogue message. Its signals are decoded when asked for (a node
+/// reads a few signals of the frames it hears, and ignores most of them).
+class Decoded {
+ public:
   const can::Message* message = nullptr;
-  std::vector<can::DecodedSignal> signals;
-  /// Physical value of `signal`; throws std::out_of_range if the message has none.
+  /// Physical value of `signal`; throws std::out_of_range if the message has none, or has
+  /// it in a multiplexer group the frame does not select.
   double get(std::string_view signal) const;
   bool flag(std::string_view signal) const { return get(signal) > 0.5; }
+  /// Every signal the frame holds, in the message's order (can::decode_message).
+  std::vector<can::DecodedSignal> signals() const;
+
+ private:
+  friend class Catalogue;
+  std::array<std::uint8_t, 8> payload_{};
+  std::uint8_t size_ = 0;
+  std::span<const std::uint8_t> payload() const { return {payload_.data(), size_}; }
+};
+
+/// What a call site of Catalogue::encode keeps between calls: the message's encoder
+/// (can::MessageEncoder), built at the first call from the names it gives and built again
+/// only when a call names another message or other signals.
+class EncoderCache {
+ private:
+  friend class Catalogue;
+  can::MessageEncoder encoder_;
+  std::vector<std::string> names_;
 };
 
 class Catalogue {
@@ -47,8 +69,14 @@ class Catalogue {
   can::Frame encode(std::string_view name, Values values) const {
     return encode(message(name), values);
   }
-  /// Decodes `frame` into `out`; false (and out.message null) if the catalogue does not
-  /// know the identifier.
+  /// The same frame, with the signal layout kept in `cache` from one call to the next:
+  /// for the periodic frames of the firmware, no lookup by name and no allocation per frame.
+  can::Frame encode(EncoderCache& cache, std::string_view name, Values values) const;
+  /// The message's encoder for these signals (values by position), with encode()'s options.
+  can::MessageEncoder encoder(const can::Message& message, std::span<const std::string_view> signals) const;
+  /// Reads `frame` into `out`; false (and out.message null) if the catalogue does not
+  /// know the identifier. Throws std::invalid_argument, as can::decode_message does, for a
+  /// payload too short for the message's signals.
   bool decode(const can::Frame& frame, Decoded& out) const;
 
   /// The node number of a transmitter named in the catalogue. The rule: node N is the
@@ -61,7 +89,12 @@ class Catalogue {
   std::int64_t value_of(std::string_view message, std::string_view signal, std::string_view name) const;
 
  private:
+  void index_messages();
+
   can::Database db_;
+  /// Per message of db_: every signal lies within its first min(DLC, 8) bytes, so a
+  /// payload of DLC bytes holds them all and a signal can be decoded when asked for.
+  std::vector<bool> decodable_;
 };
 
 /// Names of the catalogue's messages and signals the bench itself watches (the firmware

@@ -49,12 +49,14 @@ int error_state_code(can::ControllerState s) {
 NodeFirmware::NodeFirmware(NodeConfig config, Scheduler& scheduler, NodePort& port,
                            const Catalogue& cat)
     : cfg_(std::move(config)), scheduler_(scheduler), port_(port), cat_(cat),
+      heartbeat_name_(agv_names::heartbeat(cfg_.node)),
       health_(cfg_.node),
       supervisor_(cfg_.node, cfg_.mission, cfg_.world, cfg_.low_battery_v,
                   mecanum_jacobian(cfg_.vehicle.half_wheelbase_m, cfg_.vehicle.half_track_m,
                                    cfg_.vehicle.wheel_radius_m)) {
   heard_.laser.fill(kInf);
   heard_.ultra.fill(kInf);
+  for (int w = 0; w < 4; ++w) command_names_[static_cast<std::size_t>(w)] = agv_names::wheel_command(w + 1);
 }
 
 NodeFirmware::~NodeFirmware() = default;
@@ -79,19 +81,25 @@ void NodeFirmware::start(TimeNs t_ns) {
 }
 
 void NodeFirmware::every(TimeNs period_ns, TimeNs first_ns, std::function<void()> task) {
-  periodic_.push_back({period_ns, std::move(task)});
+  periodic_.push_back({period_ns, std::move(task), first_ns});
   first_.push_back(first_ns);
-  const std::size_t index = periodic_.size() - 1;
-  const std::uint64_t epoch = epoch_;
-  scheduler_.schedule_at(std::max(first_ns, scheduler_.now()),
-                         [this, index, first_ns, epoch] { run_periodic(index, first_ns, epoch); });
+  schedule_periodic(periodic_.size() - 1, std::max(first_ns, scheduler_.now()));
 }
 
-void NodeFirmware::run_periodic(std::size_t index, TimeNs at, std::uint64_t epoch) {
+void NodeFirmware::schedule_periodic(std::size_t index, TimeNs at) {
+  // Two 32-bit words beside `this`: the action fits std::function's own storage, so a
+  // task's tick allocates nothing. The task's grid time waits in periodic_[index].
+  const auto i = static_cast<std::uint32_t>(index);
+  const std::uint32_t epoch = epoch_;
+  scheduler_.schedule_at(at, [this, i, epoch] { run_periodic(i, epoch); });
+}
+
+void NodeFirmware::run_periodic(std::uint32_t index, std::uint32_t epoch) {
   if (epoch != epoch_ || crashed_) return;
-  periodic_[index].task();
-  const TimeNs next = at + periodic_[index].period_ns;
-  scheduler_.schedule_at(next, [this, index, next, epoch] { run_periodic(index, next, epoch); });
+  Periodic& p = periodic_[index];
+  p.task();
+  p.next_ns += p.period_ns;
+  schedule_periodic(index, p.next_ns);
 }
 
 void NodeFirmware::set_crashed(bool crashed) {
@@ -112,8 +120,8 @@ void NodeFirmware::set_crashed(bool crashed) {
     const TimeNs p = periodic_[i].period_ns;
     TimeNs next = first_[i];
     if (next < t) next += ((t - next + p - 1) / p) * p;
-    const std::uint64_t epoch = epoch_;
-    scheduler_.schedule_at(next, [this, i, next, epoch] { run_periodic(i, next, epoch); });
+    periodic_[i].next_ns = next;
+    schedule_periodic(i, next);
   }
 }
 
@@ -141,8 +149,7 @@ void NodeFirmware::heartbeat() {
   const bool bus_off = s.state == can::ControllerState::bus_off;
   if (bus_off && !was_bus_off_) ++bus_off_count_;
   was_bus_off_ = bus_off;
-  const std::string name = fmt::format("HEARTBEAT_N{}", cfg_.node);
-  send(cat_.encode(name, {{"NodeNumber", cfg_.node},
+  send(cat_.encode(heartbeat_enc_, heartbeat_name_, {{"NodeNumber", cfg_.node},
                           {"NodeState", now() < listen_until_ns_ ? 0 : app_state()},  // 0: Boot
                           {"Supervising", decision_.in_charge ? 1 : 0},
                           {"TEC", std::min(s.tec, 255)},
@@ -269,7 +276,8 @@ void NodeFirmware::supervise() {
     const double rate = decision_.wheels.command[static_cast<std::size_t>(w)]
                             ? decision_.wheels.rate_rad_s[static_cast<std::size_t>(w)]
                             : 0.0;
-    const can::Frame cmd = cat_.encode(fmt::format("WHEEL{}_CMD", w + 1), {{"TargetSpeed", rate},
+    const can::Frame cmd = cat_.encode(command_enc_[static_cast<std::size_t>(w)],
+                                       command_names_[static_cast<std::size_t>(w)], {{"TargetSpeed", rate},
                                                                             {"Enable", 1},
                                                                             {"AccelLimit", 20.0},
                                                                             {"IssuingNode", cfg_.node},
@@ -286,7 +294,7 @@ void NodeFirmware::supervise() {
   ++cmd_counter_;
   if (decision_.normal_wheels != normal_requested_) {
     normal_requested_ = decision_.normal_wheels;
-    const can::Frame mode = cat_.encode("WHEEL_MODE_CMD", {{"RequestedWheelSet", normal_requested_ ? 1 : 0},
+    const can::Frame mode = cat_.encode(mode_enc_, agv_names::kWheelModeCmd, {{"RequestedWheelSet", normal_requested_ ? 1 : 0},
                                                            {"ModeReason", 1},
                                                            {"IssuingNode", cfg_.node},
                                                            {"ModeSequence", mode_sequence_++}});
@@ -307,7 +315,7 @@ void NodeFirmware::supervise() {
       speed = cfg_.mission[step].speed_m_s;
     }
     const double heading = obs.pose ? wrap_2pi(obs.pose->yaw_rad) : 0.0;
-    send(cat_.encode("TASK", {{"Task", dbc_task_code(decision_)},
+    send(cat_.encode(task_enc_, agv_names::kTask, {{"Task", dbc_task_code(decision_)},
                               {"IssuingNode", cfg_.node},
                               {"TaskSequence", decision_.mission_step & 0xFF},
                               {"TargetX", target.x_m},

@@ -189,14 +189,16 @@ class NodeFirmware {
   struct Periodic {
     TimeNs period_ns;
     std::function<void()> task;
+    TimeNs next_ns;  // the grid time of the task's pending run in the current epoch
   };
-  void run_periodic(std::size_t index, TimeNs at, std::uint64_t epoch);
+  void schedule_periodic(std::size_t index, TimeNs at);
+  void run_periodic(std::uint32_t index, std::uint32_t epoch);
 
   bool crashed_ = false;
   bool bus_off_latched_ = false;
   TimeNs listen_until_ns_ = 0;  // after boot: hear a heartbeat round before taking charge
   TimeNs lower_task_ns_ = -1;   // last TASK heard from a lower-numbered node
-  std::uint64_t epoch_ = 0;  // bumps on every crash, so old task chains stop
+  std::uint32_t epoch_ = 0;  // bumps on every crash, so old task chains stop
   TimeNs started_ns_ = 0;
   std::vector<Periodic> periodic_;
   std::vector<TimeNs> first_;
@@ -211,6 +213,11 @@ class NodeFirmware {
       txq_;
   std::uint64_t tx_serial_ = 0;
   Decoded decoded_;
+  // The names and encoders of the frames the common part sends.
+  std::string heartbeat_name_;
+  std::array<std::string, 4> command_names_;
+  EncoderCache heartbeat_enc_, mode_enc_, task_enc_;
+  std::array<EncoderCache, 4> command_enc_;
 
   // The supervisory competency.
   HealthTracker health_;

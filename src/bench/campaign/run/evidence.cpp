@@ -78,7 +78,7 @@ std::string describe(const Catalogue& catalogue, const can::TimedFrame& tf) {
     return line;
   }
   line += "  " + d.message->name + " ";
-  for (const can::DecodedSignal& s : d.signals) {
+  for (const can::DecodedSignal& s : d.signals()) {
     line += fmt::format(" {}={}", s.signal->name, analyzer::html::format_number(s.value.physical, 6));
     if (const auto it = s.signal->value_descriptions.find(s.value.raw); it != s.signal->value_descriptions.end())
       line += " (" + it->second + ")";
