@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string_view>
@@ -230,10 +231,19 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     // temporary by name. Either way the set puts the file in place with the others.
     {
       can::PcapngWriter pw(pcap.temp_path(), kPcapngOptions);
+      constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+      const auto lcm_buffer = std::make_unique<char[]>(kBufferBytes);  // before `joined`: outlives it
       lcm::LogFile joined(lcm_member.temp_path(), "w");
       if (!joined.good()) {
         throw std::system_error(errno, std::generic_category(), lcm_member.temp_path() + ": cannot create LCM log");
       }
+      // Large buffers for both: the joined files have a line or an event per frame or
+      // message of every scenario.
+      if (std::FILE* f = joined.getFilePtr(); f == nullptr || std::setvbuf(f, lcm_buffer.get(), _IOFBF, kBufferBytes) != 0) {
+        throw std::system_error(EIO, std::generic_category(), lcm_member.temp_path() + ": cannot set the LCM log's buffer");
+      }
+      std::string lines;
+      lines.reserve(kBufferBytes + can::kMaxCandumpLineChars);
       char line[can::kMaxCandumpLineChars];
       std::int64_t telemetry_end_us = -1;  // log time of the joined log's last message
       std::int64_t telemetry_events = 0;
@@ -251,7 +261,11 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
           can::TimedFrame tf;
           while (rd.next(tf)) {
             tf.time_ns += offset;
-            log.write(std::string_view(line, can::format_candump_line(line, tf, iface)));
+            lines.append(line, can::format_candump_line(line, tf, iface));
+            if (lines.size() >= kBufferBytes) {
+              log.write(lines);
+              lines.clear();
+            }
             pw.write(tf, iface);
           }
         }
@@ -271,6 +285,7 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
           }
         }
       }
+      log.write(lines);
       if (std::FILE* f = joined.getFilePtr(); f != nullptr && std::fflush(f) != 0) {
         throw std::system_error(errno, std::generic_category(), "cannot write " + lcm_member.temp_path());
       }

@@ -46,9 +46,9 @@ class TelemetryLog {
   template <typename Msg>
   void write(const std::string& channel, can::TimeNs t_ns, const Msg& msg) {
     const int n = msg.getEncodedSize();
-    std::string buf(static_cast<std::size_t>(n), '\0');
-    msg.encode(buf.data(), 0, n);
-    write_raw(channel, t_ns, buf);
+    scratch_.resize(static_cast<std::size_t>(n));  // reused: no allocation per message
+    msg.encode(scratch_.data(), 0, n);
+    write_raw(channel, t_ns, scratch_);
   }
   void write_raw(const std::string& channel, can::TimeNs t_ns, const std::string& bytes);
 
@@ -62,6 +62,10 @@ class TelemetryLog {
   std::string path_;
   std::string temp_path_;  // unique: PATH.tmp.PID.N (can::create_temporary_beside)
   std::unique_ptr<lcm::LogFile> log_;
+  // The log's stdio buffer. After log_, so a move assignment closes the old log before its
+  // buffer goes; the destructor closes log_ first.
+  std::unique_ptr<char[]> buffer_;
+  std::string scratch_;  // the encoded message of write()
   std::unique_ptr<lcm::LCM> lcm_;
   std::string channel_suffix_;  // of published channels
   std::uint64_t events_ = 0;
