@@ -322,6 +322,9 @@ void Lms291::handle_request(TimeNs t_ns, const Telegram& request) {
 std::vector<std::uint8_t> Lms291::read_until(TimeNs t_ns) {
   generate_until(t_ns);
   std::vector<std::uint8_t> bytes;
+  std::size_t ready = 0;  // counted first: one allocation per read, not one per doubling
+  for (auto it = out_.begin(); it != out_.end() && it->done_ns <= t_ns; ++it) ++ready;
+  bytes.reserve(ready);
   while (!out_.empty() && out_.front().done_ns <= t_ns) {
     bytes.push_back(out_.front().byte);
     out_.pop_front();

@@ -169,8 +169,13 @@ WheelCapability wheel_capability(const WheelJacobian& j, const std::array<bool, 
 WheelPlan plan_wheels(const WheelJacobian& j, const std::array<bool, 4>& healthy,
                       const Eigen::Vector2d& v_body, double wz, double max_rotate_rad_s,
                       double align_tolerance_rad) {
+  return plan_wheels(j, wheel_capability(j, healthy), healthy, v_body, wz, max_rotate_rad_s, align_tolerance_rad);
+}
+
+WheelPlan plan_wheels(const WheelJacobian& j, const WheelCapability& cap, const std::array<bool, 4>& healthy,
+                      const Eigen::Vector2d& v_body, double wz, double max_rotate_rad_s,
+                      double align_tolerance_rad) {
   WheelPlan p;
-  const WheelCapability cap = wheel_capability(j, healthy);
   if (cap.healthy < 2 || (v_body.norm() < 1e-6 && std::abs(wz) < 1e-6)) return p;
   Eigen::Vector3d twist(v_body.x(), v_body.y(), wz);
   p.phase = MotionPhase::drive;
@@ -392,7 +397,13 @@ Decision Supervisor::step(const Observations& obs) {
     d.wheels = p;
     return d;
   }
-  d.wheels = plan_wheels(j_, wheels_ok, v_body, wz, 0.5,
+  // The capability depends on the healthy set alone: computed once per set (an LU per
+  // supervisor step before).
+  unsigned set = 0;
+  for (std::size_t i = 0; i < 4; ++i) set |= wheels_ok[i] ? 1U << i : 0U;
+  std::optional<WheelCapability>& cap = capability_[set];
+  if (!cap) cap = wheel_capability(j_, wheels_ok);
+  d.wheels = plan_wheels(j_, *cap, wheels_ok, v_body, wz, 0.5,
                          driving_clean_ ? kDriveToleranceRad : kAlignToleranceRad);
   driving_clean_ = d.wheels.phase == MotionPhase::drive;
   return d;

@@ -148,6 +148,10 @@ WheelPlan plan_wheels(const WheelJacobian& j, const std::array<bool, 4>& healthy
                       const Eigen::Vector2d& v_body_m_s, double wz_rad_s,
                       double max_rotate_rad_s = 0.5,
                       double align_tolerance_rad = kAlignToleranceRad);
+/// The same with the healthy set's capability given (wheel_capability(j, healthy)).
+WheelPlan plan_wheels(const WheelJacobian& j, const WheelCapability& capability,
+                      const std::array<bool, 4>& healthy, const Eigen::Vector2d& v_body_m_s,
+                      double wz_rad_s, double max_rotate_rad_s, double align_tolerance_rad);
 inline constexpr double kMinRotateRadS = 0.25;
 inline constexpr double kDriveToleranceRad = 0.35;  // once driving, keep driving within
 
@@ -213,6 +217,7 @@ class Supervisor {
   World world_;
   double low_battery_v_;
   WheelJacobian j_;
+  std::array<std::optional<WheelCapability>, 16> capability_;  // by healthy set (bit i: wheel i+1)
   int step_ = 0;
   bool homing_ = false;
   std::optional<TimeNs> wait_until_ns_;
