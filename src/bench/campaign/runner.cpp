@@ -231,7 +231,7 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     // temporary by name. Either way the set puts the file in place with the others.
     {
       can::PcapngWriter pw(pcap.temp_path(), kPcapngOptions);
-      constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+      constexpr std::size_t kBufferBytes = std::size_t{1} << 16;  // still in the cache when written
       const auto lcm_buffer = std::make_unique<char[]>(kBufferBytes);  // before `joined`: outlives it
       lcm::LogFile joined(lcm_member.temp_path(), "w");
       if (!joined.good()) {

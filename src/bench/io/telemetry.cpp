@@ -27,9 +27,10 @@ TelemetryLog::TelemetryLog(std::string path) : path_(std::move(path)) {
     std::remove(temp_path_.c_str());
     throw std::system_error(e ? e : EIO, std::generic_category(), temp_path_ + ": cannot create LCM log");
   }
-  // A run writes thousands of small events: a 1 MiB buffer instead of stdio's 4 KiB makes
-  // a write(2) per MiB, not per 4 KiB. The bytes in the file are the same.
-  constexpr std::size_t kBufferBytes = std::size_t{1} << 20;
+  // A run writes thousands of small events: a 64 KiB buffer instead of stdio's 4 KiB makes
+  // a write(2) per 64 KiB. Not larger, so the kernel copies a buffer that is still in the
+  // cache (with 1 MiB the run's system time rose). The bytes in the file are the same.
+  constexpr std::size_t kBufferBytes = std::size_t{1} << 16;
   buffer_ = std::make_unique<char[]>(kBufferBytes);
   if (std::FILE* f = log_->getFilePtr(); f == nullptr || std::setvbuf(f, buffer_.get(), _IOFBF, kBufferBytes) != 0) {
     log_.reset();
