@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <algorithm>
-#include <map>
+#include <array>
 #include <memory>
 #include <random>
-#include <utility>
+#include <stdexcept>
 #include <vector>
 
 namespace hil::bench {
@@ -47,81 +49,155 @@ TEST(Scheduler, RunUntilStopsAtTheBoundary) {
   EXPECT_EQ(s.next_event_time(), 101);
 }
 
-// A plain reference: pending events in a map ordered by (time, scheduling order).
-class ReferenceQueue {
+// A plain reference queue: every event in a list, the next one found by a full scan for
+// the lowest (time, scheduling order). What the scheduler's heap and slots must match.
+class PlainQueue {
  public:
-  std::uint64_t add(TimeNs at, int tag) {
-    pending_.emplace(std::make_pair(at, next_), tag);
-    return next_++;
+  using Id = std::size_t;
+  bool reverse_ties = false;  // a planted defect: equal times run last scheduled first
+  TimeNs now() const { return now_; }
+  template <class F>
+  Id schedule_at(TimeNs at, F f) {
+    if (at < now_) throw std::logic_error("past");
+    events_.push_back(Event{at, events_.size(), true, std::move(f)});
+    return events_.size() - 1;
   }
-  void cancel(std::uint64_t id) {
-    for (auto it = pending_.begin(); it != pending_.end(); ++it) {
-      if (it->first.second == id) {
-        pending_.erase(it);
-        return;
+  void cancel(Id id) { events_[id].live = false; }
+  bool step() {
+    Event* next = nullptr;
+    for (Event& e : events_) {
+      if (e.live && (next == nullptr || e.at < next->at || (reverse_ties && e.at == next->at))) {
+        next = &e;  // the first of equal times, unless reverse_ties
       }
     }
-  }
-  // The tags of the events up to `end`, in the order they run.
-  std::vector<std::pair<TimeNs, int>> run_until(TimeNs end) {
-    std::vector<std::pair<TimeNs, int>> out;
-    while (!pending_.empty() && pending_.begin()->first.first <= end) {
-      out.emplace_back(pending_.begin()->first.first, pending_.begin()->second);
-      pending_.erase(pending_.begin());
-    }
-    return out;
+    if (next == nullptr) return false;
+    next->live = false;
+    now_ = next->at;
+    auto action = std::move(next->action);
+    action();
+    return true;
   }
 
  private:
-  std::map<std::pair<TimeNs, std::uint64_t>, int> pending_;
-  std::uint64_t next_ = 1;
+  struct Event {
+    TimeNs at;
+    std::size_t order;
+    bool live;
+    std::function<void()> action;
+  };
+  std::vector<Event> events_;
+  TimeNs now_ = 0;
 };
 
-TEST(Scheduler, RunsWhatAPlainOrderedQueueRunsUnderRandomSchedulingAndCancelling) {
-  std::mt19937_64 rng(20261215);
-  Scheduler s;
-  ReferenceQueue ref;
-  std::vector<std::pair<TimeNs, int>> ran;
-  std::vector<Scheduler::EventId> ids;
-  int tag = 0;
-  TimeNs end = 0;
-  for (int round = 0; round < 2000; ++round) {
-    const int adds = static_cast<int>(rng() % 6);
-    for (int k = 0; k < adds; ++k) {
-      // Equal times are common: the tie-break by scheduling order is exercised.
-      const TimeNs at = s.now() + static_cast<TimeNs>(rng() % 50);
-      const int t = tag++;
-      // Some actions carry more than std::function keeps in place (a heap-held capture).
-      auto big = std::make_shared<std::vector<int>>(static_cast<std::size_t>(t % 3), t);
-      const auto id = s.schedule_at(at, [&ran, &s, t, big] { ran.emplace_back(s.now(), t + 0 * static_cast<int>(big->size())); });
-      EXPECT_EQ(ref.add(at, t), id);
-      ids.push_back(id);
+// Drives a queue with a random mix: events at few distinct times (many ties) that, when
+// they run, log themselves, schedule more events (some with large captures) and cancel
+// earlier ones (pending, already run, or running themselves). Returns the log.
+template <class Queue>
+std::vector<int> random_run(Queue& q, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<int> log;
+  std::vector<typename Queue::Id> ids;
+  int next_label = 0;
+  std::function<void(int)> add;
+  auto rand_below = [&rng](std::uint64_t n) { return static_cast<std::uint64_t>(rng() % n); };
+  auto act = [&](int label) {
+    log.push_back(label);
+    const auto children = rand_below(4);
+    for (std::uint64_t k = 0; k < children && next_label < 4000; ++k) add(next_label++);
+    if (!ids.empty() && rand_below(3) == 0) q.cancel(ids[rand_below(ids.size())]);
+    if (rand_below(16) == 0) q.cancel(ids[static_cast<std::size_t>(label)]);  // itself: no-op
+  };
+  add = [&](int label) {
+    const TimeNs at = q.now() + static_cast<TimeNs>(rand_below(4)) * 1000;
+    if (rand_below(5) == 0) {
+      std::array<std::uint64_t, 12> big{};  // above the in-place size
+      big[11] = static_cast<std::uint64_t>(label);
+      ids.push_back(q.schedule_at(at, [&act, big] { act(static_cast<int>(big[11])); }));
+    } else {
+      ids.push_back(q.schedule_at(at, [&act, label] { act(label); }));
     }
-    if (!ids.empty() && rng() % 3 == 0) {
-      const auto id = ids[rng() % ids.size()];  // may have run or been cancelled already
-      s.cancel(id);
-      ref.cancel(id);
-    }
-    end += static_cast<TimeNs>(rng() % 30);
-    ran.clear();
-    s.run_until(end);
-    ASSERT_EQ(ran, ref.run_until(end)) << "round " << round;
+  };
+  for (int k = 0; k < 40; ++k) add(next_label++);
+  while (q.step()) {
   }
-  EXPECT_GT(tag, 4000);
+  return log;
 }
 
-TEST(Scheduler, AnActionsCapturesAreReleasedWhenItRunsOrItsCancelledEventIsDropped) {
+struct SchedulerIds : Scheduler {
+  using Id = EventId;
+};
+
+TEST(Scheduler, RunsEventsInTheOrderOfAPlainReferenceWithCancelsAndNestedEvents) {
+  for (std::uint64_t seed : {1U, 2U, 3U, 4U, 5U, 6U}) {
+    SchedulerIds fast;
+    PlainQueue plain;
+    const std::vector<int> a = random_run(fast, seed);
+    const std::vector<int> b = random_run(plain, seed);
+    EXPECT_GT(a.size(), 1000U) << "seed " << seed;
+    EXPECT_EQ(a, b) << "seed " << seed;
+    EXPECT_EQ(fast.pending(), 0U);
+  }
+}
+
+TEST(Scheduler, TheReferenceComparisonSeesTiesRunInAnotherOrder) {
+  // The failing case of the comparison above: a queue that runs equal times in the
+  // reverse order of scheduling gives another log on every seed.
+  for (std::uint64_t seed : {1U, 2U, 3U}) {
+    SchedulerIds fast;
+    PlainQueue reversed;
+    reversed.reverse_ties = true;
+    EXPECT_NE(random_run(fast, seed), random_run(reversed, seed)) << "seed " << seed;
+  }
+}
+
+TEST(Scheduler, EqualTimesRunInSchedulingOrderWhenSlotsAreReused) {
   Scheduler s;
-  auto held = std::make_shared<int>(0);
-  s.schedule_at(10, [held] { ++*held; });
-  const auto id = s.schedule_at(20, [held] { ++*held; });
-  EXPECT_EQ(held.use_count(), 3);
-  s.run_until(10);
-  EXPECT_EQ(held.use_count(), 2);  // the run action is gone, the pending one stays
-  s.cancel(id);
-  EXPECT_EQ(s.next_event_time(), INT64_MAX);
-  EXPECT_EQ(held.use_count(), 1);
-  EXPECT_EQ(*held, 1);
+  std::vector<int> order;
+  // Slots 0 and 1 taken, slot 0 freed first: the later event takes the lower slot.
+  const auto a = s.schedule_at(10, [&] { order.push_back(0); });
+  s.schedule_at(20, [&] { order.push_back(1); });
+  s.cancel(a);
+  s.step();  // runs the event at 20, frees both slots (the cancelled one on the way)
+  s.schedule_at(30, [&] { order.push_back(2); });
+  s.schedule_at(30, [&] { order.push_back(3); });
+  s.schedule_at(30, [&] { order.push_back(4); });
+  s.run_until(100);
+  EXPECT_EQ(order, (std::vector<int>{1, 2, 3, 4}));
+}
+
+TEST(Scheduler, EveryActionIsDestroyedOnceWhetherRunCancelledOrLeftWaiting) {
+  auto token = std::make_shared<int>(0);
+  {
+    Scheduler s;
+    std::array<std::uint64_t, 16> big{};  // held on the heap
+    const auto small_id = s.schedule_at(10, [token] { ++*token; });
+    const auto big_id = s.schedule_at(10, [token, big] { *token += static_cast<int>(big[0]) + 10; });
+    s.schedule_at(20, [token] { ++*token; });
+    s.schedule_at(30, [token, big] { ++*token; });  // left waiting
+    EXPECT_EQ(token.use_count(), 5);
+    s.cancel(big_id);
+    EXPECT_EQ(token.use_count(), 4);  // a cancelled action is destroyed at once
+    s.cancel(big_id);                 // twice: a no-op
+    s.run_until(20);
+    EXPECT_EQ(*token, 2);
+    EXPECT_EQ(token.use_count(), 2);
+    s.cancel(small_id);  // already run: a no-op
+    EXPECT_EQ(s.pending(), 1U);
+  }
+  EXPECT_EQ(token.use_count(), 1);
+}
+
+TEST(Scheduler, AThrowingActionLeavesTheQueueUsable) {
+  Scheduler s;
+  int runs = 0;
+  s.schedule_at(10, [] { throw std::runtime_error("boom"); });
+  s.schedule_at(10, [&] { ++runs; });
+  EXPECT_THROW(s.step(), std::runtime_error);
+  EXPECT_EQ(s.now(), 10);
+  EXPECT_TRUE(s.step());
+  EXPECT_EQ(runs, 1);
+  EXPECT_FALSE(s.step());
+  EXPECT_EQ(s.pending(), 0U);
 }
 
 }  // namespace
