@@ -262,7 +262,8 @@ std::string buses_report_html(const std::vector<BusReport>& buses) {
     h += html::prefix_ids(report_html_body(b.context), "bus-" + bus_display_name(b.name) + "-");
     h += "</section>\n";
   }
-  return h + html::page_close();
+  h += html::page_close();
+  return h;
 }
 
 std::string buses_summary_text(const std::vector<BusReport>& buses) {
@@ -274,9 +275,8 @@ std::string buses_summary_text(const std::vector<BusReport>& buses) {
 }
 
 void write_bus_reports(const std::vector<BusReport>& buses, const std::filesystem::path& dir) {
-  write_report_set(dir, [&] {
-    return ReportTexts{buses_report_json(buses).dump(2) + "\n", buses_junit_xml(buses), buses_report_html(buses)};
-  });
+  write_report_set(dir, ReportTexts{[&] { return buses_report_json(buses).dump(2) + "\n"; },
+                                     [&] { return buses_junit_xml(buses); }, [&] { return buses_report_html(buses); }});
 }
 
 }  // namespace hil::analyzer

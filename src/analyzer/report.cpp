@@ -429,7 +429,7 @@ void write_file_atomic(const std::filesystem::path& path, const std::string& tex
   can::write_file_atomically(path.string(), text);
 }
 
-void write_report_set(const std::filesystem::path& dir, const std::function<ReportTexts()>& render) {
+void write_report_set(const std::filesystem::path& dir, const ReportTexts& render) {
   std::error_code ec;
   if (std::filesystem::is_symlink(std::filesystem::symlink_status(dir, ec)) && !std::filesystem::exists(dir, ec)) {
     throw std::system_error(std::make_error_code(std::errc::no_such_file_or_directory),
@@ -439,14 +439,14 @@ void write_report_set(const std::filesystem::path& dir, const std::function<Repo
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::system_error(ec, "cannot create the output folder " + dir.string());
   const can::FolderLock lock(dir.string());  // one run at a time: sets never interleave
-  // Everything is rendered before the first byte is written; the set is replaced whole
-  // or not at all (can::AtomicFileSet: a failure leaves the previous set and no temporary).
-  const ReportTexts texts = render();
+  // The set is replaced whole or not at all (can::AtomicFileSet: a failure, or a rendering
+  // that throws, leaves the previous set and no temporary). Each text is freed once it is
+  // in its temporary: the peak is the largest text, not the three together.
   can::AtomicFileSet set;
   try {
-    set.add((dir / "report.json").string()).write(texts.json);
-    set.add((dir / "junit.xml").string()).write(texts.junit);
-    set.add((dir / "report.html").string()).write(texts.html);
+    set.add((dir / "report.json").string()).write(render.json());
+    set.add((dir / "junit.xml").string()).write(render.junit());
+    set.add((dir / "report.html").string()).write(render.html());
   } catch (const std::system_error& e) {
     set.abandon(e);  // a full disk, say: the previous set stays, no temporary is left
   }
@@ -454,9 +454,8 @@ void write_report_set(const std::filesystem::path& dir, const std::function<Repo
 }
 
 void write_reports(const ReportContext& context, const std::filesystem::path& dir) {
-  write_report_set(dir, [&] {
-    return ReportTexts{report_json(context).dump(2) + "\n", junit_xml(context), report_html(context)};
-  });
+  write_report_set(dir, ReportTexts{[&] { return report_json(context).dump(2) + "\n"; },
+                                     [&] { return junit_xml(context); }, [&] { return report_html(context); }});
 }
 
 }  // namespace hil::analyzer

@@ -65,6 +65,8 @@ std::string report_html(const ReportContext& context);
 /// The page's content without its head and scripts, for a page of several buses (each
 /// body's ids prefixed with html::prefix_ids so they stay unique).
 std::string report_html_body(const ReportContext& context);
+/// The same, appended to `out` in place (no copy of a body of tens of MB).
+void append_report_html_body(std::string& out, const ReportContext& context);
 /// The terminal summary (fmt tables), ending with the verdict line.
 std::string summary_text(const ReportContext& context);
 /// The analysis as used, in one line (method, stuffing, error model).
@@ -79,14 +81,17 @@ std::string rta_text(const RtaReport& rta, const std::map<std::uint32_t, Message
 /// be put in place (it says what the folder holds); no temporary is left behind.
 void write_reports(const ReportContext& context, const std::filesystem::path& dir);
 
-/// The three texts of one report set.
+/// How to render the three texts of one report set.
 struct ReportTexts {
-  std::string json, junit, html;
+  std::function<std::string()> json, junit, html;
 };
-/// Creates `dir` (a dangling symbolic link is an error), holds its FolderLock, renders the
-/// set with `render` and replaces report.json, junit.xml and report.html together or not
-/// at all. write_reports and the several-bus report share it.
-void write_report_set(const std::filesystem::path& dir, const std::function<ReportTexts()>& render);
+/// Creates `dir` (a dangling symbolic link is an error), holds its FolderLock and replaces
+/// report.json, junit.xml and report.html together or not at all. Each text is rendered
+/// and written to its temporary before the next is rendered, so only one of them is held
+/// in memory at a time (a report of thousands of identifiers is tens of MB of text); a
+/// rendering that throws leaves the previous set and no temporary. write_reports and the
+/// several-bus report share it.
+void write_report_set(const std::filesystem::path& dir, const ReportTexts& render);
 
 /// Writes `text` to `path` through a temporary file and rename (used by write_reports).
 void write_file_atomic(const std::filesystem::path& path, const std::string& text);

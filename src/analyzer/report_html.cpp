@@ -176,7 +176,9 @@ std::string id_histograms(const ReportContext& c, const IdMetrics& id) {
   return s + "</div>\n";
 }
 
-std::string ids_section(const ReportContext& c, const std::map<std::string, std::vector<const Check*>>& failed_by_group) {
+// Appends to `out` in place: with thousands of identifiers the section is tens of MB.
+void append_ids_section(std::string& out, const ReportContext& c,
+                        const std::map<std::string, std::vector<const Check*>>& failed_by_group) {
   const Metrics& m = *c.metrics;
   html::Table t;
   t.id = "ids";
@@ -224,8 +226,9 @@ std::string ids_section(const ReportContext& c, const std::map<std::string, std:
     };
     t.rows.push_back(std::move(r));
   }
-  std::string out = "<section id=\"identifiers\"><h2>Identifiers</h2>\n<p>Latency: " +
-                    escape(latency_method_note(m.latency_method)) + ".</p>\n" + html::render(t);
+  out += "<section id=\"identifiers\"><h2>Identifiers</h2>\n<p>Latency: " +
+         escape(latency_method_note(m.latency_method)) + ".</p>\n";
+  out += html::render(t);
 
   html::BarsPlot bars;
   bars.id = "plot-latency-per-id";
@@ -269,7 +272,7 @@ std::string ids_section(const ReportContext& c, const std::map<std::string, std:
   }
   out += "<h3>Histograms per identifier</h3>\n";
   for (const IdMetrics& s : m.ids) out += id_histograms(c, s);
-  return out + "</section>\n";
+  out += "</section>\n";
 }
 
 // The DBC signals chosen (requirements' plot_signals or the defaults the DBC holds),
@@ -348,17 +351,26 @@ std::string errors_section(const ReportContext& c) {
 }  // namespace
 
 std::string report_html(const ReportContext& c) {
-  return html::page_open("cananalyze report") + report_html_body(c) + html::page_close();
+  std::string h = html::page_open("cananalyze report");
+  append_report_html_body(h, c);
+  h += html::page_close();
+  return h;
 }
 
 std::string report_html_body(const ReportContext& c) {
+  std::string h;
+  append_report_html_body(h, c);
+  return h;
+}
+
+void append_report_html_body(std::string& h, const ReportContext& c) {
   const Metrics& m = *c.metrics;
   const BusMetrics& b = m.bus;
   std::map<std::string, std::vector<const Check*>> failed_by_group;
   for (const Check& ch : c.checks)
     if (!ch.passed) failed_by_group[ch.group].push_back(&ch);
 
-  std::string h = fmt::format("<h1>CAN bus report: <span class=\"{}\">{}</span></h1>\n", c.passed() ? "pass" : "fail",
+  h += fmt::format("<h1>CAN bus report: <span class=\"{}\">{}</span></h1>\n", c.passed() ? "pass" : "fail",
                    c.passed() ? "PASS" : "FAIL");
   h += "<p>Inputs: ";
   for (const std::string& in : c.inputs) h += "<code>" + escape(in) + "</code> ";
@@ -416,7 +428,7 @@ std::string report_html_body(const ReportContext& c) {
   h += html::render(windows) + load_section(c) + "</section>\n";
   h += signals_section(c);
 
-  h += ids_section(c, failed_by_group);
+  append_ids_section(h, c, failed_by_group);
 
   if (c.rta) {
     h += fmt::format("<section id=\"rta\"><h2>Response-time analysis</h2>\n<p>{}; bit time {} ns; utilisation {:.2f} %; {}.</p>\n",
@@ -477,7 +489,6 @@ std::string report_html_body(const ReportContext& c) {
     h += html::render(t);
   }
   h += "</section>\n";
-  return h;
 }
 
 }  // namespace hil::analyzer
