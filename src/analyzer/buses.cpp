@@ -276,7 +276,12 @@ std::string buses_summary_text(const std::vector<BusReport>& buses) {
 
 void write_bus_reports(const std::vector<BusReport>& buses, const std::filesystem::path& dir) {
   write_report_set(dir, ReportTexts{[&] { return buses_report_json(buses).dump(2) + "\n"; },
-                                     [&] { return buses_junit_xml(buses); }, [&] { return buses_report_html(buses); }});
+                                     [&] { return buses_junit_xml(buses); }, [&] {
+                                       if (buses.size() == 1) return report_html_chunks(buses.front().context);
+                                       TextChunks page;
+                                       page += buses_report_html(buses);
+                                       return page;
+                                     }});
 }
 
 }  // namespace hil::analyzer

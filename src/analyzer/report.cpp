@@ -425,6 +425,24 @@ std::string rta_text(const RtaReport& rta, const std::map<std::uint32_t, Message
   return s;
 }
 
+TextChunks& TextChunks::operator+=(std::string_view text) {
+  if (chunks_.empty() || chunks_.back().size() + text.size() > kChunkBytes) {
+    chunks_.emplace_back();
+    chunks_.back().reserve(std::max(kChunkBytes, text.size()));
+  }
+  chunks_.back() += text;
+  return *this;
+}
+
+std::string TextChunks::joined() const {
+  std::size_t size = 0;
+  for (const std::string& c : chunks_) size += c.size();
+  std::string all;
+  all.reserve(size);
+  for (const std::string& c : chunks_) all += c;
+  return all;
+}
+
 void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
   can::write_file_atomically(path.string(), text);
 }
@@ -446,7 +464,11 @@ void write_report_set(const std::filesystem::path& dir, const ReportTexts& rende
   try {
     set.add((dir / "report.json").string()).write(render.json());
     set.add((dir / "junit.xml").string()).write(render.junit());
-    set.add((dir / "report.html").string()).write(render.html());
+    {
+      const TextChunks page = render.html();
+      auto& html = set.add((dir / "report.html").string());
+      for (const std::string& chunk : page.chunks()) html.write(chunk);
+    }
   } catch (const std::system_error& e) {
     set.abandon(e);  // a full disk, say: the previous set stays, no temporary is left
   }
@@ -455,7 +477,7 @@ void write_report_set(const std::filesystem::path& dir, const ReportTexts& rende
 
 void write_reports(const ReportContext& context, const std::filesystem::path& dir) {
   write_report_set(dir, ReportTexts{[&] { return report_json(context).dump(2) + "\n"; },
-                                     [&] { return junit_xml(context); }, [&] { return report_html(context); }});
+                                     [&] { return junit_xml(context); }, [&] { return report_html_chunks(context); }});
 }
 
 }  // namespace hil::analyzer

@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -65,8 +66,22 @@ std::string report_html(const ReportContext& context);
 /// The page's content without its head and scripts, for a page of several buses (each
 /// body's ids prefixed with html::prefix_ids so they stay unique).
 std::string report_html_body(const ReportContext& context);
-/// The same, appended to `out` in place (no copy of a body of tens of MB).
-void append_report_html_body(std::string& out, const ReportContext& context);
+
+/// A long text held as pieces of about 1 MiB. Appending never copies what is already held,
+/// where a std::string that doubles its buffer holds up to three times its length at once
+/// (report.html of thousands of identifiers is tens of MB).
+class TextChunks {
+ public:
+  static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+  TextChunks& operator+=(std::string_view text);
+  const std::vector<std::string>& chunks() const { return chunks_; }
+  std::string joined() const;
+
+ private:
+  std::vector<std::string> chunks_;
+};
+/// report_html as pieces, for writing without holding the page in one buffer.
+TextChunks report_html_chunks(const ReportContext& context);
 /// The terminal summary (fmt tables), ending with the verdict line.
 std::string summary_text(const ReportContext& context);
 /// The analysis as used, in one line (method, stuffing, error model).
@@ -83,7 +98,8 @@ void write_reports(const ReportContext& context, const std::filesystem::path& di
 
 /// How to render the three texts of one report set.
 struct ReportTexts {
-  std::function<std::string()> json, junit, html;
+  std::function<std::string()> json, junit;
+  std::function<TextChunks()> html;
 };
 /// Creates `dir` (a dangling symbolic link is an error), holds its FolderLock and replaces
 /// report.json, junit.xml and report.html together or not at all. Each text is rendered

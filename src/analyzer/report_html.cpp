@@ -177,7 +177,7 @@ std::string id_histograms(const ReportContext& c, const IdMetrics& id) {
 }
 
 // Appends to `out` in place: with thousands of identifiers the section is tens of MB.
-void append_ids_section(std::string& out, const ReportContext& c,
+void append_ids_section(TextChunks& out, const ReportContext& c,
                         const std::map<std::string, std::vector<const Check*>>& failed_by_group) {
   const Metrics& m = *c.metrics;
   html::Table t;
@@ -350,20 +350,28 @@ std::string errors_section(const ReportContext& c) {
 
 }  // namespace
 
-std::string report_html(const ReportContext& c) {
-  std::string h = html::page_open("cananalyze report");
+namespace {
+void append_report_html_body(TextChunks& h, const ReportContext& c);
+}  // namespace
+
+TextChunks report_html_chunks(const ReportContext& c) {
+  TextChunks h;
+  h += html::page_open("cananalyze report");
   append_report_html_body(h, c);
   h += html::page_close();
   return h;
 }
 
+std::string report_html(const ReportContext& c) { return report_html_chunks(c).joined(); }
+
 std::string report_html_body(const ReportContext& c) {
-  std::string h;
+  TextChunks h;
   append_report_html_body(h, c);
-  return h;
+  return h.joined();
 }
 
-void append_report_html_body(std::string& h, const ReportContext& c) {
+namespace {
+void append_report_html_body(TextChunks& h, const ReportContext& c) {
   const Metrics& m = *c.metrics;
   const BusMetrics& b = m.bus;
   std::map<std::string, std::vector<const Check*>> failed_by_group;
@@ -490,5 +498,7 @@ void append_report_html_body(std::string& h, const ReportContext& c) {
   }
   h += "</section>\n";
 }
+
+}  // namespace
 
 }  // namespace hil::analyzer

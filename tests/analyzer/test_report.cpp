@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -352,6 +353,49 @@ TEST(ReportHtml, SignalPlotsWithTheMarkersOfEveryTimeAxis) {
   EXPECT_NE(s.find(" s: error frame (bus)"), std::string::npos) << s.substr(0, 400);
   const auto load = html.find("id=\"plot-load\"");
   EXPECT_NE(html.substr(load, html.find("</figure>", load) - load).find("class=\"marker fault\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hil::analyzer
+
+namespace hil::analyzer {
+namespace {
+
+// report.html is written from pieces so that the page is never held twice: the pieces must
+// give back exactly the text appended, and none may grow past its chunk size unless one
+// appended text alone is longer.
+TEST(TextChunks, PiecesJoinToTheAppendedTextAndStayWithinTheirChunkSize) {
+  std::mt19937_64 rng(20261215);
+  std::uniform_int_distribution<std::size_t> length(0, 300'000);
+  TextChunks chunks;
+  std::string expected;
+  std::size_t longest_piece = 0;
+  for (int i = 0; i < 40; ++i) {
+    const std::size_t n = i == 17 ? TextChunks::kChunkBytes + 5 : length(rng);
+    const std::string piece(n, static_cast<char>('a' + i % 26));
+    chunks += piece;
+    expected += piece;
+    longest_piece = std::max(longest_piece, n);
+  }
+  EXPECT_EQ(chunks.joined(), expected);
+  ASSERT_GT(chunks.chunks().size(), 1U);
+  std::size_t over = 0;
+  for (const std::string& c : chunks.chunks()) {
+    EXPECT_LE(c.size(), std::max(TextChunks::kChunkBytes, longest_piece));
+    over += c.size() > TextChunks::kChunkBytes ? 1 : 0;
+  }
+  EXPECT_EQ(over, 1U);  // only the one piece longer than a chunk stands alone above it
+}
+
+TEST(TextChunks, TheHtmlFromPiecesIsThePageOfOneString) {
+  // A page that differs from its pieces would be caught here: compare the two ways.
+  TextChunks a;
+  a += "<p>";
+  a += std::string(TextChunks::kChunkBytes, 'x');
+  a += "</p>";
+  EXPECT_EQ(a.chunks().size(), 3U);  // "<p>", the long piece, "</p>"
+  EXPECT_EQ(a.joined(), "<p>" + std::string(TextChunks::kChunkBytes, 'x') + "</p>");
+  EXPECT_NE(a.joined(), "<p>" + std::string(TextChunks::kChunkBytes - 1, 'x') + "</p>");
 }
 
 }  // namespace
