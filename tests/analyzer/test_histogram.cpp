@@ -41,7 +41,7 @@ TEST(Histogram, BucketOfIsTheExponentAndMantissaRule) {
   // Every power of two and its neighbours, both edges of the saturation, and negatives.
   for (int e = 0; e < 63; ++e) {
     const std::int64_t p = std::int64_t{1} << e;
-    for (std::int64_t v : {p - 1, p, p + 1, p + p / 2, 2 * p - 1}) {
+    for (std::int64_t v : {p - 1, p, p + 1, p + p / 2, p + (p - 1)}) {  // 2p - 1 without overflowing at 2^62
       ASSERT_EQ(DurationHistogram::bucket_of(v), reference_bucket(v)) << v;
     }
   }

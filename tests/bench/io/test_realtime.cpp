@@ -312,8 +312,12 @@ TEST(PacerWait, TheQuantileMarginCoversALongTailThatMeanAndDeviationLeaveOut) {
   EXPECT_GT(quantile.pacer.stats().spin_ns, mean_dev.pacer.stats().spin_ns);
 }
 
-// The time from the fake clock's now to the next event's due time.
-TimeNs time_left(Paced& p) { return p.pacer.due_at(p.s.next_event_time()) - p.clock.peek(); }
+// The time from the fake clock's now to the next event's due time (none pending: as far
+// as time goes; due_at of the empty queue's INT64_MAX would overflow).
+TimeNs time_left(Paced& p) {
+  if (p.s.empty()) return INT64_MAX;
+  return p.pacer.due_at(p.s.next_event_time()) - p.clock.peek();
+}
 
 // While it spins, the pacer serves outside input: the idle handler is called (timeout 0)
 // until the deadline is within the guard, never nearer, and the events stay on time.
