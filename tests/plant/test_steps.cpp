@@ -58,7 +58,9 @@ struct Trace {
   std::vector<ImuSample> imu;               // every 10 ms, the IMU without noise
 };
 
-Trace run(const Manoeuvre& m, const StepParams& steps) {
+// Drives the plant through the manoeuvre in steps of `drive_ns` (the speed loop too) and
+// samples it every 10 of them.
+Trace run(const Manoeuvre& m, const StepParams& steps, std::int64_t drive_ns = kMs) {
   std::mt19937_64 rng(77);  // the ground's bumps: the same for both runs
   PlantConfig config;
   config.vehicle.steps = steps;
@@ -66,12 +68,12 @@ Trace run(const Manoeuvre& m, const StepParams& steps) {
   const MecanumKinematics kin(config.vehicle.kinematics);
   SpeedLoop loop;
   Trace t;
-  const int steps_per_leg = 1000;
+  const std::int64_t steps_per_leg = 1000 * kMs / drive_ns;  // each leg lasts 1 s
   for (const Twist& leg : m.legs) {
     const WheelVector target = kin.inverse(leg);
-    for (int k = 0; k < steps_per_leg; ++k) {
-      loop.apply(plant, target, 1e-3);
-      plant.step_ns(kMs);
+    for (std::int64_t k = 0; k < steps_per_leg; ++k) {
+      loop.apply(plant, target, static_cast<double>(drive_ns) / 1e9);  // 1e-3 exactly, as a literal would be
+      plant.step_ns(drive_ns);
       if (k % 10 == 9) {
         t.pose.push_back(plant.pose());
         WheelVector r;
@@ -174,27 +176,7 @@ TEST(PlantSteps, ForcesAtTheChassisRateDepartFromTheReference) {
     // The plant splits each 4 ms step into one sub-step; the bench's 1 ms steps would
     // be sub-steps of their own, so drive it in 4 ms steps here.
     const Deviation d = [&] {
-      std::mt19937_64 rng(77);
-      PlantConfig config;
-      config.vehicle.steps = wrong;
-      Plant plant(m.world, config, rng);
-      const MecanumKinematics kin(config.vehicle.kinematics);
-      SpeedLoop loop;
-      Trace t;
-      for (const Twist& leg : m.legs) {
-        const WheelVector target = kin.inverse(leg);
-        for (int k = 0; k < 250; ++k) {
-          loop.apply(plant, target, 4e-3);
-          plant.step_ns(4 * kMs);
-          if (k % 10 == 9) {
-            t.pose.push_back(plant.pose());
-            WheelVector r;
-            for (int n = 0; n < kWheelCount; ++n) r[n] = plant.wheel_rate_rad_s(n);
-            t.rates.push_back(r);
-            t.imu.push_back(plant.imu_truth_sample());
-          }
-        }
-      }
+      const Trace t = run(m, wrong, 4 * kMs);
       const Trace ref = run(m, reference());
       Trace sampled;  // the reference at the same instants (every 40 ms)
       for (std::size_t i = 3; i < ref.pose.size(); i += 4) {
