@@ -66,6 +66,19 @@ struct AtomicFileTest : ::testing::Test {
   void add_new(AtomicFileSet& set, std::initializer_list<const char*> names) const {
     for (const char* name : names) set.add(at(name)).write("new");
   }
+  /// For each name, a scenario's set as the bench stages it: its folder scenarios/NAME
+  /// made, trace.log written "new NAME", prepared, then absorbed into `run` (which leaves
+  /// the scenario's set empty).
+  void absorb_scenarios(AtomicFileSet& run, std::initializer_list<const char*> names) const {
+    for (const char* name : names) {
+      AtomicFileSet scenario;
+      scenario.make_folders((dir / "scenarios" / name).string());
+      scenario.add((dir / "scenarios" / name / "trace.log").string()).write(std::string("new ") + name);
+      scenario.prepare();
+      run.absorb(scenario);
+      EXPECT_EQ(scenario.size(), 0U);
+    }
+  }
   /// The content of `name` in the test's folder.
   std::string text(const char* name) const { return read(dir / name); }
   /// Commits a set that must fail; returns the error (a test failure when it did not).
@@ -295,25 +308,15 @@ TEST_F(AtomicFileTest, FileSetAcrossFoldersFailsWholeAndRemovesTheFoldersItMade)
   fs::create_directory(dir / "report.html");  // the campaign's last member cannot be placed
   const auto before = tree(dir);
   AtomicFileSet run;
-  for (const char* name : {"a", "b"}) {
-    AtomicFileSet scenario;
-    scenario.make_folders((dir / "scenarios" / name).string());
-    scenario.add((dir / "scenarios" / name / "trace.log").string()).write(std::string("new ") + name);
-    scenario.prepare();
-    run.absorb(scenario);
-    EXPECT_EQ(scenario.size(), 0U);
-  }
+  absorb_scenarios(run, {"a", "b"});
   EXPECT_TRUE(fs::is_directory(dir / "scenarios" / "b"));  // made, empty but for a temporary
   run.add((dir / "summary.json").string()).write("new summary");
   run.add((dir / "report.html").string()).write("new page");
-  try {
-    run.commit();
-    FAIL() << "expected an error";
-  } catch (const AtomicFileSetError& e) {
-    EXPECT_EQ(e.holds(), AtomicFileSetError::Holds::previous);
-    EXPECT_EQ(e.code().value(), EISDIR) << e.what();
-    EXPECT_EQ(e.holds_text("run", "out"), "out holds the previous run");
-  }
+  const auto e = commit_fails(run);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  EXPECT_EQ(e->code().value(), EISDIR) << e->what();
+  EXPECT_EQ(e->holds_text("run", "out"), "out holds the previous run");
   EXPECT_EQ(tree(dir), before);  // byte for byte, and no temporary or backup
   EXPECT_FALSE(fs::exists(dir / "scenarios" / "b"));  // the folder the set made is gone
   EXPECT_TRUE(fs::is_directory(dir / "scenarios" / "a"));
@@ -324,13 +327,7 @@ TEST_F(AtomicFileTest, FileSetAcrossFoldersCommitsEveryFolder) {
   write_file_atomically((dir / "scenarios" / "a" / "trace.log").string(), "old a");
   write_file_atomically((dir / "summary.json").string(), "old summary");
   AtomicFileSet run;
-  for (const char* name : {"a", "b"}) {
-    AtomicFileSet scenario;
-    scenario.make_folders((dir / "scenarios" / name).string());
-    scenario.add((dir / "scenarios" / name / "trace.log").string()).write(std::string("new ") + name);
-    scenario.prepare();
-    run.absorb(scenario);
-  }
+  absorb_scenarios(run, {"a", "b"});
   run.add((dir / "summary.json").string()).write("new summary");
   run.commit();
   const std::map<std::string, std::string> want{
