@@ -436,8 +436,10 @@ class LaserNode final : public NodeFirmware {
 
   void poll() {
     if (stage_ == Stage::idle) advance_dialogue();
-    const std::vector<std::uint8_t> bytes = hw_.read(now());
-    for (const lms::Telegram& t : parser_.feed(bytes)) {
+    hw_.read(now(), bytes_);
+    telegrams_.clear();
+    parser_.feed(bytes_, telegrams_);
+    for (const lms::Telegram& t : telegrams_) {
       if (t.command == 0xA0 || t.command == 0xBB) {
         if (stage_ != Stage::streaming) advance_dialogue();
       } else if (t.command == 0xB0) {
@@ -485,6 +487,8 @@ class LaserNode final : public NodeFirmware {
   LaserHw hw_;
   EncoderCache obstacles_enc_;
   lms::TelegramParser parser_;
+  std::vector<std::uint8_t> bytes_;        // the UART's bytes of one poll (reused)
+  std::vector<lms::Telegram> telegrams_;   // the telegrams they complete (reused)
   Stage stage_ = Stage::idle;
   TimeNs sent_ns_ = 0;
   TimeNs last_scan_ns_ = -1;

@@ -84,13 +84,25 @@ std::uint32_t baud_of_code(std::uint8_t code) {
 
 std::vector<Telegram> TelegramParser::feed(std::span<const std::uint8_t> bytes) {
   std::vector<Telegram> out;
-  pending_.insert(pending_.end(), bytes.begin(), bytes.end());
-  while (!pending_.empty()) {
-    const std::uint8_t b = pending_.front();
-    pending_.pop_front();
+  feed(bytes, out);
+  return out;
+}
+
+void TelegramParser::feed(std::span<const std::uint8_t> bytes, std::vector<Telegram>& out) {
+  // Bytes a reject() put back come first, then the rest of the input, in order.
+  std::size_t i = 0;
+  for (;;) {
+    std::uint8_t b;
+    if (!pending_.empty()) {
+      b = pending_.front();
+      pending_.pop_front();
+    } else if (i < bytes.size()) {
+      b = bytes[i++];
+    } else {
+      return;
+    }
     step(b, out);
   }
-  return out;
 }
 
 void TelegramParser::reject() {
@@ -320,20 +332,30 @@ void Lms291::handle_request(TimeNs t_ns, const Telegram& request) {
 }
 
 std::vector<std::uint8_t> Lms291::read_until(TimeNs t_ns) {
-  generate_until(t_ns);
   std::vector<std::uint8_t> bytes;
-  std::size_t ready = 0;  // counted first: one allocation per read, not one per doubling
-  for (auto it = out_.begin(); it != out_.end() && it->done_ns <= t_ns; ++it) ++ready;
-  bytes.reserve(ready);
-  while (!out_.empty() && out_.front().done_ns <= t_ns) {
-    bytes.push_back(out_.front().byte);
-    out_.pop_front();
-  }
+  read_until(t_ns, bytes);
   return bytes;
 }
 
+void Lms291::read_until(TimeNs t_ns, std::vector<std::uint8_t>& out) {
+  generate_until(t_ns);
+  out.clear();
+  std::size_t end = out_head_;
+  while (end < out_.size() && out_[end].done_ns <= t_ns) ++end;
+  out.reserve(end - out_head_);
+  for (std::size_t i = out_head_; i < end; ++i) out.push_back(out_[i].byte);
+  out_head_ = end;
+  if (out_head_ == out_.size()) {
+    out_.clear();
+    out_head_ = 0;
+  } else if (out_head_ >= 4096 && out_head_ * 2 >= out_.size()) {
+    out_.erase(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(out_head_));
+    out_head_ = 0;
+  }
+}
+
 TimeNs Lms291::next_byte_time_ns() const {
-  if (!out_.empty()) return out_.front().done_ns;
+  if (out_head_ < out_.size()) return out_[out_head_].done_ns;
   if (continuous_ && !failed_) {
     return next_scan_boundary(line_free_ns_, config_.turns_per_scan()) +
            byte_time_ns(config_.baud);

@@ -101,6 +101,8 @@ class TelegramParser {
 
   /// Consumes `bytes`; returns the telegrams they complete, in order.
   std::vector<Telegram> feed(std::span<const std::uint8_t> bytes);
+  /// The same, with the telegrams appended to `out` (a buffer the caller reuses).
+  void feed(std::span<const std::uint8_t> bytes, std::vector<Telegram>& out);
 
   std::uint64_t telegrams() const { return telegrams_; }
   std::uint64_t crc_errors() const { return crc_errors_; }
@@ -116,7 +118,7 @@ class TelegramParser {
   std::uint8_t address_;
   bool with_status_;
   std::vector<std::uint8_t> buf_;      // bytes of the frame being assembled, from STX
-  std::deque<std::uint8_t> pending_;   // bytes still to examine (re-examined after a reject)
+  std::deque<std::uint8_t> pending_;   // rejected bytes to examine again, before the rest of the input
   std::uint64_t telegrams_ = 0, crc_errors_ = 0, length_errors_ = 0, discarded_ = 0;
   std::uint64_t acks_ = 0, naks_ = 0;
 };
@@ -166,6 +168,8 @@ class Lms291 {
   /// Every scanner byte whose last bit is on the line by `t_ns`, in order. Generates the
   /// continuous telegrams due up to `t_ns` first.
   std::vector<std::uint8_t> read_until(TimeNs t_ns);
+  /// The same bytes into `out` (cleared first; a buffer the caller reuses).
+  void read_until(TimeNs t_ns, std::vector<std::uint8_t>& out);
   /// Time the next scanner byte completes, or INT64_MAX when none is pending or due.
   TimeNs next_byte_time_ns() const;
 
@@ -193,7 +197,10 @@ class Lms291 {
     TimeNs done_ns;
     std::uint8_t byte;
   };
-  std::deque<TimedByte> out_;
+  // Bytes on their way to the host: out_[out_head_] onwards, in completion order. A vector
+  // read from a head index, compacted as it is read: no allocation per byte or per read.
+  std::vector<TimedByte> out_;
+  std::size_t out_head_ = 0;
   std::uint64_t scans_sent_ = 0;
 };
 

@@ -60,6 +60,8 @@ class Catalogue {
   const can::Database& db() const { return db_; }
   /// The message named `name`; throws std::out_of_range if the catalogue has none.
   const can::Message& message(std::string_view name) const;
+  /// The position of `m`, a message of db(), in db().messages (for tables per message).
+  std::size_t index_of(const can::Message& m) const { return static_cast<std::size_t>(&m - db_.messages.data()); }
 
   using Values = std::initializer_list<std::pair<std::string_view, double>>;
   /// A frame of `message` with the given physical values; other signals take their

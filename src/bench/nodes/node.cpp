@@ -57,6 +57,20 @@ NodeFirmware::NodeFirmware(NodeConfig config, Scheduler& scheduler, NodePort& po
   heard_.laser.fill(kInf);
   heard_.ultra.fill(kInf);
   for (int w = 0; w < 4; ++w) command_names_[static_cast<std::size_t>(w)] = agv_names::wheel_command(w + 1);
+  heard_kind_.reserve(cat_.db().messages.size());
+  for (const can::Message& m : cat_.db().messages) {
+    const std::string& n = m.name;
+    heard_kind_.push_back(n.starts_with("HEARTBEAT_N") ? HeardKind::heartbeat
+                          : n == "TASK"                ? HeardKind::task
+                          : n == "MAP_POSE"            ? HeardKind::pose
+                          : n == "IMU_MOTION"          ? HeardKind::motion
+                          : n == "IMU_VELOCITY"        ? HeardKind::velocity
+                          : n == "LASER_OBSTACLES"     ? HeardKind::laser
+                          : n == "ULTRASONIC_RANGE"    ? HeardKind::ultrasonic
+                          : n == "RFWIRE_GUIDE"        ? HeardKind::rf
+                          : n == "BATTERY_STATUS"      ? HeardKind::battery
+                                                       : HeardKind::other);
+  }
 }
 
 NodeFirmware::~NodeFirmware() = default;
@@ -166,33 +180,43 @@ void NodeFirmware::on_frame(const can::Frame& frame, TimeNs t) {
   ++counters_.rx_frames;
   if (!cat_.decode(frame, decoded_)) return;
   const Decoded& d = decoded_;
-  const std::string& n = d.message->name;
-  if (n.starts_with("HEARTBEAT_N")) {
+  switch (heard_kind_[cat_.index_of(*d.message)]) {
+  case HeardKind::heartbeat: {
     health_.heard(static_cast<int>(d.get("NodeNumber")), t, d.get("ErrorState") < 0.5,
                   d.get("NodeState") < 0.5);
-  } else if (n == "TASK") {
+    break;
+  }
+  case HeardKind::task: {
     const int issuer = static_cast<int>(d.get("IssuingNode"));
     if (issuer >= 1 && issuer < cfg_.node) lower_task_ns_ = t;
     if (issuer != cfg_.node) {
       supervisor_.adopt(static_cast<int>(d.get("TaskSequence")),
                         static_cast<int>(d.get("Task")) == 4);
     }
-  } else if (n == "MAP_POSE") {
+    break;
+  }
+  case HeardKind::pose: {
     heard_.pose_ns = t;
     heard_.pose = {d.get("PoseX"), d.get("PoseY"), d.get("PoseHeading")};
     heard_.pose_valid = d.flag("PoseValid");
-  } else if (n == "IMU_MOTION") {
+    break;
+  }
+  case HeardKind::motion: {
     heard_.motion_ns = t;
     heard_.heading = d.get("Heading");
     heard_.yaw_rate = d.get("YawRate");
     heard_.slip = d.flag("SlipDetected");
     heard_.rough = d.flag("RoughFloor");
     heard_.imu_valid = d.flag("ImuValid");
-  } else if (n == "IMU_VELOCITY") {
+    break;
+  }
+  case HeardKind::velocity: {
     heard_.velocity_ns = t;
     heard_.vx = d.get("VelocityY");   // catalogue y' is forward
     heard_.vy = -d.get("VelocityX");  // catalogue x' is to the right
-  } else if (n == "LASER_OBSTACLES") {
+    break;
+  }
+  case HeardKind::laser: {
     heard_.laser_ns = t;
     heard_.laser_valid = d.flag("LaserValid");
     auto m = [&](const char* s) {
@@ -202,7 +226,9 @@ void NodeFirmware::on_frame(const can::Frame& frame, TimeNs t) {
     // Catalogue sectors run right to left; supervisor sectors are 45 deg, 0 ahead, CCW.
     heard_.laser = {m("Sector3Distance"), m("Sector4Distance"), m("Sector5Distance"), kInf,
                     kInf, kInf, m("Sector1Distance"), m("Sector2Distance")};
-  } else if (n == "ULTRASONIC_RANGE") {
+    break;
+  }
+  case HeardKind::ultrasonic: {
     heard_.ultra_ns = t;
     heard_.ultra_valid = d.flag("UltrasonicValid");
     auto m = [&](const char* s) {
@@ -211,16 +237,24 @@ void NodeFirmware::on_frame(const can::Frame& frame, TimeNs t) {
     };
     heard_.ultra = {m("RangeFront"), kInf, m("RangeLeft"), kInf,
                     m("RangeRear"), kInf, m("RangeRight"), kInf};
-  } else if (n == "RFWIRE_GUIDE") {
+    break;
+  }
+  case HeardKind::rf: {
     heard_.rf_ns = t;
     heard_.rf.ok = true;
     heard_.rf.on_wire = d.flag("OnWire");
     heard_.rf.offset_left_m = -d.get("LateralOffset");  // catalogue: + = wire to the right
     heard_.rf.heading_rad = d.get("WireHeadingError");
     heard_.rf.at_charger = d.flag("AtCharger");
-  } else if (n == "BATTERY_STATUS") {
+    break;
+  }
+  case HeardKind::battery: {
     heard_.battery_ns = t;
     heard_.battery_v = d.get("NoLoadVoltage");
+    break;
+  }
+  case HeardKind::other:
+    break;
   }
   received(d, t);
 }

@@ -74,7 +74,8 @@ struct ImuHw {
 /// The laser node's serial line to the scanner.
 struct LaserHw {
   std::function<void(TimeNs, const std::vector<std::uint8_t>&)> write;  // host -> scanner
-  std::function<std::vector<std::uint8_t>(TimeNs)> read;                // bytes arrived by t
+  /// The bytes arrived by t, into the buffer (cleared first; the node reuses it).
+  std::function<void(TimeNs, std::vector<std::uint8_t>&)> read;
 };
 
 struct UltrasonicReadingHw {
@@ -213,6 +214,10 @@ class NodeFirmware {
       txq_;
   std::uint64_t tx_serial_ = 0;
   Decoded decoded_;
+  // What the common part does with each catalogue message (by Catalogue::index_of),
+  // classified once by name instead of comparing names for every frame heard.
+  enum class HeardKind : std::uint8_t { other, heartbeat, task, pose, motion, velocity, laser, ultrasonic, rf, battery };
+  std::vector<HeardKind> heard_kind_;
   // The names and encoders of the frames the common part sends.
   std::string heartbeat_name_;
   std::array<std::string, 4> command_names_;

@@ -202,7 +202,7 @@ void Run::build() {
       return r;
     };
     hw.laser.write = [this](TimeNs t, const std::vector<std::uint8_t>& b) { lms_->host_write(t, b); };
-    hw.laser.read = [this](TimeNs t) { return lms_->read_until(t); };
+    hw.laser.read = [this](TimeNs t, std::vector<std::uint8_t>& out) { lms_->read_until(t, out); };
     hw.rf.read_rf = [this] { return rf_reading(); };
     hw.rf.battery_no_load_v = [this]() -> std::optional<double> {
       if (sensor_failed(Sensor::battery)) return std::nullopt;
