@@ -14,6 +14,14 @@ double sd(const std::array<double, RoughDetector::kWindow>& v) {
 }
 }  // namespace
 
+double RoughDetector::vertical_sd_m_s2() const { return n_ < kWindow ? 0.0 : sd(z_); }
+
+double RoughDetector::tilt_sd_rad_s() const {
+  if (n_ < kWindow) return 0.0;
+  const double sx = sd(gx_), sy = sd(gy_);
+  return std::sqrt(sx * sx + sy * sy);
+}
+
 void RoughDetector::sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_x_rad_s,
                            double gyro_y_rad_s, double encoder_speed_m_s, bool disagreement) {
   if (std::abs(encoder_speed_m_s - steady_ref_m_s_) > lim_.steady_band_m_s) {
@@ -26,16 +34,14 @@ void RoughDetector::sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_
   gy_[k] = gyro_y_rad_s;
   ++n_;
   if (n_ < kWindow) return;
-  vertical_sd_ = sd(z_);
-  const double sx = sd(gx_), sy = sd(gy_);
-  tilt_sd_ = std::sqrt(sx * sx + sy * sy);
   if (std::abs(encoder_speed_m_s) < lim_.min_speed_m_s || now_ns - steady_since_ns_ < lim_.steady_ns) {
     // Standing, speeding up or braking: hold the verdict.
     quiet_since_ns_ = -1;
     return;
   }
-  const bool high = vertical_sd_ > lim_.vertical_high_m_s2 || tilt_sd_ > lim_.tilt_high_rad_s;
-  const bool low = vertical_sd_ > lim_.vertical_low_m_s2 || tilt_sd_ > lim_.tilt_low_rad_s;
+  const double vertical_sd = vertical_sd_m_s2(), tilt_sd = tilt_sd_rad_s();
+  const bool high = vertical_sd > lim_.vertical_high_m_s2 || tilt_sd > lim_.tilt_high_rad_s;
+  const bool low = vertical_sd > lim_.vertical_low_m_s2 || tilt_sd > lim_.tilt_low_rad_s;
   if (high || (low && disagreement)) {
     rough_ = true;
     quiet_since_ns_ = -1;

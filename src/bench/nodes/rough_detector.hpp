@@ -49,14 +49,15 @@ class RoughDetector {
               double encoder_speed_m_s, bool disagreement);
 
   bool rough() const { return rough_; }
-  double vertical_sd_m_s2() const { return vertical_sd_; }
-  double tilt_sd_rad_s() const { return tilt_sd_; }
+  /// The window's vibration figures (0 until the window is full). sample() computes them
+  /// only when it judges; these compute them from the window, with the same arithmetic.
+  double vertical_sd_m_s2() const;
+  double tilt_sd_rad_s() const;
 
  private:
   RoughDetectorLimits lim_;
   std::array<double, kWindow> z_{}, gx_{}, gy_{};
   std::size_t n_ = 0;  // samples taken (ring position)
-  double vertical_sd_ = 0, tilt_sd_ = 0;
   bool rough_ = false;
   can::TimeNs quiet_since_ns_ = -1;
   double steady_ref_m_s_ = 0;        // the speed the steady band is around
