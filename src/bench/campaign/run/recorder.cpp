@@ -16,11 +16,21 @@ Recorder::Recorder(const Catalogue& cat, analyzer::MetricsEngine& metrics)
   wheel_mode_id_ = cat.message(agv_names::kWheelModeCmd).id;
 }
 
-void Recorder::start_bench_trace(TimeNs bit_ns) { bench_trace_ = can::bench_trace_header(bit_ns); }
+void Recorder::start_bench_trace(TimeNs bit_ns) {
+  bench_trace_.clear();
+  bench_trace_.push_back(can::bench_trace_header(bit_ns));
+}
 
 void Recorder::on_event(const can::BenchEvent& ev) {
-  can::format_bench_event(ev, bench_trace_);
-  bench_trace_ += '\n';
+  // A new piece when the last one may not hold another line (longer lines only make
+  // that piece grow; the text is the same either way).
+  constexpr std::size_t kRoomBytes = 512;
+  if (bench_trace_.empty() || bench_trace_.back().size() + kRoomBytes > kBenchChunkBytes) {
+    bench_trace_.emplace_back().reserve(kBenchChunkBytes);
+  }
+  std::string& text = bench_trace_.back();
+  can::format_bench_event(ev, text);
+  text += '\n';
   if (const auto* f = std::get_if<can::BenchFrameEvent>(&ev)) {
     const can::TimedFrame tf{f->eof_ns, f->frame};
     add_line(tf);

@@ -34,7 +34,11 @@ class Recorder final : public BusTraceSink {
 
   /// Starts the bench trace (can/bench_trace.hpp) with its header; before the first event.
   void start_bench_trace(TimeNs bit_ns);
-  std::string bench_trace_;  // every event of the bus, as cananalyze reads it (trace.bench)
+  /// Every event of the bus, as cananalyze reads it (trace.bench): the text in pieces of
+  /// about kBenchChunkBytes, each line formatted in place at the end of the last piece.
+  /// A growing std::string would copy the text at each doubling and touch twice its pages.
+  std::vector<std::string> bench_trace_;
+  static constexpr std::size_t kBenchChunkBytes = std::size_t{1} << 20;
   std::string candump_;
   std::vector<can::TimedFrame> frames_all_;
   std::uint64_t frames_ = 0, error_frames_ = 0;

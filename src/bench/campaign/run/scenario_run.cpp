@@ -257,7 +257,7 @@ void Run::write_files(const ScenarioResult& r) {
   // Every file whole and synced under its temporary name, then all put in place together
   // (files_->commit()), or with the rest of the run (RunOptions::files): a failure on the
   // way leaves the previous set whole.
-  bench_file_->write(recorder_.bench_trace_);
+  for (const std::string& piece : recorder_.bench_trace_) bench_file_->write(piece);
   candump_file_->write(recorder_.candump_);
   {
     // The pcapng writer writes beside the member's temporary and renames onto it.
