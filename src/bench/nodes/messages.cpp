@@ -18,8 +18,14 @@ const can::Signal* top_multiplexor(const can::Message& m) {
 
 double Decoded::get(std::string_view signal) const {
   if (message != nullptr) {
-    for (const auto& s : message->signals) {
+    const std::vector<can::Signal>& all = message->signals;
+    const std::size_t n = all.size();
+    const std::size_t from = unique_names_ && next_ < n ? next_ : 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = from + k < n ? from + k : from + k - n;
+      const can::Signal& s = all[i];
       if (s.name != signal) continue;
+      next_ = i + 1;
       if (s.multiplexer_value) {  // present only when the multiplexor selects its group
         const can::Signal* mux = top_multiplexor(*message);
         if (mux == nullptr || can::read_bits(*mux, payload()) != *s.multiplexer_value) continue;
@@ -41,10 +47,15 @@ Catalogue::Catalogue(can::Database db) : db_(std::move(db)) { index_messages(); 
 
 void Catalogue::index_messages() {
   decodable_.clear();
+  unique_names_.clear();
   for (const auto& m : db_.messages) {
     bool fits = m.dlc <= 8;
     for (const auto& s : m.signals) fits = fits && s.bytes_needed() <= m.dlc;
     decodable_.push_back(fits);
+    std::vector<std::string_view> names;
+    for (const auto& s : m.signals) names.push_back(s.name);
+    std::sort(names.begin(), names.end());
+    unique_names_.push_back(std::adjacent_find(names.begin(), names.end()) == names.end());
   }
 }
 
@@ -112,6 +123,8 @@ bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
     // hold a signal the frame selects.
     (void)can::decode_message(*out.message, payload);
   }
+  out.unique_names_ = unique_names_[index];
+  out.next_ = 0;
   out.size_ = static_cast<std::uint8_t>(std::min<std::size_t>(payload.size(), out.payload_.size()));
   std::copy_n(payload.begin(), out.size_, out.payload_.begin());
   return true;

@@ -38,6 +38,12 @@ class Decoded {
   friend class Catalogue;
   std::array<std::uint8_t, 8> payload_{};
   std::uint8_t size_ = 0;
+  // Readers ask for a message's signals mostly in its order: with names unique in the
+  // message (as the DBC reader ensures), the search for a name starts after the last one
+  // found. Otherwise (a Database built by hand) the first match from the start counts.
+  // (So a Decoded is read by one thread at a time, as each node and recorder reads its own.)
+  bool unique_names_ = false;
+  mutable std::size_t next_ = 0;
   std::span<const std::uint8_t> payload() const { return {payload_.data(), size_}; }
 };
 
@@ -97,6 +103,8 @@ class Catalogue {
   /// Per message of db_: every signal lies within its first min(DLC, 8) bytes, so a
   /// payload of DLC bytes holds them all and a signal can be decoded when asked for.
   std::vector<bool> decodable_;
+  /// Per message of db_: no two of its signals share a name.
+  std::vector<bool> unique_names_;
 };
 
 /// Names of the catalogue's messages and signals the bench itself watches (the firmware

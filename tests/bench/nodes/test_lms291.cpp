@@ -309,4 +309,73 @@ TEST(Lms291Emulator, FailedScannerIsSilent) {
   EXPECT_EQ(s.next_byte_time_ns(), INT64_MAX);
 }
 
+// ---- reading into buffers the caller reuses ----
+
+TEST(Lms291Parser, FeedingIntoABufferFindsWhatFeedingTheWholeStreamFinds) {
+  // Garbage, a false header swallowing a real frame (found again after the CRC fails) and
+  // two good frames, fed in random-sized chunks into one reused buffer: the telegrams of
+  // feeding the stream at once, in order, even where a reject spans two chunks.
+  const Bytes real = measured_values_frame(std::vector<std::uint16_t>{1234}, Unit::mm);
+  const Bytes more = measured_values_frame(std::vector<std::uint16_t>{7, 8, 9}, Unit::cm);
+  Bytes stream = {0x06, 0x55, 0x02, 0x13, 0x02, 0x80, 0x0E, 0x00};
+  stream.insert(stream.end(), real.begin(), real.end());
+  stream.insert(stream.end(), {0, 0, 0, 0, 0});
+  stream.insert(stream.end(), more.begin(), more.end());
+  stream.insert(stream.end(), real.begin(), real.end());
+  TelegramParser whole;
+  const std::vector<Telegram> want = whole.feed(stream);
+  ASSERT_EQ(want.size(), 3U);
+  std::mt19937_64 rng(7);
+  for (int round = 0; round < 20; ++round) {
+    TelegramParser p;
+    std::vector<Telegram> buffer, got;
+    for (std::size_t i = 0; i < stream.size();) {
+      const std::size_t n = std::min<std::size_t>(1 + rng() % 9, stream.size() - i);
+      buffer.clear();
+      p.feed(std::span(stream.data() + i, n), buffer);
+      for (auto& t : buffer) got.push_back(t);
+      i += n;
+    }
+    ASSERT_EQ(got.size(), want.size());
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      EXPECT_EQ(got[k].command, want[k].command);
+      EXPECT_EQ(got[k].data, want[k].data);
+      EXPECT_EQ(got[k].status, want[k].status);
+    }
+    EXPECT_EQ(p.crc_errors(), whole.crc_errors());
+    EXPECT_EQ(p.bytes_discarded(), whole.bytes_discarded());
+  }
+}
+
+TEST(Lms291Emulator, BytesReadIntoABufferAreTheBytesOfReadingEachTime) {
+  // One scanner read every 5 ms into a reused buffer, another once a second (its queue
+  // then holds tens of kB, read partly: the part read is dropped from the front), both
+  // streaming at 500 kbaud for 5 s: the same bytes in the same order, and the same next
+  // byte time at the end.
+  auto range = [](std::int64_t t, const ScanConfig& c) {
+    std::vector<double> v(static_cast<std::size_t>(c.value_count()));
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = 1.0 + 0.001 * static_cast<double>((t / 1'000'000 + i) % 5000);
+    return v;
+  };
+  const Bytes start = {0x02, 0x00, 0x02, 0x00, 0x20, 0x24, 0x34, 0x08};
+  Lms291 fine(range, ScanConfig{180, 100, Unit::mm, 500000});
+  Lms291 coarse(range, ScanConfig{180, 100, Unit::mm, 500000});
+  fine.host_write(0, start);
+  coarse.host_write(0, start);
+  Bytes a, b, buffer;
+  constexpr std::int64_t kEnd = 5'000'000'000;
+  for (std::int64_t t = 5'000'000; t <= kEnd; t += 5'000'000) {
+    fine.read_until(t, buffer);
+    a.insert(a.end(), buffer.begin(), buffer.end());
+    if (t % 1'000'000'000 == 0) {
+      const Bytes got = coarse.read_until(t);
+      b.insert(b.end(), got.begin(), got.end());
+    }
+  }
+  EXPECT_GT(a.size(), 100'000U);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(fine.next_byte_time_ns(), coarse.next_byte_time_ns());
+  EXPECT_EQ(fine.telegrams_sent(), coarse.telegrams_sent());
+}
+
 }  // namespace

@@ -1,6 +1,9 @@
 #include "bench/nodes/messages.hpp"
 
+#include <algorithm>
 #include <array>
+#include <random>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -116,6 +119,49 @@ TEST(CatalogueFrames, ACachedEncoderFollowsTheMessageAndSignalsOfEachCall) {
   EXPECT_EQ(c.encode(cache, "WHEEL1_CMD", {{"TargetSpeed", 1e6}}), c.encode("WHEEL1_CMD", {{"TargetSpeed", 30.0}}));
   EXPECT_THROW((void)c.encode(cache, "WHEEL1_CMD", {{"Nope", 1}}), can::EncodeError);
   EXPECT_THROW((void)c.encode(cache, "NO_SUCH_MESSAGE", {{"Enable", 1}}), std::out_of_range);
+}
+
+TEST(CatalogueFrames, SignalsReadInAnyOrderHaveTheValuesOfTheWholeMessage) {
+  // Every message of the catalogue, random payloads, its signals read in the message's
+  // order, backwards, shuffled and repeated: each the value can::decode_message gives.
+  const Catalogue& c = agv();
+  std::mt19937_64 rng(19);
+  Decoded d;
+  for (const can::Message& m : c.db().messages) {
+    for (int round = 0; round < 20; ++round) {
+      std::array<std::uint8_t, 8> payload{};
+      for (auto& byte : payload) byte = static_cast<std::uint8_t>(rng());
+      ASSERT_TRUE(c.decode(can::Frame::make_data(m.id, std::span(payload.data(), m.dlc), m.extended), d)) << m.name;
+      const std::vector<can::DecodedSignal> all = d.signals();
+      std::vector<std::size_t> order(all.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      if (round % 3 == 1) std::reverse(order.begin(), order.end());
+      if (round % 3 == 2) std::shuffle(order.begin(), order.end(), rng);
+      for (int pass = 0; pass < 2; ++pass) {
+        for (const std::size_t i : order) {
+          EXPECT_EQ(d.get(all[i].signal->name), all[i].value.physical) << m.name << "." << all[i].signal->name;
+        }
+      }
+    }
+  }
+}
+
+TEST(CatalogueFrames, ASignalNamedTwiceInAHandBuiltDatabaseReadsAsItsFirst) {
+  // The DBC reader refuses a name twice in a message; a Database built by hand may hold
+  // one. get() then reads the first, whatever was read before it.
+  can::Database db = can::parse_dbc(R"(BU_: A
+BO_ 301 TWICE: 3 A
+ SG_ X : 0|8@1+ (1,0) [0|0] "" A
+ SG_ B : 8|8@1+ (1,0) [0|0] "" A
+ SG_ Y : 16|8@1+ (1,0) [0|0] "" A
+)", "twice.dbc");
+  db.messages[0].signals[2].name = "X";
+  const Catalogue c(std::move(db));
+  Decoded d;
+  ASSERT_TRUE(c.decode(can::Frame::make_data(301, std::array<std::uint8_t, 3>{11, 22, 33}), d));
+  EXPECT_EQ(d.get("B"), 22.0);
+  EXPECT_EQ(d.get("X"), 11.0);
+  EXPECT_EQ(d.get("X"), 11.0);
 }
 
 }  // namespace
