@@ -245,10 +245,11 @@ std::string buses_junit_xml(const std::vector<BusReport>& buses) {
          suites + "</testsuites>\n";
 }
 
-std::string buses_report_html(const std::vector<BusReport>& buses) {
+TextChunks buses_report_html(const std::vector<BusReport>& buses) {
   if (buses.empty()) throw std::invalid_argument("no bus to report");
-  if (buses.size() == 1) return report_html(buses.front().context);
-  std::string h = html::page_open("cananalyze report");
+  if (buses.size() == 1) return report_html_chunks(buses.front().context);
+  TextChunks h;
+  h += html::page_open("cananalyze report");
   const bool passed = buses_passed(buses);
   h += fmt::format("<h1>CAN buses: <span class=\"{}\">{}</span></h1>\n<p>", passed ? "pass" : "fail",
                    passed ? "PASS" : "FAIL");
@@ -276,12 +277,7 @@ std::string buses_summary_text(const std::vector<BusReport>& buses) {
 
 void write_bus_reports(const std::vector<BusReport>& buses, const std::filesystem::path& dir) {
   write_report_set(dir, ReportTexts{[&] { return buses_report_json(buses).dump(2) + "\n"; },
-                                     [&] { return buses_junit_xml(buses); }, [&] {
-                                       if (buses.size() == 1) return report_html_chunks(buses.front().context);
-                                       TextChunks page;
-                                       page += buses_report_html(buses);
-                                       return page;
-                                     }});
+                                     [&] { return buses_junit_xml(buses); }, [&] { return buses_report_html(buses); }});
 }
 
 }  // namespace hil::analyzer

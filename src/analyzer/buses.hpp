@@ -130,7 +130,8 @@ struct BusReport {
 
 nlohmann::json buses_report_json(const std::vector<BusReport>& buses);
 std::string buses_junit_xml(const std::vector<BusReport>& buses);
-std::string buses_report_html(const std::vector<BusReport>& buses);
+/// report.html of one bus, or one page with a section per bus, as pieces (TextChunks).
+TextChunks buses_report_html(const std::vector<BusReport>& buses);
 std::string buses_summary_text(const std::vector<BusReport>& buses);
 bool buses_passed(const std::vector<BusReport>& buses);
 
