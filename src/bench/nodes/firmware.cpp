@@ -228,8 +228,7 @@ class InertialNode final : public NodeFirmware {
     imu_vx_ += (ax + gz * imu_vy_) * dt;
     imu_vy_ += (ay - gz * imu_vx_) * dt;
     const bool disagree = judge_slip(ax, ay, gz, wheels);
-    rough_.sample(now(), r.accel_z_m_s2, r.gyro_x_rad_s, r.gyro_y_rad_s, std::hypot(enc_vx_, enc_vy_),
-                  disagree);
+    rough_.sample(now(), r.accel_z_m_s2, r.gyro_x_rad_s, r.gyro_y_rad_s, enc_vx_, enc_vy_, disagree);
     if (now() >= slip_until_ns_ && enc_valid_) {  // no slip: the encoders are the truth
       imu_vx_ = enc_vx_;
       imu_vy_ = enc_vy_;

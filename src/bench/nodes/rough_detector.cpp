@@ -15,11 +15,15 @@ double sd(const std::array<double, RoughDetector::kWindow>& v) {
 }  // namespace
 
 void RoughDetector::sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_x_rad_s,
-                           double gyro_y_rad_s, double encoder_speed_m_s, bool disagreement) {
-  if (std::abs(encoder_speed_m_s - steady_ref_m_s_) > lim_.steady_band_m_s) {
-    steady_ref_m_s_ = encoder_speed_m_s;
+                           double gyro_y_rad_s, double encoder_vx_m_s, double encoder_vy_m_s,
+                           bool disagreement) {
+  if (std::hypot(encoder_vx_m_s - steady_ref_vx_m_s_, encoder_vy_m_s - steady_ref_vy_m_s_) >
+      lim_.steady_band_m_s) {
+    steady_ref_vx_m_s_ = encoder_vx_m_s;
+    steady_ref_vy_m_s_ = encoder_vy_m_s;
     steady_since_ns_ = now_ns;
   }
+  const double encoder_speed_m_s = std::hypot(encoder_vx_m_s, encoder_vy_m_s);
   const std::size_t k = n_ % kWindow;
   z_[k] = accel_z_m_s2;
   gx_[k] = gyro_x_rad_s;
@@ -29,8 +33,8 @@ void RoughDetector::sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_
   vertical_sd_ = sd(z_);
   const double sx = sd(gx_), sy = sd(gy_);
   tilt_sd_ = std::sqrt(sx * sx + sy * sy);
-  if (std::abs(encoder_speed_m_s) < lim_.min_speed_m_s || now_ns - steady_since_ns_ < lim_.steady_ns) {
-    // Standing, speeding up or braking: hold the verdict.
+  if (encoder_speed_m_s < lim_.min_speed_m_s || now_ns - steady_since_ns_ < lim_.steady_ns) {
+    // Standing, speeding up, braking or changing direction: hold the verdict.
     quiet_since_ns_ = -1;
     return;
   }

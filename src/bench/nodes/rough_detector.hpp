@@ -14,8 +14,11 @@
 // Rough when the vibration exceeds its high limits alone, or its low limits while the
 // encoders and the IMU disagree (slip on an oily but smooth floor, without vibration,
 // is not rough floor). Judged only while the encoders say the vehicle moves at a steady
-// speed (within steady_band_m_s for steady_ns): a standing vehicle feels no bumps, and
-// speeding up or braking pitches the chassis on its springs as bumps would. Released
+// velocity (its vector within steady_band_m_s for steady_ns): a standing vehicle feels no
+// bumps, and speeding up, braking or changing direction pitches and rolls the chassis on
+// its springs as bumps would. The vector, not the speed: a Mecanum vehicle turns its
+// course from forward to sideways at an unchanged speed (the corners of the RF wire when
+// homing), and that rolls the chassis as much as braking pitches it. Released
 // after release_ns of such motion without vibration above the low limits, so that the
 // flag holds across the area and drops on smooth floor.
 
@@ -32,7 +35,7 @@ struct RoughDetectorLimits {
   double vertical_low_m_s2 = 0.04;   // with disagreement: rough; below for kRelease: smooth
   double tilt_low_rad_s = 0.005;
   double min_speed_m_s = 0.08;       // judged only above this encoder speed
-  double steady_band_m_s = 0.03;     // ... when it stayed within this band
+  double steady_band_m_s = 0.03;     // ... when its velocity stayed within this band
   can::TimeNs steady_ns = 600'000'000;  // ... for this long (the window and the pitch settling)
   can::TimeNs release_ns = 1'000'000'000;
 };
@@ -44,9 +47,9 @@ class RoughDetector {
   explicit RoughDetector(RoughDetectorLimits limits = {}) : lim_(limits) {}
 
   /// One IMU sample: specific force along body z [m/s^2], roll and pitch rates [rad/s];
-  /// the encoders' speed over ground [m/s]; whether encoders and IMU disagree now.
+  /// the encoders' velocity in the body frame [m/s]; whether encoders and IMU disagree now.
   void sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_x_rad_s, double gyro_y_rad_s,
-              double encoder_speed_m_s, bool disagreement);
+              double encoder_vx_m_s, double encoder_vy_m_s, bool disagreement);
 
   bool rough() const { return rough_; }
   double vertical_sd_m_s2() const { return vertical_sd_; }
@@ -59,7 +62,7 @@ class RoughDetector {
   double vertical_sd_ = 0, tilt_sd_ = 0;
   bool rough_ = false;
   can::TimeNs quiet_since_ns_ = -1;
-  double steady_ref_m_s_ = 0;        // the speed the steady band is around
+  double steady_ref_vx_m_s_ = 0, steady_ref_vy_m_s_ = 0;  // the velocity the steady band is around
   can::TimeNs steady_since_ns_ = 0;
 };
 

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "bench/campaign/criteria/rough_floor_only_on_rough.hpp"
 #include "bench/campaign/criteria/single_supervisor.hpp"
 
 #include "bench/campaign/campaign.hpp"
@@ -165,4 +166,49 @@ TEST(SingleSupervisor, OnByDefaultAndTurnedOffByTheCampaign) {
   const auto off = parse_campaign(campaign_with_criterion("single_supervisor: false"), "t.yaml");
   EXPECT_TRUE(off.scenarios.at(0).criteria.mentions("single_supervisor"));
   EXPECT_EQ(c->describe(off.scenarios.at(0)), "");
+}
+
+namespace {
+using hil::bench::criteria::measure_false_rough;
+using hil::bench::run::Truth;
+
+// Ground truth every 10 ms for 30 s, with wheels on rough floor from `from_s` to `to_s`.
+std::vector<Truth> truth_with_rough(double from_s, double to_s) {
+  std::vector<Truth> v;
+  for (std::int64_t t = 0; t <= 30'000'000'000; t += 10'000'000) {
+    const double s = static_cast<double>(t) / 1e9;
+    v.push_back(Truth{t, 0, 0, 0, 0.4, s >= from_s && s < to_s ? 2 : 0, false});
+  }
+  return v;
+}
+// IMU_MOTION with RoughFloor=1 every 25 ms from `from_s` to `to_s`.
+std::vector<std::int64_t> rough_frames(double from_s, double to_s, std::vector<std::int64_t> v = {}) {
+  for (std::int64_t t = static_cast<std::int64_t>(from_s * 1e9); t < static_cast<std::int64_t>(to_s * 1e9);
+       t += 25'000'000)
+    v.push_back(t);
+  return v;
+}
+}  // namespace
+
+TEST(RoughFloorOnlyOnRough, AFlagRaisedOnRoughFloorAndHeldBeyondItPasses) {
+  // On rough floor from 4 s to 9 s; the flag from 4.3 s (the detector's window), held
+  // until 10.5 s (its release after a second of quiet motion on smooth floor).
+  const auto r = measure_false_rough(rough_frames(4.3, 10.5), truth_with_rough(4.0, 9.0));
+  EXPECT_EQ(r.rises, 1);
+  EXPECT_EQ(r.false_rises, 0);
+  // Raised 0.45 s after the last wheel left the area: still within the window.
+  EXPECT_EQ(measure_false_rough(rough_frames(9.45, 11.0), truth_with_rough(4.0, 9.0)).false_rises, 0);
+  EXPECT_EQ(measure_false_rough({}, truth_with_rough(4.0, 9.0)).rises, 0);
+}
+
+TEST(RoughFloorOnlyOnRough, AFlagRaisedOnSmoothFloorFails) {
+  // The rough area crossed from 4 s to 9 s, then two rises on smooth floor (as the homing
+  // vehicle's corners of the RF wire gave): both counted, the first named.
+  const auto frames = rough_frames(19.86, 24.8, rough_frames(4.3, 10.5));
+  const auto r = measure_false_rough(rough_frames(25.5, 26.0, frames), truth_with_rough(4.0, 9.0));
+  EXPECT_EQ(r.rises, 3);
+  EXPECT_EQ(r.false_rises, 2);
+  EXPECT_EQ(r.first_false_ns, 19'860'000'000);
+  // 0.6 s after the area: beyond the window.
+  EXPECT_EQ(measure_false_rough(rough_frames(9.6, 11.0), truth_with_rough(4.0, 9.0)).false_rises, 1);
 }

@@ -1015,12 +1015,24 @@ TEST(Runner, PaperRoughFloorSwitchesCrossesAndSwitchesBack) {
   ASSERT_GE(i, 0);
   const ScenarioRun run = run_scenario(c, i, catalogue(), RunOptions{});
   for (const char* k : {"goal_reached", "rough_switch", "no_lateral_on_normal_wheels", "switch_back_on_smooth",
-                        "normal_wheels_on_rough"})
+                        "normal_wheels_on_rough", "rough_floor_only_on_rough"})
     expect(run.result, k, true);
   ASSERT_EQ(run.result.wheel_switches.size(), 2U);  // down once, up once: no flapping
   EXPECT_TRUE(run.result.wheel_switches[0].normal);
   EXPECT_FALSE(run.result.wheel_switches[1].normal);
   EXPECT_GT(run.result.wheel_switches[1].x_m, 6.5 + 0.3);  // the rear wheels are past the area
+}
+
+// Homing along the RF wire turns the course from sideways to forward at the wire's corners
+// at an unchanged speed; node 5 must not take the chassis' roll there for rough floor
+// (it did, twice, and the supervisor lowered the normal wheels on smooth floor).
+TEST(Runner, PaperLowBatteryHomesOnTheMecanumWheels) {
+  const Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const int i = index_of(c, "low-battery");
+  ASSERT_GE(i, 0);
+  const ScenarioRun run = run_scenario(c, i, catalogue(), RunOptions{});
+  for (const char* k : {"goal_reached", "rf_guidance", "rough_floor_only_on_rough"}) expect(run.result, k, true);
+  EXPECT_TRUE(run.result.wheel_switches.empty());
 }
 
 TEST(Runner, PaperRoughFloorThatFeelsSmoothFailsTheRoughCriteria) {
@@ -1037,6 +1049,16 @@ TEST(Runner, PaperRoughFloorThatFeelsSmoothFailsTheRoughCriteria) {
   EXPECT_TRUE(run.result.wheel_switches.empty());
   for (const char* k : {"rough_switch", "no_lateral_on_normal_wheels", "switch_back_on_smooth", "normal_wheels_on_rough"})
     expect(run.result, k, false);
+  // The moment each verdict shows is the one its criterion found: the arrival on the area
+  // (1.5 m from the start) and 2 s after it, not the end of the 20 s run, the moment of
+  // a criterion that names none in a scenario without faults.
+  const CriterionResult* arrive = find(run.result, "rough_switch");
+  const CriterionResult* mecanum = find(run.result, "normal_wheels_on_rough");
+  ASSERT_TRUE(arrive != nullptr && mecanum != nullptr);
+  EXPECT_GT(arrive->at_s, 1.0);
+  EXPECT_LT(arrive->at_s, 10.0);
+  EXPECT_NEAR(mecanum->at_s - arrive->at_s, 2.0, 0.02);
+  EXPECT_DOUBLE_EQ(find(run.result, "switch_back_on_smooth")->at_s, run.result.sim_s);
 }
 
 TEST(Runner, PaperRoughFloorInertialDownKeepsTheNormalWheelsDown) {

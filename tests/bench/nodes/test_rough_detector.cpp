@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "plant/kinematics.hpp"
 #include "plant/plant.hpp"
 
 namespace {
@@ -61,7 +62,7 @@ Crossing cross(pl::WheelMode mode, double bump_height_m, bool disagreement, std:
       double enc = 0;
       for (int n = 0; n < pl::kWheelCount; ++n) enc += plant.wheel_rate_rad_s(n) * r / 4;
       det.sample(static_cast<TimeNs>(k) * 1'000'000, s.specific_force_m_s2.z(), s.rate_rad_s.x(),
-                 s.rate_rad_s.y(), enc, disagreement);
+                 s.rate_rad_s.y(), enc, 0.0, disagreement);
       c.peak_vertical = std::max(c.peak_vertical, det.vertical_sd_m_s2());
       c.peak_tilt = std::max(c.peak_tilt, det.tilt_sd_rad_s());
       if (det.rough() && c.rough_from_s < 0) c.rough_from_s = t;
@@ -109,7 +110,7 @@ TEST(RoughDetector, StandingHoldsTheVerdictAndLowLimitsNeedDisagreement) {
   std::normal_distribution<double> noise(0.0, 1.0);
   TimeNs t = 0;
   auto feed = [&](double z_sd, double speed, bool dis, int n) {
-    for (int i = 0; i < n; ++i, t += 5'000'000) d.sample(t, -9.81 + z_sd * noise(rng), 0.001 * noise(rng), 0.001 * noise(rng), speed, dis);
+    for (int i = 0; i < n; ++i, t += 5'000'000) d.sample(t, -9.81 + z_sd * noise(rng), 0.001 * noise(rng), 0.001 * noise(rng), speed, 0.0, dis);
   };
   feed(0.05, 0.4, false, 200);  // between the low and the high limit, encoders agree
   EXPECT_FALSE(d.rough());
@@ -121,6 +122,72 @@ TEST(RoughDetector, StandingHoldsTheVerdictAndLowLimitsNeedDisagreement) {
   EXPECT_TRUE(d.rough());
   feed(0.02, 0.4, false, 200);
   EXPECT_FALSE(d.rough());
+}
+
+// On smooth floor, on the Mecanum wheels: forward at 0.38 m/s, then the course turns
+// to sideways (-y) in 0.25 s at an unchanged speed, as the supervisor does at a corner
+// of the RF wire when homing, and on sideways. The chassis rolls and pitches on its
+// springs while the velocity turns. `detector` is fed each sample (time, IMU, encoder
+// velocity in the body frame); returns the largest tilt spread it saw.
+template <typename Feed>
+double change_course_on_smooth_floor(Feed&& detector) {
+  std::mt19937_64 rng(53);
+  pl::Plant plant(pl::parse_world("floor: {size_m: [40, 40], friction: 0.8}\nstart: {pose: [20, 20, 0]}\n", "course"),
+                  pl::PlantConfig{}, rng);
+  const pl::MecanumKinematics kin(plant.config().vehicle.kinematics);
+  const double k_e = plant.config().motor.torque_constant_nm_a * plant.config().motor.gear_ratio;
+  std::array<double, 4> integral{};
+  double peak_tilt = 0;
+  RoughDetector probe;  // for the spread only
+  for (int k = 0; k < 9000; ++k) {
+    const double t = k * 1e-3;
+    const double speed = 0.38 * std::clamp(t - 1.0, 0.0, 1.0);
+    const double turned = std::clamp((t - 5.0) / 0.25, 0.0, 1.0) * M_PI / 2;
+    const pl::WheelVector target = kin.inverse(pl::Twist(speed * std::cos(turned), -speed * std::sin(turned), 0));
+    for (int n = 0; n < pl::kWheelCount; ++n) {
+      const double e = target(n) - plant.wheel_rate_rad_s(n);
+      integral[static_cast<std::size_t>(n)] += e * 1e-3;
+      plant.set_motor_voltage(n, k_e * target(n) + 3.0 * e + 30.0 * integral[static_cast<std::size_t>(n)]);
+    }
+    plant.step(1e-3);
+    if (k % 5 == 0 && t >= 1.0) {
+      const pl::ImuSample s = plant.imu_sample();
+      pl::WheelVector rates;
+      for (int n = 0; n < pl::kWheelCount; ++n) rates(n) = plant.wheel_rate_rad_s(n);
+      const pl::Twist enc = kin.forward(rates);
+      const TimeNs now = static_cast<TimeNs>(k) * 1'000'000;
+      detector(now, s.specific_force_m_s2.z(), s.rate_rad_s.x(), s.rate_rad_s.y(), enc.x(), enc.y());
+      probe.sample(now, s.specific_force_m_s2.z(), s.rate_rad_s.x(), s.rate_rad_s.y(), enc.x(), enc.y(), false);
+      peak_tilt = std::max(peak_tilt, probe.tilt_sd_rad_s());
+    }
+  }
+  return peak_tilt;
+}
+
+TEST(RoughDetector, ChangingCourseAtAnUnchangedSpeedIsNotRoughFloor) {
+  RoughDetector det;
+  bool ever_rough = false;
+  const double peak_tilt = change_course_on_smooth_floor([&](TimeNs t, double z, double gx, double gy, double vx, double vy) {
+    det.sample(t, z, gx, gy, vx, vy, false);
+    ever_rough = ever_rough || det.rough();
+  });
+  std::printf("course change on smooth floor: peak tilt spread %.4f rad/s (high limit %.4f)\n", peak_tilt,
+              RoughDetectorLimits{}.tilt_high_rad_s);
+  // The turn rolls the chassis past the high limit: only the steady test keeps it out.
+  EXPECT_GT(peak_tilt, RoughDetectorLimits{}.tilt_high_rad_s);
+  EXPECT_FALSE(ever_rough);
+}
+
+TEST(RoughDetector, JudgedOnTheSpeedAloneTheCourseChangeWouldBeRoughFloor) {
+  // The failing case of the test above: the same samples with the encoders' speed given
+  // as if it were all forward (the rule before the velocity vector) set the flag.
+  RoughDetector det;
+  bool ever_rough = false;
+  change_course_on_smooth_floor([&](TimeNs t, double z, double gx, double gy, double vx, double vy) {
+    det.sample(t, z, gx, gy, std::hypot(vx, vy), 0.0, false);
+    ever_rough = ever_rough || det.rough();
+  });
+  EXPECT_TRUE(ever_rough);
 }
 
 }  // namespace

@@ -66,7 +66,17 @@ struct Judgement {
   /// jitter_max, latency_max, heartbeats_present, response_within_rta): report.html marks
   /// their rows and takes the verdict's moment from them.
   std::vector<std::string> messages = {};
+  /// When the criterion found what fails it (s since the start; < 0: it does not say):
+  /// the moment report.html shows. Else the moment is taken from `messages`, the first
+  /// injected fault or the end of the run (run/evidence.hpp).
+  double at_s = -1;
 };
+
+/// `j` with the moment it found (`at_ns` < 0: none).
+inline Judgement found_at(Judgement j, std::int64_t at_ns) {
+  j.at_s = at_ns < 0 ? -1.0 : static_cast<double>(at_ns) / 1e9;
+  return j;
+}
 
 /// A criterion whose measurement is not timing: U = 0, pass or fail.
 inline Judgement judge(std::string name, bool ok, double measured, double limit, std::string unit,
@@ -91,7 +101,7 @@ inline Judgement judge_at_least(std::string name, double measured, double u, dou
 
 /// The verdict line of the reports.
 inline CriterionResult to_result(const Judgement& j) {
-  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty, -1, {}, j.messages};
+  return {j.name, j.verdict, j.measured, j.limit, j.unit, j.evidence, j.uncertainty, j.at_s, {}, j.messages};
 }
 
 /// What a criterion reads of the run.

@@ -34,12 +34,13 @@ void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out)
     out.push_back(judge("normal_wheels_on_rough", false, kInf, 0, "s", "the vehicle never drove onto rough floor"));
     return;
   }
-  out.push_back(judge("normal_wheels_on_rough", mecanum_s == 0.0, mecanum_s, 0, "s",
+  out.push_back(found_at(judge("normal_wheels_on_rough", mecanum_s == 0.0, mecanum_s, 0, "s",
                       worst_at < 0 ? fmt::format("{:.1f} s on rough floor, on the normal wheels from at most {:.0f} s "
                                                  "after each arrival",
                                                  rough_s, to_s(kGraceNs))
                                    : fmt::format("{:.1f} s on rough floor; on the Mecanum wheels from {:.2f} s",
-                                                 rough_s, to_s(worst_at))));
+                                                 rough_s, to_s(worst_at))),
+                         worst_at));
 }
 
 std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {

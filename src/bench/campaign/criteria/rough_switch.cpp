@@ -37,14 +37,15 @@ void evaluate(const RunView& v, const double& limit, std::vector<Judgement>& out
   if (normal_at_entry) switched = entered;
   const double dt = switched >= 0 ? to_s(switched - entered) : kInf;
   const bool ok = switched >= 0 && dt <= limit;
-  out.push_back(judge(
+  out.push_back(found_at(judge(
       "rough_switch", ok, dt, limit, "s",
       switched < 0 ? fmt::format("on rough floor at {:.2f} s; no {} {}=1 after it", to_s(entered), kWheelModeCmd,
                                  kRequestedWheelSet)
       : normal_at_entry
           ? fmt::format("on rough floor at {:.2f} s with the normal wheels already requested", to_s(entered))
           : fmt::format("on rough floor at {:.2f} s; {} {}=1 at {:.2f} s", to_s(entered), kWheelModeCmd,
-                        kRequestedWheelSet, to_s(switched))));
+                        kRequestedWheelSet, to_s(switched))),
+      entered));
 }
 
 std::optional<double> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const double*) {

@@ -70,7 +70,7 @@ void evaluate(const RunView& v, const bool& /*on*/, std::vector<Judgement>& out)
   if (o.longest_ns > 0) {
     evidence += fmt::format("; nodes {} and {} both issued TASK from {:.3f} s", o.first, o.second, to_s(o.at_ns));
   }
-  out.push_back(judge("single_supervisor", ms <= lim, ms, lim, "ms", evidence));
+  out.push_back(found_at(judge("single_supervisor", ms <= lim, ms, lim, "ms", evidence), o.longest_ns > 0 ? o.at_ns : -1));
 }
 
 std::optional<bool> read(ReadContext& ctx, const YAML::Node& value, const std::string& path, const bool* previous) {

@@ -28,6 +28,7 @@ extern const Criterion& normal_wheels_on_rough;
 extern const Criterion& rough_switch;
 extern const Criterion& no_lateral_on_normal_wheels;
 extern const Criterion& switch_back_on_smooth;
+extern const Criterion& rough_floor_only_on_rough;
 
 const std::vector<const Criterion*>& table() {
   static const std::vector<const Criterion*> kTable = {
@@ -52,6 +53,7 @@ const std::vector<const Criterion*>& table() {
       &rough_switch,
       &no_lateral_on_normal_wheels,
       &switch_back_on_smooth,
+      &rough_floor_only_on_rough,
   };
   return kTable;
 }

@@ -185,7 +185,7 @@ ScenarioRun Run::run() {
   // around it (report.html links the verdict to them).
   for (auto& c : r.criteria) {
     if (c.verdict == Verdict::pass) continue;
-    c.at_s = evidence_moment(sc_, r, c);
+    if (c.at_s < 0) c.at_s = evidence_moment(sc_, r, c);
     c.excerpt = trace_excerpt(cat_, recorder_.frames_all_, static_cast<TimeNs>(std::llround(c.at_s * 1e9)), 500 * kMs);
   }
   std::vector<Event> events = fault_events_;
