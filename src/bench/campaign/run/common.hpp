@@ -18,6 +18,8 @@ inline constexpr const char* kInterface = "agv";
 /// The bench's pcapng files carry no shb_userappl (as they always have).
 inline const can::PcapngWriteOptions kPcapngOptions{""};
 
-inline double to_s(TimeNs t) { return static_cast<double>(t) * 1e-9; }
+/// Seconds of a time in ns, for reports. Divided, not multiplied by 1e-9, so that it is the
+/// double nearest the exact value and 300 ms prints as 0.3, not 0.30000000000000004.
+inline double to_s(TimeNs t) { return static_cast<double>(t) / 1e9; }
 
 }  // namespace hil::bench::run

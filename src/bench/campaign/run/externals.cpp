@@ -48,7 +48,7 @@ void Run::build_external(int n, Mcp2515& mcp) {
   // A client dropped for replies it never reads is an event of the run, with the reason.
   e->bridge->on_event([this, n](const std::string& reason) {
     recorder_.events_.push_back(
-        {static_cast<double>(sched_.now()) * 1e-9, EventKind::node_failed, fmt::format("node {} {}", n, reason)});
+        {to_s(sched_.now()), EventKind::node_failed, fmt::format("node {} {}", n, reason)});
   });
   const std::string port = std::to_string(e->bridge->port());
   for (const std::string& a : e->spec.argv) {

@@ -61,8 +61,9 @@ ScenarioRun Run::run() {
 
   // The plant steps at its fixed rate; ground truth every 10 ms; telemetry every 50 ms.
   const TimeNs dt = opt_.plant_step_ns;
+  const double dt_s = static_cast<double>(dt) * 1e-9;  // the plant's inputs stay as seeded runs had them
   std::function<void(TimeNs)> plant_step = [&](TimeNs at) {
-    plant_->step(to_s(dt));
+    plant_->step(dt_s);
     const bool c = plant_->collision();
     if (c && !in_collision_) {
       ++collisions_;

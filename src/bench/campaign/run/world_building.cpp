@@ -72,7 +72,7 @@ double Run::battery_drain_v() const {
   for (const Fault& f : sc_.faults) {
     if (f.kind != Fault::Kind::battery_drain || t < f.at_ns) continue;
     const TimeNs end = f.until_ns ? std::min(t, *f.until_ns) : t;
-    v += f.drain_v_per_s * to_s(end - f.at_ns);
+    v += f.drain_v_per_s * static_cast<double>(end - f.at_ns) * 1e-9;  // the plant's input, as seeded runs had it
   }
   return v;
 }
