@@ -74,9 +74,7 @@ class Plant {
   bool wheel_switching(int wheel) const;            // pneumatic cylinder still moving
   ImuSample imu_sample();                           // draws noise from the generator
   ImuSample imu_truth_sample() const;
-  /// The latest complete scan, its beams measured now (once per scan) from the poses
-  /// they fired at; reading it changes nothing else (docs/plant.md, "Sensors").
-  const LaserScan& laser_scan() const;
+  const LaserScan& laser_scan() const;              // latest complete scan
   const LmsScanner& laser() const { return *laser_; }
   UltrasonicReading ultrasonic_range();
   RfWireReading rf_wire();
@@ -101,8 +99,7 @@ class Plant {
   std::mt19937_64* rng_;
   std::unique_ptr<World> world_;
   std::unique_ptr<LmsScanner> laser_;
-  std::uint64_t laser_noise_key_ = 0;  // drawn once from the run's generator
-  mutable LaserScan laser_measured_;   // laser_->latest() with its beams measured
+  std::normal_distribution<double> laser_noise_{0.0, 1.0};
   std::array<double, kWheelCount> voltage_cmd_{};
   std::array<double, kWheelCount> voltage_applied_{};
   std::array<bool, kWheelCount> powered_{true, true, true, true};

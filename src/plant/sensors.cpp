@@ -55,8 +55,6 @@ LmsScanner::LmsScanner(const LaserConfig& c) : c_(c) {
     directions_.emplace_back(std::cos(beam_bearing_rad(b)), std::sin(beam_bearing_rad(b)), 0.0);
   building_.values.assign(static_cast<std::size_t>(beams_), kLmsInvalid);
   latest_.values = building_.values;
-  building_poses_.reserve(static_cast<std::size_t>(beams_));
-  latest_poses_.reserve(static_cast<std::size_t>(beams_));
 }
 
 double LmsScanner::beam_bearing_rad(int beam) const {
@@ -74,10 +72,7 @@ std::int64_t LmsScanner::turn_start_ns(std::int64_t turn) const {
   return static_cast<std::int64_t>(std::floor(static_cast<double>(turn) * 1e9 / c_.mirror_hz));
 }
 
-// Calls fire(beam, at_ns, completes_scan) for every beam whose time is in (t0, t1], in
-// firing order.
-template <class Fire>
-void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire) {
+void LmsScanner::advance(std::int64_t t0, std::int64_t t1, const std::function<double(int)>& range) {
   if (t1 <= t0) return;
   const double period_ns = 1e9 / c_.mirror_hz;
   std::int64_t turn = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(static_cast<double>(t0) / period_ns)) - 1);
@@ -101,56 +96,15 @@ void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire) {
       const std::int64_t at = start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * period_ns));
       if (at <= t0) continue;
       if (at > t1) break;
-      fire(beam, at, sub == interleave_ - 1 && beam + interleave_ >= beams_);
+      building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
+      const bool last_beam = sub == interleave_ - 1 && beam + interleave_ >= beams_;
+      if (last_beam) {
+        building_.completed_ns = at;
+        building_.scan_count = latest_.scan_count + 1;
+        latest_ = building_;
+      }
     }
   }
-}
-
-void LmsScanner::advance(std::int64_t t0, std::int64_t t1, const std::function<double(int)>& range) {
-  sweep(t0, t1, [&](int beam, std::int64_t at, bool last_beam) {
-    building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
-    if (last_beam) {
-      building_.completed_ns = at;
-      building_.scan_count = latest_.scan_count + 1;
-      latest_ = building_;
-    }
-  });
-}
-
-void LmsScanner::record(std::int64_t t0, std::int64_t t1, const Eigen::Vector3d& origin_m,
-                        const Eigen::Matrix3d& rotation) {
-  bool this_step = false;  // the last pose recorded is this step's
-  sweep(t0, t1, [&](int beam, std::int64_t at, bool last_beam) {
-    // One pose per step and turn: a beam continues the last pose when it is this step's
-    // and the beam follows its last one in the same turn.
-    if (this_step && !building_poses_.empty() && building_poses_.back().last_beam + interleave_ == beam) {
-      building_poses_.back().last_beam = beam;
-    } else {
-      building_poses_.push_back(LaserBeamPose{beam, beam, origin_m, rotation});  // within the reserve
-      this_step = true;
-    }
-    if (last_beam) {
-      latest_.completed_ns = at;
-      latest_.scan_count += 1;
-      std::swap(latest_poses_, building_poses_);
-      building_poses_.clear();
-      this_step = false;
-    }
-  });
-}
-
-double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam) {
-  auto mix = [](std::uint64_t z) {  // SplitMix64's finaliser, a bijection of 64 bits
-    z += 0x9e3779b97f4a7c15ULL;
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  };
-  const std::uint64_t h = mix(key ^ mix((scan << 16) ^ static_cast<std::uint64_t>(beam >> 1)));
-  const double u1 = (static_cast<double>(h >> 32) + 0.5) * 0x1p-32;  // (0, 1)
-  const double u2 = static_cast<double>(h & 0xffffffffULL) * 0x1p-32;  // [0, 1)
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  return (beam & 1) ? r * std::sin(2 * kPi * u2) : r * std::cos(2 * kPi * u2);
 }
 
 // ---- Ultrasonic ---------------------------------------------------------------------

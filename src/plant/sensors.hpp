@@ -73,23 +73,6 @@ struct LaserScan {
   std::vector<std::uint16_t> values;  // right to left (LMS order), in the configured unit
 };
 
-/// Where the scanner stood while some of a scan's beams fired: beams first_beam,
-/// first_beam + interleave, ..., last_beam, all in one step, from `origin_m` (world frame)
-/// with the chassis' `rotation` (body -> world).
-struct LaserBeamPose {
-  int first_beam = 0;
-  int last_beam = 0;
-  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-};
-
-/// Range noise of beam `beam` in scan `scan` [standard normal], a pure function of the
-/// key, the scan and the beam: a scan measured when it is read gets the same noise
-/// whenever, and however often, it is read. The key is drawn once from the run's
-/// generator (Plant); SplitMix64's finaliser of (key, scan, beam pair) gives two 32-bit
-/// uniforms, Box-Muller two normals, the beam pair's even beam the cosine, the odd one the sine.
-double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam);
-
 /// The mirror and its beams. Beam i is at scanner angle start + i * step (0 deg = right,
 /// 90 deg = straight ahead); in one mirror turn every (step/1 deg)-th beam fires, at the
 /// time the mirror passes its angle, so 0.5 and 0.25 deg scans interleave 2 and 4 turns.
@@ -108,27 +91,12 @@ class LmsScanner {
   /// Telegram value for a measured distance (negative = no echo).
   std::uint16_t encode(double distance_m) const;
 
-  int interleave() const { return interleave_; }
-
   /// Fires every beam whose time is in (t0_ns, t1_ns]; `range(beam)` returns the
   /// measured distance [m] or a negative value. Completes scans into latest().
   void advance(std::int64_t t0_ns, std::int64_t t1_ns, const std::function<double(int)>& range);
   const LaserScan& latest() const { return latest_; }
 
-  /// The same mirror, measuring later: every beam whose time is in (t0_ns, t1_ns] fired
-  /// from `origin_m` with `rotation` (the pose of that step), which is recorded, not
-  /// measured. A completed scan counts in latest() (time and count; its values stay as
-  /// they are) and its poses are latest_poses(), for a reader to measure the beams from
-  /// (Plant::laser_scan). Allocates nothing after construction.
-  void record(std::int64_t t0_ns, std::int64_t t1_ns, const Eigen::Vector3d& origin_m,
-              const Eigen::Matrix3d& rotation);
-  /// The poses of latest()'s beams when recorded, in firing order; each beam of the scan
-  /// is in exactly one (empty before the first scan completes).
-  const std::vector<LaserBeamPose>& latest_poses() const { return latest_poses_; }
-
  private:
-  template <class Fire>
-  void sweep(std::int64_t t0, std::int64_t t1, Fire&& fire);
   std::int64_t turn_start_ns(std::int64_t turn) const;
   LaserConfig c_;
   int beams_ = 0;
@@ -137,10 +105,6 @@ class LmsScanner {
   std::vector<Eigen::Vector3d> directions_;
   LaserScan building_;
   LaserScan latest_;
-  // record(): the poses of the scan under way and of the latest complete one; both hold
-  // room for one pose per beam, the most a scan can need.
-  std::vector<LaserBeamPose> building_poses_;
-  std::vector<LaserBeamPose> latest_poses_;
 };
 
 // ---- Ultrasonic (node 8) ------------------------------------------------------------
