@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -132,8 +131,7 @@ void Plant::substep(std::int64_t dt_ns) {
     if (d < 0) return -1.0;
     return config_.laser.noise_m > 0 ? std::max(0.0, d + config_.laser.noise_m * laser_noise_(*rng_)) : d;
   };
-  // By reference: a std::function holding the lambda itself would allocate every step.
-  laser_->advance(t0, time_ns_, std::ref(range));
+  laser_->advance_with(t0, time_ns_, range);
 }
 
 std::int64_t Plant::encoder_counts(int wheel) const {

@@ -72,39 +72,17 @@ std::int64_t LmsScanner::turn_start_ns(std::int64_t turn) const {
   return static_cast<std::int64_t>(std::floor(static_cast<double>(turn) * 1e9 / c_.mirror_hz));
 }
 
-void LmsScanner::advance(std::int64_t t0, std::int64_t t1, const std::function<double(int)>& range) {
-  if (t1 <= t0) return;
-  const double period_ns = 1e9 / c_.mirror_hz;
-  std::int64_t turn = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(static_cast<double>(t0) / period_ns)) - 1);
-  for (;; ++turn) {
-    const std::int64_t start = turn_start_ns(turn);
-    if (start > t1) break;
-    // The field lies within the first half of the mirror turn: skip turns already past.
-    if (static_cast<double>(start) + period_ns / 2 + 1 < static_cast<double>(t0)) continue;
-    const int sub = static_cast<int>(turn % interleave_);
-    // Beams of this turn: sub, sub + interleave, ... fired as the mirror passes them. Those
-    // the mirror passed a beam or more before t0 fired in an earlier step: start after them.
-    int first = sub;
-    const double passed_qdeg = static_cast<double>(t0 - start) * 1440.0 / period_ns;
-    const double passed_beams = (passed_qdeg - start_qdeg_) / c_.resolution_qdeg;
-    if (passed_beams > 1.0) {
-      const int last_fired = std::min(beams_, static_cast<int>(passed_beams)) - 1;
-      if (last_fired > sub) first = sub + (last_fired - sub) / interleave_ * interleave_;
-    }
-    for (int beam = first; beam < beams_; beam += interleave_) {
-      const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
-      const std::int64_t at = start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * period_ns));
-      if (at <= t0) continue;
-      if (at > t1) break;
-      building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
-      const bool last_beam = sub == interleave_ - 1 && beam + interleave_ >= beams_;
-      if (last_beam) {
-        building_.completed_ns = at;
-        building_.scan_count = latest_.scan_count + 1;
-        latest_ = building_;
-      }
-    }
-  }
+std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) const {
+  const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
+  return turn_start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz)));
+}
+
+void LmsScanner::complete(std::int64_t at_ns) {
+  building_.completed_ns = at_ns;
+  building_.scan_count = latest_.scan_count + 1;
+  latest_.completed_ns = building_.completed_ns;
+  latest_.scan_count = building_.scan_count;
+  std::copy(building_.values.begin(), building_.values.end(), latest_.values.begin());  // no allocation
 }
 
 // ---- Ultrasonic ---------------------------------------------------------------------

@@ -4,7 +4,9 @@
 // the scene (laser, ultrasonic) goes through a ray function so that these stay free of
 // Bullet; the plant passes World::ray_distance_m.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <random>
@@ -93,11 +95,19 @@ class LmsScanner {
 
   /// Fires every beam whose time is in (t0_ns, t1_ns]; `range(beam)` returns the
   /// measured distance [m] or a negative value. Completes scans into latest().
-  void advance(std::int64_t t0_ns, std::int64_t t1_ns, const std::function<double(int)>& range);
+  void advance(std::int64_t t0_ns, std::int64_t t1_ns, const std::function<double(int)>& range) {
+    advance_with(t0_ns, t1_ns, range);
+  }
+  /// The same with any callable `range` (int -> double), called directly: the plant's
+  /// path, which fires about 14 beams a millisecond.
+  template <class Range>
+  void advance_with(std::int64_t t0_ns, std::int64_t t1_ns, Range&& range);
   const LaserScan& latest() const { return latest_; }
 
  private:
+  void complete(std::int64_t at_ns);
   std::int64_t turn_start_ns(std::int64_t turn) const;
+  std::int64_t beam_time_ns(std::int64_t turn_start_ns, int beam) const;
   LaserConfig c_;
   int beams_ = 0;
   int interleave_ = 1;       // turns per complete scan
@@ -105,7 +115,46 @@ class LmsScanner {
   std::vector<Eigen::Vector3d> directions_;
   LaserScan building_;
   LaserScan latest_;
+  std::int64_t next_beam_ns_ = 0;  // no beam fires before this (a step before it is skipped)
 };
+
+template <class Range>
+void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
+  if (t1 <= t0 || t1 < next_beam_ns_) return;
+  const double period_ns = 1e9 / c_.mirror_hz;
+  std::int64_t next = INT64_MAX;  // the first beam after t1
+  std::int64_t turn = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(static_cast<double>(t0) / period_ns)) - 1);
+  for (;; ++turn) {
+    const std::int64_t start = turn_start_ns(turn);
+    if (start > t1) {
+      next = std::min(next, beam_time_ns(start, static_cast<int>(turn % interleave_)));
+      break;
+    }
+    // The field lies within the first half of the mirror turn: skip turns already past.
+    if (static_cast<double>(start) + period_ns / 2 + 1 < static_cast<double>(t0)) continue;
+    const int sub = static_cast<int>(turn % interleave_);
+    // Beams of this turn: sub, sub + interleave, ... fired as the mirror passes them. Those
+    // the mirror passed a beam or more before t0 fired in an earlier step: start after them.
+    int first = sub;
+    const double passed_qdeg = static_cast<double>(t0 - start) * 1440.0 / period_ns;
+    const double passed_beams = (passed_qdeg - start_qdeg_) / c_.resolution_qdeg;
+    if (passed_beams > 1.0) {
+      const int last_fired = std::min(beams_, static_cast<int>(passed_beams)) - 1;
+      if (last_fired > sub) first = sub + (last_fired - sub) / interleave_ * interleave_;
+    }
+    for (int beam = first; beam < beams_; beam += interleave_) {
+      const std::int64_t at = beam_time_ns(start, beam);
+      if (at <= t0) continue;
+      if (at > t1) {
+        next = std::min(next, at);
+        break;
+      }
+      building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
+      if (sub == interleave_ - 1 && beam + interleave_ >= beams_) complete(at);
+    }
+  }
+  next_beam_ns_ = next;
+}
 
 // ---- Ultrasonic (node 8) ------------------------------------------------------------
 struct UltrasonicParams {
