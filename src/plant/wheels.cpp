@@ -4,11 +4,40 @@
 #include <cmath>
 
 #include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
+#include <BulletCollision/CollisionShapes/btConcaveShape.h>
 #include <BulletDynamics/Dynamics/btRigidBody.h>
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 
 #include "plant/bullet_convert.hpp"
 
 namespace hil::plant {
+
+void floor_ray_test(const btCollisionObject& floor, const btVector3& from, const btVector3& to,
+                    btCollisionWorld::ClosestRayResultCallback& hit) {
+  // The plane's two triangles around the ray's bounding box, and Bullet's ray test
+  // against each; a hit is recorded as the closest-hit callback records one.
+  struct Closest final : btTriangleRaycastCallback {
+    Closest(const btVector3& f, const btVector3& t, unsigned flags) : btTriangleRaycastCallback(f, t, flags) {}
+    btScalar reportHit(const btVector3& normal, btScalar fraction, int, int) override {
+      hit_normal = normal;
+      return fraction;
+    }
+    btVector3 hit_normal{0, 0, 0};
+  };
+  Closest rcb(from, to, hit.m_flags);
+  rcb.m_hitFraction = hit.m_closestHitFraction;
+  btVector3 lo = from;
+  lo.setMin(to);
+  btVector3 hi = from;
+  hi.setMax(to);
+  static_cast<const btConcaveShape*>(floor.getCollisionShape())->processAllTriangles(&rcb, lo, hi);
+  if (rcb.m_hitFraction < hit.m_closestHitFraction) {
+    hit.m_closestHitFraction = rcb.m_hitFraction;
+    hit.m_collisionObject = &floor;
+    hit.m_hitNormalWorld = floor.getWorldTransform().getBasis() * rcb.hit_normal;  // as Bullet turns it
+    hit.m_hitPointWorld.setInterpolate3(hit.m_rayFromWorld, hit.m_rayToWorld, rcb.m_hitFraction);
+  }
+}
 
 WheelSets::WheelSets(btRigidBody* chassis, const btCollisionObject* floor,
                      const VehicleParams& vehicle, const WorldDescription& world,
@@ -34,8 +63,7 @@ void WheelSets::update_contacts() {
     btCollisionWorld::ClosestRayResultCallback hit(from, to);
     btTransform from_tf(btMatrix3x3::getIdentity(), from);
     btTransform to_tf(btMatrix3x3::getIdentity(), to);
-    btCollisionWorld::rayTestSingle(from_tf, to_tf, const_cast<btCollisionObject*>(floor_),
-                                    floor_->getCollisionShape(), floor_->getWorldTransform(), hit);
+    floor_ray_test(*floor_, from, to, hit);
     // Rough ground: the same callback keeps the closer hit, the bumps above the plane.
     for (const RoughGround& g : rough_) {
       if (g.ground == nullptr || !g.area->contains(static_cast<double>(to.x()), static_cast<double>(to.y())))

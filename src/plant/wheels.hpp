@@ -24,6 +24,7 @@
 #include <array>
 #include <vector>
 
+#include <BulletCollision/CollisionDispatch/btCollisionWorld.h>
 #include <LinearMath/btVector3.h>
 
 #include "plant/world.hpp"
@@ -38,6 +39,14 @@ struct RoughGround {
   const RoughArea* area;
   const btCollisionObject* ground;
 };
+
+/// A suspension ray against the floor plane, `floor` a btStaticPlaneShape object at the
+/// identity transform: what btCollisionWorld::rayTestSingle gives, to the bit (Bullet's
+/// own plane triangles and triangle ray test, called directly, without its per-call set-up
+/// of wrappers and transforms), recorded into `hit` as ClosestRayResultCallback records
+/// it. tests/plant/test_wheels.cpp compares the two.
+void floor_ray_test(const btCollisionObject& floor, const btVector3& from, const btVector3& to,
+                    btCollisionWorld::ClosestRayResultCallback& hit);
 
 class WheelSets {
  public:

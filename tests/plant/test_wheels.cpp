@@ -4,6 +4,11 @@
 // IMU shakes; on normal wheels it tracks as on smooth floor, and the IMU still shakes
 // (the bumps are felt by any wheel: that is what lets node 5 see the rough floor end).
 #include "plant/plant.hpp"
+#include "plant/wheels.hpp"
+
+#include <random>
+
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 
 #include <cmath>
 #include <cstdio>
@@ -155,6 +160,54 @@ TEST(RoughFloor, SameSeedSameGroundOtherSeedOtherGround) {
   EXPECT_EQ(a.vertical_sd_m_s2, b.vertical_sd_m_s2);
   EXPECT_EQ(a.mean, b.mean);
   EXPECT_NE(a.vertical_sd_m_s2, c.vertical_sd_m_s2);
+}
+
+}  // namespace
+}  // namespace hil::plant
+
+namespace hil::plant {
+namespace {
+
+// The suspension rays' floor test (floor_ray_test) is Bullet's rayTestSingle against the
+// plane without its set-up: on seeded random rays, from hardpoints 0.05-0.3 m up (and a
+// few below the floor) down at up to 20 degrees of tilt, every hit, fraction, point and
+// normal equal to the bit. The same rays computed in double precision (the analytic rays
+// reverted once, docs/plant.md) differ in the last bits: the comparison sees them.
+TEST(WheelRays, FloorRayIsBulletsRayTestToTheBit) {
+  btStaticPlaneShape plane(btVector3(0, 0, 1), 0);
+  btCollisionObject floor;
+  floor.setCollisionShape(&plane);
+  std::mt19937_64 rng(61);
+  std::uniform_real_distribution<double> xy(-30.0, 30.0);
+  std::uniform_real_distribution<double> z(-0.02, 0.3);
+  std::uniform_real_distribution<double> tilt(-0.35, 0.35);
+  std::uniform_real_distribution<double> len(0.1, 0.3);
+  int hits = 0, exact_double = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const btVector3 from(static_cast<btScalar>(xy(rng)), static_cast<btScalar>(xy(rng)), static_cast<btScalar>(z(rng)));
+    const double a = tilt(rng), b = tilt(rng), l = len(rng);
+    const btVector3 to = from + btVector3(static_cast<btScalar>(std::sin(a) * l), static_cast<btScalar>(std::sin(b) * l),
+                                          static_cast<btScalar>(-std::cos(a) * std::cos(b) * l));
+    btCollisionWorld::ClosestRayResultCallback bullet(from, to);
+    btCollisionWorld::rayTestSingle(btTransform(btMatrix3x3::getIdentity(), from), btTransform(btMatrix3x3::getIdentity(), to),
+                                    &floor, &plane, floor.getWorldTransform(), bullet);
+    btCollisionWorld::ClosestRayResultCallback direct(from, to);
+    floor_ray_test(floor, from, to, direct);
+    ASSERT_EQ(bullet.hasHit(), direct.hasHit()) << "ray " << i;
+    if (!bullet.hasHit()) continue;
+    ++hits;
+    ASSERT_EQ(bullet.m_closestHitFraction, direct.m_closestHitFraction) << "ray " << i;
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(bullet.m_hitPointWorld[k], direct.m_hitPointWorld[k]) << "ray " << i;
+      ASSERT_EQ(bullet.m_hitNormalWorld[k], direct.m_hitNormalWorld[k]) << "ray " << i;
+    }
+    // The plane z = 0 in double precision, rounded to Bullet's float.
+    const double fz = static_cast<double>(from.z()), tz = static_cast<double>(to.z());
+    if (static_cast<btScalar>(fz / (fz - tz)) == bullet.m_closestHitFraction) ++exact_double;
+  }
+  std::printf("%d hits of 20000 rays; the double-precision fraction equals Bullet's in %d\n", hits, exact_double);
+  EXPECT_GT(hits, 10000);
+  EXPECT_LT(exact_double, hits);  // the comparison above can tell a different computation
 }
 
 }  // namespace
