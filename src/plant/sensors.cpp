@@ -62,19 +62,8 @@ double LmsScanner::beam_bearing_rad(int beam) const {
   return deg * kPi / 180.0;
 }
 
-std::uint16_t LmsScanner::encode(double d) const {
-  if (d < 0 || d > max_range_m()) return kLmsOverflow;
-  const double v = std::round(d / unit_m());
-  return static_cast<std::uint16_t>(std::clamp(v, 0.0, static_cast<double>(kLmsOverflow - 1)));
-}
-
 std::int64_t LmsScanner::turn_start_ns(std::int64_t turn) const {
   return static_cast<std::int64_t>(std::floor(static_cast<double>(turn) * 1e9 / c_.mirror_hz));
-}
-
-std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) const {
-  const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
-  return turn_start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz)));
 }
 
 void LmsScanner::complete(std::int64_t at_ns) {

@@ -118,6 +118,17 @@ class LmsScanner {
   std::int64_t next_beam_ns_ = 0;  // no beam fires before this (a step before it is skipped)
 };
 
+inline std::uint16_t LmsScanner::encode(double d) const {
+  if (d < 0 || d > max_range_m()) return kLmsOverflow;
+  const double v = std::round(d / unit_m());
+  return static_cast<std::uint16_t>(std::clamp(v, 0.0, static_cast<double>(kLmsOverflow - 1)));
+}
+
+inline std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) const {
+  const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
+  return turn_start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz)));
+}
+
 template <class Range>
 void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
   if (t1 <= t0 || t1 < next_beam_ns_) return;
