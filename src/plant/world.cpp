@@ -385,7 +385,7 @@ void World::begin_fan(const Eigen::Vector3d& origin, double reach_m, bool includ
     const Eigen::Vector3d rel = origin - target.centre_m;
     const double c = target.cos_yaw;
     const double s = target.sin_yaw;
-    FanTarget f{i, std::sqrt(d2), {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}, true, {0, 0}, {0, 0}};
+    FanTarget f{i, {c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z()}, true, {0, 0}, {0, 0}};
     // The footprint's corners as seen from the origin: the wedge between the one furthest
     // to the right and the one furthest to the left. The origin is outside the (convex)
     // footprint, so every corner lies in one open half-plane and "b is counter-clockwise
@@ -418,12 +418,6 @@ void World::begin_fan(const Eigen::Vector3d& origin, double reach_m, bool includ
     }
     fan_.push_back(f);
   }
-  // Nearest first: fan_distance_m stops at the first box whose bounding box lies beyond
-  // the closest hit so far. The closest hit is the least of the boxes' hits, whatever
-  // the order they are tested in, so the order changes no distance.
-  std::sort(fan_.begin(), fan_.end(), [](const FanTarget& a, const FanTarget& b) {
-    return a.distance_m < b.distance_m || (a.distance_m == b.distance_m && a.target < b.target);
-  });
 }
 
 double World::fan_distance_m(const Eigen::Vector3d& dir) const {
@@ -440,9 +434,6 @@ double World::fan_distance_m(const Eigen::Vector3d& dir) const {
   // the margin keeps rounding from dropping a ray along an edge.
   constexpr double kEdge = -1e-9;
   for (const FanTarget& f : fan_) {
-    // No point of this box, nor of any after it, is closer than its bounding box (the
-    // margin covers the rounding of the square root).
-    if (f.distance_m > best * (1 + 1e-12) + 1e-12) break;
     if (!f.everywhere && (f.right[0] * dir.y() - f.right[1] * dir.x() < kEdge ||
                           dir.x() * f.left[1] - dir.y() * f.left[0] < kEdge))
       continue;

@@ -157,10 +157,9 @@ class World {
   Eigen::Matrix3d rotation_now_ = Eigen::Matrix3d::Identity();
   std::int64_t chassis_steps_ = 0;
   // The fan of begin_fan: origin, reach, and per obstacle within reach its index and the
-  // origin in the obstacle's frame, nearest bounding box first.
+  // origin in the obstacle's frame.
   struct FanTarget {
     std::size_t target;
-    double distance_m;  // from the origin to the bounding box (a hit is no closer)
     double origin_local[3];
     // The wedge, as its right and left edges (unit, horizontal), or all directions when
     // the origin stands over the footprint.
