@@ -61,8 +61,9 @@ ScenarioRun Run::run() {
 
   // The plant steps at its fixed rate; ground truth every 10 ms; telemetry every 50 ms.
   const TimeNs dt = opt_.plant_step_ns;
+  const double dt_s = static_cast<double>(dt) * 1e-9;  // the plant's inputs stay as seeded runs had them
   std::function<void(TimeNs)> plant_step = [&](TimeNs at) {
-    plant_->step(to_s(dt));
+    plant_->step(dt_s);
     const bool c = plant_->collision();
     if (c && !in_collision_) {
       ++collisions_;
@@ -185,7 +186,7 @@ ScenarioRun Run::run() {
   // around it (report.html links the verdict to them).
   for (auto& c : r.criteria) {
     if (c.verdict == Verdict::pass) continue;
-    c.at_s = evidence_moment(sc_, r, c);
+    if (c.at_s < 0) c.at_s = evidence_moment(sc_, r, c);
     c.excerpt = trace_excerpt(cat_, recorder_.frames_all_, static_cast<TimeNs>(std::llround(c.at_s * 1e9)), 500 * kMs);
   }
   std::vector<Event> events = fault_events_;
