@@ -253,8 +253,7 @@ int run_analysis(const Options& o) {
                    static_cast<unsigned long long>(total + n), s > 0 ? static_cast<double>(total + n) / s / 1e6 : 0.0,
                    final ? "\n" : "");
     };
-    while (source->next(r)) {
-      set.add(source->bus(), r);
+    const auto added = [&] {
       ++n;
       if (show_progress && (n & 0xFF) == 0) {
         const auto now = std::chrono::steady_clock::now();
@@ -262,6 +261,19 @@ int run_analysis(const Options& o) {
           last_shown = now;
           show(false);
         }
+      }
+    };
+    if (can::CandumpReader* candump = candump_reader_of(*source)) {
+      // A candump log, the common input, read without a virtual call per record (the
+      // records' other fields stay unknown, as CandumpSource leaves them).
+      while (candump->next(r.frame)) {
+        set.add(candump->interface_name(), r);
+        added();
+      }
+    } else {
+      while (source->next(r)) {
+        set.add(source->bus(), r);
+        added();
       }
     }
     if (show_progress) show(true);

@@ -66,6 +66,16 @@ bool SocketCanSource::next(Record& out) {
   }
 }
 
+TraceReaderSource::TraceReaderSource(std::unique_ptr<can::TraceReader> reader) : reader_(std::move(reader)) {
+  if (auto* c = dynamic_cast<can::TraceReaderOf<can::CandumpReader>*>(reader_.get())) candump_ = &c->reader();
+}
+
+can::CandumpReader* candump_reader_of(FrameSource& source) {
+  if (auto* t = dynamic_cast<TraceReaderSource*>(&source)) return t->candump();
+  if (auto* c = dynamic_cast<CandumpSource*>(&source)) return &c->reader();
+  return nullptr;
+}
+
 bool TraceReaderSource::next(Record& out) {
   if (!reader_->next(out.frame)) return false;
   out.queued_ns = kNoTime;

@@ -24,6 +24,7 @@ class CandumpSource final : public FrameSource {
   const std::string& bus() const override { return reader_.interface_name(); }
   std::uint64_t size() const override { return size_; }
   const can::CandumpReader& reader() const { return reader_; }
+  can::CandumpReader& reader() { return reader_; }
 
  private:
   std::string path_;
@@ -35,16 +36,24 @@ class CandumpSource final : public FrameSource {
 /// (Progress figures are frames, the readers do not report bytes.)
 class TraceReaderSource final : public FrameSource {
  public:
-  explicit TraceReaderSource(std::unique_ptr<can::TraceReader> reader) : reader_(std::move(reader)) {}
+  explicit TraceReaderSource(std::unique_ptr<can::TraceReader> reader);
   bool next(Record& out) override;
   std::string name() const override { return reader_->path(); }
   const std::string& bus() const override { return reader_->interface_name(); }
   const char* format() const { return reader_->format_name(); }
   std::string why_empty() const override;
+  /// The candump reader underneath, null for other formats.
+  can::CandumpReader* candump() const { return candump_; }
 
  private:
   std::unique_ptr<can::TraceReader> reader_;
+  can::CandumpReader* candump_ = nullptr;
 };
+
+/// The candump reader of a candump log's source (CandumpSource, or TraceReaderSource over
+/// a candump log), null for every other source: what a loop over many records reads
+/// directly, without a virtual call per record. Its records have no queue time, SOF or node.
+can::CandumpReader* candump_reader_of(FrameSource& source);
 
 /// The bench trace of the virtual bus: frames with queue time, SOF and sender (exact
 /// latency), the transmitters' error frames and the controllers' state changes, by node.

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "analyzer/inputs.hpp"
 #include "analyzer/rta.hpp"
 
 namespace hil::analyzer {
@@ -321,6 +322,13 @@ MetricsEngine::MetricsEngine(MetricsConfig config) : config_(std::move(config)) 
       throw std::invalid_argument(fmt::format("window of {} ns outside (0, 4 s]", w));
   tolerance_ns_ = config_.back_to_back_tolerance_ns >= 0 ? config_.back_to_back_tolerance_ns
                                                          : duration_ns(2);
+  for (unsigned k = 0; k < fd_fixed_.size(); ++k) {
+    const bool extended = (k & 32U) != 0;
+    const bool brs = (k & 16U) != 0;
+    const int n = can::fd_dlc_to_length(static_cast<std::uint8_t>(k & 15U));
+    fd_fixed_[k] = {can::fd_frame_bits_fixed(extended, n, brs, true, config_.fd_format),
+                    can::fd_frame_bits_fixed(extended, n, brs, false, config_.fd_format)};
+  }
   bus_.bitrate_bps = config_.bitrate_bps;
   bus_.data_bitrate_bps = config_.data_bitrate_bps;
   bus_.fd_format = config_.fd_format;
@@ -388,20 +396,25 @@ MetricsEngine::NodeState& MetricsEngine::node_state(int node) {
   return *nodes_[index];
 }
 
-void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
-  if (cont_.on && cont_.first_busy_start == kNoTime) cont_.first_busy_start = start;
+void MetricsEngine::start_windows(TimeNs start) {
   for (std::size_t i = 0; i < windows_.size(); ++i) {
     WindowAcc& w = windows_[i];
-    if (!windows_started_) {
-      // The grid: multiples of the window from time 0, from the first frame of the trace.
-      w.origin = cont_.origins.size() == windows_.size() ? cont_.origins[i] : floor_div(start, w.size) * w.size;
-      w.current_start = w.origin;
-      w.current_end = w.origin + w.size;
-      if (cont_.on) {
-        w.has_current = false;
-        w.prelude_last = floor_div(cont_.first_end + duration_ns(can::kIntermissionBits) - 1 - w.origin, w.size);
-      }
+    // The grid: multiples of the window from time 0, from the first frame of the trace.
+    w.origin = cont_.origins.size() == windows_.size() ? cont_.origins[i] : floor_div(start, w.size) * w.size;
+    w.current_start = w.origin;
+    w.current_end = w.origin + w.size;
+    if (cont_.on) {
+      w.has_current = false;
+      w.prelude_last = floor_div(cont_.first_end + duration_ns(can::kIntermissionBits) - 1 - w.origin, w.size);
     }
+  }
+  windows_started_ = true;
+}
+
+void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
+  if (cont_.on && cont_.first_busy_start == kNoTime) cont_.first_busy_start = start;
+  if (!windows_started_) [[unlikely]] start_windows(start);
+  for (WindowAcc& w : windows_) {
     if (w.has_current && start >= w.current_start && end <= w.current_end) {  // inside the open window
       w.current_busy += end - start;
       continue;
@@ -414,7 +427,6 @@ void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
       a = seg_end;
     }
   }
-  windows_started_ = true;
 }
 
 void MetricsEngine::add_segment(WindowAcc& w, std::int64_t index, TimeNs busy, TimeNs end) {
@@ -444,6 +456,10 @@ void MetricsEngine::add_segment(WindowAcc& w, std::int64_t index, TimeNs busy, T
 void MetricsEngine::add_source(FrameSource& source) {
   sources_.push_back(source.name());
   Record r;
+  if (can::CandumpReader* candump = candump_reader_of(source)) {  // no virtual call per record
+    while (candump->next(r.frame)) add(r);
+    return;
+  }
   while (source.next(r)) add(r);
 }
 
@@ -473,8 +489,9 @@ void MetricsEngine::add(const Record& record) {
   if (f.is_fd()) {
     // CAN FD: per phase, no reuse (the payload is up to 64 bytes; the fast path is cheap).
     exact = can::fd_frame_bits_exact(f, config_.fd_format);
-    worst = can::fd_frame_bits(f, can::LengthMode::worst_case, config_.fd_format);
-    plain = can::fd_frame_bits(f, can::LengthMode::no_stuffing, config_.fd_format);
+    const auto& fixed = fd_fixed_[(f.extended ? 32U : 0U) | (f.brs ? 16U : 0U) | (f.dlc & 15U)];
+    worst = fixed[0];
+    plain = fixed[1];
     ++bus_.fd_frames;
     if (f.brs) ++bus_.brs_frames;
     s.m.fd = true;

@@ -276,6 +276,7 @@ class MetricsEngine {
   void add_error(const Record& record, TimeNs end_ns);
   void set_node_state(NodeState& n, can::ControllerState to, TimeNs t, int tec, int rec);
   void add_busy(TimeNs start, TimeNs end);
+  void start_windows(TimeNs start);  // lays the window grid at the first busy interval
   void add_segment(WindowAcc& w, std::int64_t index, TimeNs busy, TimeNs end);
   TimeNs duration_ns(std::int64_t bits) const;
   TimeNs duration_ns(const can::PhaseBits& bits) const;  // nominal + data phase
@@ -287,6 +288,8 @@ class MetricsEngine {
   // Busy bits of each mode (exact, worst case, no stuffing), nominal and data phase apart:
   // integers, so that merged chunks give the very sums of one pass.
   std::array<std::uint64_t, 3> busy_nominal_{}, busy_data_{};
+  // Worst-case and unstuffed bits of CAN FD frames by extended x 32 + BRS x 16 + DLC.
+  std::array<std::array<can::PhaseBits, 2>, 64> fd_fixed_{};
   std::array<std::int32_t, can::kMaxStandardId + 1> standard_index_{};  // +1; 0 = none
   std::unordered_map<std::uint32_t, std::int32_t> extended_index_;
   std::vector<std::unique_ptr<IdState>> ids_;

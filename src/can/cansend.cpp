@@ -6,6 +6,10 @@
 
 #include <fmt/format.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "can/error_frame.hpp"
 #include "can/trace_error.hpp"
 
@@ -59,6 +63,39 @@ inline bool decode_eight_hex(std::uint64_t v, std::uint8_t* bytes) {
   const auto word = static_cast<std::uint32_t>(x);
   std::memcpy(bytes, &word, 4);
   return true;
+}
+
+// Sixteen hex digits at once: true if every character is 0-9, A-F or a-f; then `bytes`
+// receives the eight decoded bytes in text order. The 64-byte payloads of CAN FD lines are
+// 128 digits, eight of these. SSE2 (every x86-64) where the compiler has it, else two of
+// the eight-digit decoder above.
+inline bool decode_sixteen_hex(const char* text, std::uint8_t* bytes) {
+#if defined(__SSE2__)
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(text));
+  // Signed byte compares against a range moved to the bottom of the signed bytes.
+  const __m128i bias = _mm_set1_epi8(static_cast<char>(0x80));
+  const __m128i digit = _mm_sub_epi8(v, _mm_set1_epi8('0'));                                    // 0..9
+  const __m128i alpha = _mm_sub_epi8(_mm_or_si128(v, _mm_set1_epi8(0x20)), _mm_set1_epi8('a'));  // 0..5
+  const __m128i is_digit = _mm_cmplt_epi8(_mm_xor_si128(digit, bias), _mm_set1_epi8(static_cast<char>(0x80 + 10)));
+  const __m128i is_alpha = _mm_cmplt_epi8(_mm_xor_si128(alpha, bias), _mm_set1_epi8(static_cast<char>(0x80 + 6)));
+  if (_mm_movemask_epi8(_mm_or_si128(is_digit, is_alpha)) != 0xFFFF) return false;
+  const __m128i nib = _mm_or_si128(_mm_and_si128(digit, is_digit),
+                                   _mm_and_si128(_mm_add_epi8(alpha, _mm_set1_epi8(10)), is_alpha));
+  // Per 16-bit lane (little endian: the byte's first digit low): first << 4 | second.
+  const __m128i pairs = _mm_and_si128(_mm_or_si128(_mm_slli_epi16(nib, 4), _mm_srli_epi16(nib, 8)),
+                                      _mm_set1_epi16(0x00FF));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(bytes), _mm_packus_epi16(pairs, pairs));
+  return true;
+#else
+  std::uint64_t a;
+  std::uint64_t b;
+  std::memcpy(&a, text, 8);
+  std::memcpy(&b, text + 8, 8);
+  std::uint8_t out[8];
+  if (!decode_eight_hex(a, out) || !decode_eight_hex(b, out + 4)) return false;
+  std::memcpy(bytes, out, 8);
+  return true;
+#endif
 }
 
 // A frame ends at a blank or at the end of the line.
@@ -156,6 +193,10 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
     if (flags < 0) return fail(error, begin, q, end, "expected the CAN FD flags digit after '##'");
     ++q;
     std::size_t n = 0;
+    while (n + 8 <= kMaxFdData && end - q >= 16 && decode_sixteen_hex(q, out.data.data() + n)) {
+      n += 8;
+      q += 16;
+    }
     while (n + 4 <= kMaxFdData && end - q >= 8) {
       std::uint64_t v;
       std::memcpy(&v, q, 8);
@@ -185,7 +226,11 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
   }
 
   std::uint8_t n = 0;
-  // Fast path: runs of 8 hex digits (4 bytes) without separators.
+  // Fast paths: 16 hex digits (8 bytes), runs of 8 (4 bytes), without separators.
+  if (end - q >= 16 && decode_sixteen_hex(q, out.data.data())) {
+    n = 8;
+    q += 16;
+  }
   while (n <= kMaxDlc - 4 && end - q >= 8) {
     std::uint64_t v;
     std::memcpy(&v, q, 8);

@@ -23,7 +23,7 @@ namespace {
 // The stuff bits SOF..BRS (nominal phase) are those of the bytes through RRS (extended)
 // or IDE (base): FDF after a dominant RRS/IDE or its stuff bit, the dominant res and BRS
 // can never complete a run of five. The counting loop is the one of classical frames
-// (stuff_count.hpp); its `trailing` flag says whether a stuff bit follows the last data
+// (stuff_count.hpp); its trailing() says whether a stuff bit follows the last data
 // bit, which is not sent there.
 // ---------------------------------------------------------------------------------------
 
@@ -62,7 +62,7 @@ inline StuffCount count_fd_stuff(const Frame& frame, unsigned n) {
   stuff.feed(h[header - 1]);
   stuff.feed(frame.data.data(), n);
   // No dynamic stuff bit after the last bit before the stuff count.
-  return {static_cast<int>(nominal), static_cast<int>(stuff.stuffed - stuff.trailing)};
+  return {static_cast<int>(nominal), static_cast<int>(stuff.stuffed - stuff.trailing())};
 }
 
 }  // namespace
@@ -81,14 +81,8 @@ PhaseBits fd_frame_bits_exact(const Frame& frame, FdFormat format) {
 PhaseBits fd_frame_bits(const Frame& frame, LengthMode mode, FdFormat format) {
   if (mode == LengthMode::exact) return fd_frame_bits_exact(frame, format);
   if (!frame.is_fd() || !frame.is_data()) throw std::invalid_argument("not a CAN FD data frame");
-  const int n = fd_dlc_to_length(frame.dlc);
-  const bool worst = mode == LengthMode::worst_case;
-  const int total = worst ? fd_frame_bits_worst_case(frame.extended, n, format)
-                          : fd_frame_bits_no_stuffing(frame.extended, n, format);
-  if (!frame.brs) return {total, 0};
-  const int a = fd_arbitration_bits(frame.extended);
-  const int nominal = (worst ? a + (a - 1) / 4 : a) + kFdTailBits;
-  return {nominal, total - nominal};
+  return fd_frame_bits_fixed(frame.extended, fd_dlc_to_length(frame.dlc), frame.brs,
+                             mode == LengthMode::worst_case, format);
 }
 
 PhaseBits frame_phase_bits(const Frame& frame, LengthMode mode, FdFormat format) {

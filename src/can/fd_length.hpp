@@ -60,6 +60,19 @@ constexpr int fd_frame_bits_worst_case(bool extended, int data_bytes,
   return l + (l - 1) / 4 + fd_crc_field_bits(data_bytes, format) + kFdTailBits;
 }
 
+/// Bits per phase of a CAN FD frame of `data_bytes` bytes in worst case (`worst`) or
+/// without stuffing: SOF..BRS worst-case stuffed (17 + 4 or 36 + 8 bits) or unstuffed in
+/// the nominal phase, as fd_frame_bits() splits them.
+constexpr PhaseBits fd_frame_bits_fixed(bool extended, int data_bytes, bool brs, bool worst,
+                                        FdFormat format = FdFormat::iso) {
+  const int total = worst ? fd_frame_bits_worst_case(extended, data_bytes, format)
+                          : fd_frame_bits_no_stuffing(extended, data_bytes, format);
+  if (!brs) return {total, 0};
+  const int a = fd_arbitration_bits(extended);
+  const int nominal = (worst ? a + (a - 1) / 4 : a) + kFdTailBits;
+  return {nominal, total - nominal};
+}
+
 /// Exact bits of a CAN FD frame per phase. Table-driven; equal to encode_fd_frame()'s
 /// nominal_bits and data_bits for every frame. Throws std::invalid_argument for a frame
 /// that is not CAN FD.

@@ -8,15 +8,16 @@
 // included) and the length of its run, 1..4 (a run of five is cut at once by a stuff bit,
 // which starts the next run): state = last_bit * 4 + (run - 1), 0..7.
 //
-// A byte maps every one of the 8 states to a next state, a number of stuff bits (0..2) and
-// whether a stuff bit follows its last bit. The table holds that whole map per byte, so
-// the lookup address depends on the data only, never on the state: the loads of all the
-// bytes of a frame are independent, and the chain from one byte to the next is a shift
-// and a mask (the state is carried as 6 x state, the bit offset of its field), not a
-// dependent table load.
-//   next   bits 6s..6s+5 hold 6 x (next state of state s)
-//   extra  bits 6s..6s+1 hold the stuff bits of state s, bit 6s+2 whether one follows
-//          the byte's last bit
+// A byte maps every one of the 8 states to a next state and a number of stuff bits (0..2).
+// The table holds that whole map per byte in one 64-bit word, a byte per state: the lookup
+// address depends on the data only, never on the state, so the loads of all the bytes of
+// a frame are independent. The state is carried as 8 x state, the bit offset of its
+// byte, and each byte of the word holds 8 x (next state) in its bits 3..5 and the stuff
+// bits in bits 6..7: the word shifted right by the state is the next state's offset in
+// its low 6 bits (a shift count is taken mod 64, so the chain from one byte to the next is
+// one shift) and the stuff bits above them.
+// Whether a stuff bit follows the last bit fed needs no table: it does exactly when the
+// last bit on the wire (the state's) is not the last bit of the data.
 
 #include <array>
 #include <cstddef>
@@ -24,19 +25,13 @@
 
 namespace hil::can::detail {
 
-struct StuffEntry {
-  std::uint64_t next = 0;
-  std::uint64_t extra = 0;
-};
-
-constexpr std::array<StuffEntry, 256> make_stuff_table() {
-  std::array<StuffEntry, 256> t{};
+constexpr std::array<std::uint64_t, 256> make_stuff_table() {
+  std::array<std::uint64_t, 256> t{};
   for (unsigned byte = 0; byte < 256; ++byte) {
     for (unsigned state = 0; state < 8; ++state) {
       unsigned last = state / 4;
       unsigned run = state % 4 + 1;
       unsigned stuffed = 0;
-      unsigned trailing = 0;
       for (int i = 7; i >= 0; --i) {
         const unsigned bit = (byte >> i) & 1U;
         if (bit == last) {
@@ -45,45 +40,47 @@ constexpr std::array<StuffEntry, 256> make_stuff_table() {
           last = bit;
           run = 1;
         }
-        trailing = 0;
         if (run == 5) {  // the complement is inserted; it starts the next run
           ++stuffed;
-          trailing = 1;
           last = 1 - last;
           run = 1;
         }
       }
       const unsigned next = last * 4 + run - 1;
-      t[byte].next |= std::uint64_t{6U * next} << (6 * state);
-      t[byte].extra |= std::uint64_t{stuffed | (trailing << 2)} << (6 * state);
+      t[byte] |= std::uint64_t{(8U * next) | (stuffed << 6)} << (8 * state);
     }
   }
   return t;
 }
 
-inline constexpr std::array<StuffEntry, 256> kStuffTable = make_stuff_table();
+inline constexpr std::array<std::uint64_t, 256> kStuffTable = make_stuff_table();
 
-/// The stuffing state as the counting loop carries it: 6 x (last_bit * 4 + run - 1).
-constexpr unsigned stuff_state(unsigned last_bit, unsigned run) { return 6U * (last_bit * 4U + run - 1U); }
+/// The stuffing state as the counting loop carries it: 8 x (last_bit * 4 + run - 1).
+constexpr unsigned stuff_state(unsigned last_bit, unsigned run) { return 8U * (last_bit * 4U + run - 1U); }
 
 /// Running count over bytes. `state` starts as stuff_state() of the bit before the first
-/// byte; after feed(), `stuffed` holds the stuff bits of every byte fed and `trailing`
+/// byte; after feed(), `stuffed` holds the stuff bits of every byte fed and trailing()
 /// whether a stuff bit follows the last bit of the last byte fed (counted in `stuffed`).
 struct StuffCounter {
   unsigned state;
   unsigned stuffed = 0;
-  unsigned trailing = 0;
+  unsigned last_bit = 0;  // of the last byte fed
 
-  void feed(std::uint8_t byte) {
-    const StuffEntry& e = kStuffTable[byte];
-    const auto x = static_cast<unsigned>(e.extra >> state);
-    stuffed += x & 3U;
-    trailing = (x >> 2) & 1U;
-    state = static_cast<unsigned>(e.next >> state) & 63U;
-  }
+  void feed(std::uint8_t byte) { feed(&byte, 1); }
   void feed(const std::uint8_t* bytes, std::size_t n) {
-    for (std::size_t k = 0; k < n; ++k) feed(bytes[k]);
+    if (n == 0) return;
+    std::uint64_t x = state;
+    unsigned s = stuffed;
+#pragma GCC unroll 4
+    for (std::size_t k = 0; k < n; ++k) {
+      x = kStuffTable[bytes[k]] >> (x & 63U);
+      s += static_cast<unsigned>(x >> 6) & 3U;
+    }
+    state = static_cast<unsigned>(x) & 63U;
+    stuffed = s;
+    last_bit = bytes[n - 1] & 1U;
   }
+  unsigned trailing() const { return ((state >> 5) ^ last_bit) & 1U; }
 };
 
 }  // namespace hil::can::detail

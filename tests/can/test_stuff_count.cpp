@@ -40,7 +40,7 @@ TEST(StuffCount, EqualsTheBitByBitRuleFromEveryState) {
     const int all = count_stuff_bits(bits);
     const int before_last = count_stuff_bits(std::span<const std::uint8_t>(bits.data(), bits.size() - 1));
     ASSERT_EQ(static_cast<int>(counter.stuffed), all) << "trial " << trial;
-    ASSERT_EQ(static_cast<int>(counter.trailing), all - before_last) << "trial " << trial;
+    ASSERT_EQ(static_cast<int>(counter.trailing()), all - before_last) << "trial " << trial;
   }
 }
 
@@ -51,12 +51,12 @@ TEST(StuffCount, HandCountedRuns) {
   detail::StuffCounter a{detail::stuff_state(0, 1)};
   a.feed(0x0F);
   EXPECT_EQ(a.stuffed, 2U);
-  EXPECT_EQ(a.trailing, 1U);
+  EXPECT_EQ(a.trailing(), 1U);
   // 0000 0111: the stuff bit after the fifth zero, then 0 111 leaves (1, run 3).
   detail::StuffCounter d{detail::stuff_state(0, 1)};
   d.feed(0x07);
   EXPECT_EQ(d.stuffed, 1U);
-  EXPECT_EQ(d.trailing, 0U);
+  EXPECT_EQ(d.trailing(), 0U);
   EXPECT_EQ(d.state, detail::stuff_state(1, 3));
   // 01010101 from (1, run 1) leaves (1, run 1) and stuffs nothing.
   detail::StuffCounter b{detail::stuff_state(1, 1)};
@@ -67,7 +67,7 @@ TEST(StuffCount, HandCountedRuns) {
   detail::StuffCounter c{detail::stuff_state(0, 1)};
   c.feed(0x1F);
   EXPECT_EQ(c.stuffed, 1U);
-  EXPECT_EQ(c.trailing, 1U);
+  EXPECT_EQ(c.trailing(), 1U);
 }
 
 TEST(Crc15Short, EqualsTheSerialCrcOfEveryLength) {
