@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 #include <linux/can/error.h>
 
+#include <array>
 #include <string>
+
+#include <fmt/format.h>
 
 #include "can/error_frame.hpp"
 #include "can/trace_error.hpp"
@@ -218,6 +221,54 @@ TEST(Cansend, EveryNonHexCharacterInEveryPositionIsReported) {
         ADD_FAILURE() << "accepted byte " << c << " at " << pos;
       } catch (const TraceParseError& e) {
         ASSERT_EQ(e.column(), 5 + pos) << "byte " << c << ": " << e.what();
+      }
+    }
+  }
+}
+
+// The data of a 64-byte CAN FD frame is read 16 digits at a time (8 at a time, then one
+// byte at a time, at its end): every byte value in every position, digits of both cases.
+TEST(Cansend, CanFdPayloadEveryByteValueInEveryPositionBothCases) {
+  const char* hex_upper = "0123456789ABCDEF";
+  const char* hex_lower = "0123456789abcdef";
+  for (int value = 0; value < 256; ++value) {
+    for (std::size_t pos = 0; pos < 64; ++pos) {
+      std::string mixed = "123##1";
+      std::string upper = "123##5";
+      std::array<std::uint8_t, 64> bytes{};
+      for (std::size_t k = 0; k < 64; ++k) {
+        bytes[k] = static_cast<std::uint8_t>(k == pos ? value : (k * 37 + 11) & 0xFF);
+        const char* digits = (k + static_cast<std::size_t>(value)) % 3 == 0 ? hex_lower : hex_upper;
+        mixed += digits[bytes[k] >> 4];
+        mixed += hex_lower[bytes[k] & 0xF];
+        upper += hex_upper[bytes[k] >> 4];
+        upper += hex_upper[bytes[k] & 0xF];
+      }
+      const Frame f = parse_cansend(mixed);
+      ASSERT_EQ(f, Frame::make_fd(0x123, bytes, false, true)) << mixed;
+      ASSERT_EQ(format_cansend(f), upper);
+    }
+  }
+}
+
+// Every character that is no hex digit, in every position of a 64-byte payload, is
+// reported at its column: the characters next to the digit ranges ('/', ':', '@', 'G',
+// '`', 'g') and those with the top bit set included.
+TEST(Cansend, CanFdPayloadEveryNonHexCharacterInEveryPositionIsReported) {
+  std::string hex;
+  for (int k = 0; k < 64; ++k) hex += fmt::format("{:02X}", (k * 37 + 11) & 0xFF);
+  for (int c = 1; c < 256; ++c) {
+    const char ch = static_cast<char>(c);
+    if (std::string_view("0123456789ABCDEFabcdef").find(ch) != std::string_view::npos) continue;
+    if (ch == '.' || ch == ' ' || ch == '\t' || ch == '\r') continue;  // a separator, the end
+    for (std::size_t pos = 0; pos < hex.size(); ++pos) {
+      std::string text = "123##1" + hex;
+      text[6 + pos] = ch;
+      try {
+        parse_cansend(text);
+        ADD_FAILURE() << "accepted byte " << c << " at " << pos;
+      } catch (const TraceParseError& e) {
+        ASSERT_EQ(e.column(), 7 + pos) << "byte " << c << ": " << e.what();
       }
     }
   }
