@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <exception>
 #include <map>
+#include <mutex>
 #include <system_error>
 #include <thread>
 #include <vector>
@@ -85,8 +86,17 @@ ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot open '" + path + "'");
     try {
+      // With more chunks than threads, chunk k (from 0) holds (pieces - k) / (pieces
+      // (pieces + 1) / 2) of the file: the large chunks first, the small ones last, so that
+      // a thread that runs out of chunks waits at most for a small one (with 8 chunks, 1/36
+      // of the file instead of 1/8). One chunk per thread: equal chunks.
+      const bool equal = pieces == static_cast<std::uint64_t>(jobs);
+      const std::uint64_t total = equal ? pieces : pieces * (pieces + 1) / 2;
+      std::uint64_t weight = 0;
       for (std::uint64_t k = 1; k < pieces; ++k) {
-        const std::uint64_t at = next_line_start(path, fd, size / pieces * k + size % pieces * k / pieces, size);
+        weight += equal ? 1 : pieces - (k - 1);
+        const auto target = static_cast<std::uint64_t>(static_cast<UInt128>(size) * weight / total);
+        const std::uint64_t at = next_line_start(path, fd, target, size);
         if (at > cuts.back() && at < size) cuts.push_back(at);
       }
     } catch (...) {
@@ -118,12 +128,40 @@ ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
     sets[k] = make();
     if (k > 0) sets[k]->begin_continuation(origins);
   }
+  // Chunks are merged into the first in file order as soon as they and every chunk before
+  // them are read, by whichever thread finds them so (the other threads read on), so that
+  // what is left after the threads is the merge of the last chunks only.
+  std::unique_ptr<std::atomic<bool>[]> done(new std::atomic<bool>[chunks]);
+  for (std::size_t k = 0; k < chunks; ++k) done[k].store(false);
+  std::mutex merging;
+  std::size_t merged = 1;      // the next chunk to merge into sets[0] (under `merging`)
+  bool merge_failed = false;   // a merge was refused: sets[0] is unusable
+  bool read_failed = false;
+  const auto merge_ready = [&] {
+    const std::unique_lock<std::mutex> lock(merging, std::try_to_lock);
+    if (!lock.owns_lock()) return;  // the holder merges, or the merge after the threads does
+    while (merged < chunks && !merge_failed && !read_failed && done[0].load(std::memory_order_acquire) &&
+           done[merged].load(std::memory_order_acquire)) {
+      if (errors[0] || errors[merged]) {
+        read_failed = true;
+        break;
+      }
+      if (!sets[0]->merge(*sets[merged])) {
+        merge_failed = true;
+        break;
+      }
+      sets[merged].reset();
+      ++merged;
+    }
+  };
   const auto work = [&](std::size_t k) {
     try {
       counts[k] = read_range(path, cuts[k], cuts[k + 1], *sets[k]);
     } catch (...) {
       errors[k] = std::current_exception();
     }
+    done[k].store(true, std::memory_order_release);
+    merge_ready();
   };
   std::atomic<std::size_t> next{0};
   const auto worker = [&] {
@@ -140,7 +178,11 @@ ParallelResult analyse_candump_parallel(const std::string& path, int jobs,
       return result;
     }
   }
-  for (std::size_t k = 1; k < chunks; ++k) {
+  if (merge_failed) {
+    result.why_not = "the chunks do not merge exactly";
+    return result;
+  }
+  for (std::size_t k = merged; k < chunks; ++k) {
     if (!sets[0]->merge(*sets[k])) {
       result.why_not = "the chunks do not merge exactly";
       return result;

@@ -25,10 +25,13 @@ struct ParallelResult {
   std::string why_not;          // why the result was refused (set null)
 };
 
-/// How a file is cut. The file is cut into up to chunks_per_job x jobs chunks of at least
-/// min_chunk_bytes (at least `jobs` chunks); each thread takes the next chunk when it is
-/// done with one, so a thread that gets less of its core (a machine shared with other
-/// work) reads fewer chunks instead of holding the merge up.
+/// How a file is cut. The file is cut into up to chunks_per_job x jobs chunks of
+/// min_chunk_bytes on average (at least `jobs` chunks); with more chunks than threads the
+/// first is the largest and each next one smaller by the same step (chunk k of n holds
+/// (n - k) / (n (n + 1) / 2) of the file), else they are equal; each thread takes the next chunk when it is done with one, so a thread that gets
+/// less of its core (a machine shared with other work) reads fewer chunks instead of
+/// holding the merge up, and the last chunks, which decide when the threads end, are small.
+/// Chunks are merged in file order as soon as they and the chunks before them are read.
 struct ParallelOptions {
   int chunks_per_job = 4;
   std::uint64_t min_chunk_bytes = std::uint64_t{1} << 22;  // 4 MiB, ~100 000 lines

@@ -155,6 +155,25 @@ TEST(Parallel, MoreChunksThanThreadsMergeIntoTheReportOfOnePass) {
   fs::remove(path);
 }
 
+// Chunks are merged while the other threads still read theirs, in file order whatever
+// order they finish in: many small chunks, several times, the report of one pass each time.
+TEST(Parallel, ChunksMergedWhileOthersAreReadGiveTheReportOfOnePass) {
+  const fs::path path = write_traffic("merged_early", 13, 30'000);
+  const std::string expected = one_pass(path.string());
+  ParallelOptions options;
+  options.min_chunk_bytes = 1;
+  options.chunks_per_job = 16;
+  for (int round = 0; round < 3; ++round) {
+    for (int jobs : {2, 3}) {
+      ParallelResult p = analyse_candump_parallel(path.string(), jobs, make_set, options);
+      ASSERT_TRUE(p.set) << p.why_not;
+      EXPECT_EQ(p.chunks, 16 * jobs);
+      EXPECT_EQ(report_of(*p.set, path.string()), expected) << jobs << " jobs, round " << round;
+    }
+  }
+  fs::remove(path);
+}
+
 // Where one pass would see what a chunk cannot (a record earlier than the chunk before
 // it), the merge is refused and cananalyze reads the file in one pass.
 TEST(Parallel, ARecordEarlierThanTheChunkBeforeIsRefused) {
