@@ -76,7 +76,9 @@ json certificate_json(const CertificateInput& in, const CampaignResult& result) 
   json scenarios = json::array();
   json failed = json::array();
   json inconclusive = json::array();
-  for (const auto& s : result.scenarios) {
+  for (const auto& stored : result.scenarios) {
+    ScenarioResult storage;
+    const ScenarioResult& s = with_details(stored, storage);  // its messages
     json criteria = json::array();
     for (const auto& c : s.criteria) {
       criteria.push_back(criterion_json(c));

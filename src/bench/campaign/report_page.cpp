@@ -231,7 +231,7 @@ std::string evidence_block(const ScenarioResult& s, std::size_t k) {
   return o + "</div>\n";
 }
 
-std::string certification_section(const CampaignResult& r) {
+void write_certification_section(const CampaignResult& r, const TextSink& out) {
   const Certification& c = *r.certification;
   std::string o = "<section id=\"certification\"><h2>Certification</h2>\n<table>";
   const auto row = [&](const std::string& k, const std::string& v) { o += "<tr><th>" + k + "</th><td>" + v + "</td></tr>"; };
@@ -262,8 +262,12 @@ std::string certification_section(const CampaignResult& r) {
   }
   o += html::render(t);
   o += "<h3>Periods of the messages of the build under test over time, against their cycle times</h3>\n";
+  out(o);
   bool any = false;
-  for (const auto& s : r.scenarios) {
+  for (const auto& stored : r.scenarios) {
+    ScenarioResult storage;
+    const ScenarioResult& s = with_details(stored, storage);
+    o.clear();
     // The tolerance of cycle_time (percent of the cycle time) gives the limit lines.
     std::optional<double> tolerance_pct;
     for (const auto& cr : s.criteria)
@@ -296,14 +300,102 @@ std::string certification_section(const CampaignResult& r) {
       for (const auto& [at, v] : m.period_series) z.rows.push_back({at, v});
       o += html::render(p) + html::render(z);
     }
+    out(o);
   }
-  if (!any) o += "<p>The build under test sent no message twice.</p>\n";
-  return o + "</section>\n";
+  out(any ? "</section>\n" : "<p>The build under test sent no message twice.</p>\n</section>\n");
+}
+
+// The rows of the verdict table for scenario `s`: those that did not pass, or the rest.
+std::vector<html::Row> verdict_rows(const ScenarioResult& s, bool failing) {
+  std::vector<html::Row> rows;
+  if (s.criteria.empty() && failing) {
+    html::Row row;
+    row.failing = true;
+    row.why = s.error;
+    row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
+                 html::Cell::text(""),
+                 {fmt::format("<span class=\"fail\">{}</span>", verdict_text(s)), std::nullopt},
+                 {}, {}, {}, {},
+                 html::Cell::text(s.error)};
+    rows.push_back(std::move(row));
+  }
+  for (std::size_t k = 0; k < s.criteria.size(); ++k) {
+    const auto& c = s.criteria[k];
+    if ((c.verdict != Verdict::pass) != failing) continue;
+    html::Row row;
+    row.failing = c.verdict != Verdict::pass;
+    if (row.failing) row.why = c.evidence;
+    std::string evidence = escape(c.evidence);
+    if (row.failing) evidence += fmt::format(" <a class=\"evidence\" href=\"#{}\">evidence</a>", anchor(s, fmt::format("ev-{}", k)));
+    row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
+                 html::Cell::text(c.name),
+                 {fmt::format("<span class=\"{}\">{}</span>", verdict_name(c.verdict), verdict_label(c.verdict)), std::nullopt},
+                 {html::format_number(c.measured), std::isfinite(c.measured) ? std::optional<double>(c.measured) : std::nullopt},
+                 c.uncertainty > 0 ? html::Cell{html::format_number(c.uncertainty), c.uncertainty} : html::Cell::blank(),
+                 {html::format_number(c.limit), std::isfinite(c.limit) ? std::optional<double>(c.limit) : std::nullopt},
+                 html::Cell::text(c.unit),
+                 {evidence, std::nullopt}};
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+// The verdict table, as html::render draws it with every row (failing rows first, each
+// group in campaign order), written a scenario's rows at a time: the table's head and
+// end are those of the table without rows, and each scenario's rows are what a table of
+// them alone holds between the two.
+void write_verdict_table(const CampaignResult& r, const TextSink& out) {
+  html::Table t;
+  t.id = "verdicts";
+  t.caption = "Verdicts (failing first; each that did not pass links to its evidence)";
+  t.columns = {{"scenario", false}, {"criterion", false}, {"verdict", false}, {"measured", true},
+               {"U", true},        {"limit", true},     {"unit", false},    {"evidence", false}};
+  const std::string empty = html::render(t);
+  const std::size_t rows_at = empty.rfind("</tbody></table>\n");
+  out(std::string_view(empty).substr(0, rows_at));
+  for (const bool failing : {true, false}) {
+    for (const auto& s : r.scenarios) {
+      t.rows = verdict_rows(s, failing);
+      if (t.rows.empty()) continue;
+      const std::string table = html::render(t);
+      out(std::string_view(table).substr(rows_at, table.size() - empty.size()));
+    }
+  }
+  out(std::string_view(empty).substr(rows_at));
+}
+
+// A scenario's section: its verdicts' evidence, its plots, its timing table, its events.
+std::string scenario_section(const ScenarioResult& s, double top) {
+  std::string h = fmt::format("<section id=\"s{}\"><h2>{} <span class=\"{}\">{}</span></h2>\n<p>{}</p>\n", s.index,
+                              escape(s.name), verdict_class(s), verdict_text(s), escape(s.description));
+  if (!s.error.empty()) h += "<p class=\"fail\">" + escape(s.error) + "</p>\n";
+  h += fmt::format("<p>{} s simulated, {} frames, {} error frames, bus load mean {} % peak {} % (100 ms windows).</p>\n",
+                   html::format_fixed(s.sim_s, 1), s.frames, s.error_frames, html::format_fixed(s.bus_load_mean_pct, 1),
+                   html::format_fixed(s.bus_load_peak_pct, 1));
+  if (s.realtime)
+    h += fmt::format("<p id=\"{}\">Real time: event lateness mean {} ms, max {} ms; {} of {} events more than 1 ms late.</p>\n",
+                     anchor(s, "realtime"), html::format_number(s.lateness_mean_ms), html::format_number(s.lateness_max_ms),
+                     s.late_events_1ms, s.paced_events);
+  else
+    h += fmt::format("<p id=\"{}\">Virtual time (not paced against the clock).</p>\n", anchor(s, "realtime"));
+  for (std::size_t k = 0; k < s.criteria.size(); ++k)
+    if (s.criteria[k].verdict != Verdict::pass) h += evidence_block(s, k);
+  h += "<h3>Path over the floor plan</h3>\n" + floor_plot(s);
+  h += "<h3>Bus load</h3>\n" + load_plot(s, top);
+  h += "<h3>Signals</h3>\n" + signal_plots(s);
+  h += "<h3>Timing per message</h3>\n" + timing_section(s);
+  if (!s.events.empty()) {
+    h += "<h3>Events</h3>\n<ul class=\"events\">";
+    for (const Event& e : s.events)
+      h += fmt::format("<li class=\"event {}\">{}</li>", to_string(e.kind), escape(e.line()));
+    h += "</ul>\n";
+  }
+  return h + "</section>\n";
 }
 
 }  // namespace
 
-std::string report_html_text(const CampaignResult& r) {
+void write_report_html(const CampaignResult& r, const TextSink& out) {
   std::string h = html::page_open(r.campaign + " - hilbench report",
                                   "div.evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
   int passed = 0;
@@ -314,82 +406,25 @@ std::string report_html_text(const CampaignResult& r) {
                    passed, r.scenarios.size(), escape(r.source), r.shard.empty() ? "" : ", shard " + escape(r.shard),
                    escape(r.campaign_sha256.empty() ? "unknown" : r.campaign_sha256), html::format_fixed(r.sim_s(), 1),
                    html::format_fixed(r.wall_s, 1));
-  if (r.certification) h += certification_section(r);
-
-  html::Table verdicts;
-  verdicts.id = "verdicts";
-  verdicts.caption = "Verdicts (failing first; each that did not pass links to its evidence)";
-  verdicts.columns = {{"scenario", false}, {"criterion", false}, {"verdict", false}, {"measured", true},
-                      {"U", true},        {"limit", true},     {"unit", false},    {"evidence", false}};
-  for (const auto& s : r.scenarios) {
-    if (s.criteria.empty()) {
-      html::Row row;
-      row.failing = true;
-      row.why = s.error;
-      row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
-                   html::Cell::text(""),
-                   {fmt::format("<span class=\"fail\">{}</span>", verdict_text(s)), std::nullopt},
-                   {}, {}, {}, {},
-                   html::Cell::text(s.error)};
-      verdicts.rows.push_back(std::move(row));
-    }
-    for (std::size_t k = 0; k < s.criteria.size(); ++k) {
-      const auto& c = s.criteria[k];
-      html::Row row;
-      row.failing = c.verdict != Verdict::pass;
-      if (row.failing) row.why = c.evidence;
-      std::string evidence = escape(c.evidence);
-      if (row.failing) evidence += fmt::format(" <a class=\"evidence\" href=\"#{}\">evidence</a>", anchor(s, fmt::format("ev-{}", k)));
-      row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
-                   html::Cell::text(c.name),
-                   {fmt::format("<span class=\"{}\">{}</span>", verdict_name(c.verdict), verdict_label(c.verdict)), std::nullopt},
-                   {html::format_number(c.measured), std::isfinite(c.measured) ? std::optional<double>(c.measured) : std::nullopt},
-                   c.uncertainty > 0 ? html::Cell{html::format_number(c.uncertainty), c.uncertainty} : html::Cell::blank(),
-                   {html::format_number(c.limit), std::isfinite(c.limit) ? std::optional<double>(c.limit) : std::nullopt},
-                   html::Cell::text(c.unit),
-                   {evidence, std::nullopt}};
-      verdicts.rows.push_back(std::move(row));
-    }
-  }
-  h += html::render(verdicts);
+  out(h);
+  if (r.certification) write_certification_section(r, out);
+  write_verdict_table(r, out);
 
   // One top for every scenario's load plot: the largest peak or limit, rounded up to 10 %.
   double top = 10;
   for (const auto& s : r.scenarios) {
-    for (const auto& l : s.bus_load) top = std::max(top, l.load_pct);
+    top = std::max(top, bus_load_series_max_pct(s));
     for (const auto& c : s.criteria)
       if (c.name == "bus_load_max" && std::isfinite(c.limit)) top = std::max(top, c.limit);
   }
   top = std::min(100.0, std::ceil(top / 10.0) * 10.0);
 
-  for (const auto& s : r.scenarios) {
-    h += fmt::format("<section id=\"s{}\"><h2>{} <span class=\"{}\">{}</span></h2>\n<p>{}</p>\n", s.index, escape(s.name),
-                     verdict_class(s), verdict_text(s), escape(s.description));
-    if (!s.error.empty()) h += "<p class=\"fail\">" + escape(s.error) + "</p>\n";
-    h += fmt::format("<p>{} s simulated, {} frames, {} error frames, bus load mean {} % peak {} % (100 ms windows).</p>\n",
-                     html::format_fixed(s.sim_s, 1), s.frames, s.error_frames, html::format_fixed(s.bus_load_mean_pct, 1),
-                     html::format_fixed(s.bus_load_peak_pct, 1));
-    if (s.realtime)
-      h += fmt::format("<p id=\"{}\">Real time: event lateness mean {} ms, max {} ms; {} of {} events more than 1 ms late.</p>\n",
-                       anchor(s, "realtime"), html::format_number(s.lateness_mean_ms), html::format_number(s.lateness_max_ms),
-                       s.late_events_1ms, s.paced_events);
-    else
-      h += fmt::format("<p id=\"{}\">Virtual time (not paced against the clock).</p>\n", anchor(s, "realtime"));
-    for (std::size_t k = 0; k < s.criteria.size(); ++k)
-      if (s.criteria[k].verdict != Verdict::pass) h += evidence_block(s, k);
-    h += "<h3>Path over the floor plan</h3>\n" + floor_plot(s);
-    h += "<h3>Bus load</h3>\n" + load_plot(s, top);
-    h += "<h3>Signals</h3>\n" + signal_plots(s);
-    h += "<h3>Timing per message</h3>\n" + timing_section(s);
-    if (!s.events.empty()) {
-      h += "<h3>Events</h3>\n<ul class=\"events\">";
-      for (const Event& e : s.events)
-        h += fmt::format("<li class=\"event {}\">{}</li>", to_string(e.kind), escape(e.line()));
-      h += "</ul>\n";
-    }
-    h += "</section>\n";
+  // Each scenario's section with its details, read back (DetailStore) only while it is written.
+  for (const auto& stored : r.scenarios) {
+    ScenarioResult storage;
+    out(scenario_section(with_details(stored, storage), top));
   }
-  return h + html::page_close();
+  out(html::page_close());
 }
 
 }  // namespace hil::bench

@@ -12,6 +12,7 @@
 
 #include "analyzer/html_plot.hpp"
 #include "bench/campaign/campaign.hpp"
+#include "bench/campaign/detail_store.hpp"
 #include "can/atomic_file.hpp"
 
 namespace hil::bench {
@@ -176,7 +177,11 @@ MessageFigures message_from(const json& j) {
   return m;
 }
 
-json scenario_json(const ScenarioResult& s) {
+}  // namespace
+
+json scenario_json(const ScenarioResult& stored_or_not) {
+  ScenarioResult storage;
+  const ScenarioResult& s = with_details(stored_or_not, storage);
   json crit = json::array();
   for (const auto& c : s.criteria) {
     json cj = {{"criterion", c.name}, {"verdict", verdict_name(c.verdict)}, {"passed", c.passed()},
@@ -253,7 +258,7 @@ json scenario_json(const ScenarioResult& s) {
           {"host_timing", host_timing_json(s.host)}};
 }
 
-ScenarioResult scenario_from(const json& j) {
+ScenarioResult scenario_from_json(const json& j) {
   ScenarioResult s;
   s.index = j.at("index").get<int>();
   s.name = j.at("name").get<std::string>();
@@ -357,13 +362,44 @@ ScenarioResult scenario_from(const json& j) {
   return s;
 }
 
-}  // namespace
+void move_details(ScenarioResult& from, ScenarioResult& to) {
+  // Assigned from std::exchange: `from` is left with no storage at all, not merely empty.
+  to.path = std::exchange(from.path, {});
+  to.bus_load = std::exchange(from.bus_load, {});
+  to.events = std::exchange(from.events, {});
+  to.messages = std::exchange(from.messages, {});
+  to.signals = std::exchange(from.signals, {});
+  to.world = std::exchange(from.world, {});
+  to.start = std::exchange(from.start, {});
+  to.targets = std::exchange(from.targets, {});
+  to.patches = std::exchange(from.patches, {});
+  to.wheel_switches = std::exchange(from.wheel_switches, {});
+  if (to.criteria.size() < from.criteria.size()) to.criteria.resize(from.criteria.size());
+  for (std::size_t k = 0; k < from.criteria.size(); ++k) {
+    to.criteria[k].excerpt = std::exchange(from.criteria[k].excerpt, {});
+    to.criteria[k].messages = std::exchange(from.criteria[k].messages, {});
+  }
+}
 
-json to_json(const CampaignResult& r) {
-  json scen = json::array();
+const ScenarioResult& with_details(const ScenarioResult& s, ScenarioResult& storage) {
+  if (!s.stored) return s;
+  storage = s.stored->store->details(s);
+  return storage;
+}
+
+double bus_load_series_max_pct(const ScenarioResult& s) {
+  if (s.stored) return s.stored->bus_load_max_pct;
+  double top = 0;
+  for (const auto& l : s.bus_load) top = std::max(top, l.load_pct);
+  return top;
+}
+
+namespace {
+
+// summary.json but its scenarios (an empty array in their place).
+json summary_head(const CampaignResult& r) {
   int passed = 0, inconclusive = 0;
   for (const auto& s : r.scenarios) {
-    scen.push_back(scenario_json(s));
     if (s.not_run) continue;
     passed += s.verdict == Verdict::pass ? 1 : 0;
     inconclusive += s.verdict == Verdict::inconclusive ? 1 : 0;
@@ -384,7 +420,16 @@ json to_json(const CampaignResult& r) {
           {"sim_s", r.sim_s()},
           {"wall_s", r.wall_s},
           {"real_time_factor", r.wall_s > 0 ? r.sim_s() / r.wall_s : 0.0},
-          {"scenarios", scen}};
+          {"scenarios", json::array()}};
+}
+
+}  // namespace
+
+json to_json(const CampaignResult& r) {
+  json j = summary_head(r);
+  json& scenarios = j["scenarios"];
+  for (const auto& s : r.scenarios) scenarios.push_back(scenario_json(s));
+  return j;
 }
 
 CampaignResult campaign_from_json(const json& j, const std::string& source) {
@@ -402,7 +447,7 @@ CampaignResult campaign_from_json(const json& j, const std::string& source) {
     r.scenario_names = j.value("scenario_names", std::vector<std::string>{});
     r.seeds = j.value("seeds", std::vector<std::uint64_t>{});
     r.wall_s = j.value("wall_s", 0.0);
-    for (const auto& s : j.at("scenarios")) r.scenarios.push_back(scenario_from(s));
+    for (const auto& s : j.at("scenarios")) r.scenarios.push_back(scenario_from_json(s));
     // Scenario names become folder names (scenarios/NAME): checked as the campaign reader
     // checks them, so no path is built from unchecked text.
     for (std::size_t i = 0; i < r.scenarios.size(); ++i) {
@@ -423,19 +468,84 @@ CampaignResult campaign_from_json(const json& j, const std::string& source) {
   }
 }
 
-std::string summary_json_text(const CampaignResult& r) { return to_json(r).dump(1) + "\n"; }
+namespace {
 
-void write_summary_json(const CampaignResult& r, const std::string& path) {
-  can::write_file_atomically(path, summary_json_text(r));
+// `text` (a value's dump(1)) as it is written nested `depth` levels deep: every line after
+// the first indented by `depth` more spaces (dump never puts a raw newline in a string).
+void write_nested(const TextSink& out, const std::string& text, std::size_t depth) {
+  const std::string step = "\n" + std::string(depth, ' ');
+  std::size_t at = 0;
+  for (std::size_t nl = text.find('\n'); nl != std::string::npos; nl = text.find('\n', at)) {
+    out(std::string_view(text).substr(at, nl - at));
+    out(step);
+    at = nl + 1;
+  }
+  out(std::string_view(text).substr(at));
 }
 
-void write_junit_xml(const CampaignResult& r, const std::string& path) { can::write_file_atomically(path, junit_xml_text(r)); }
+std::string collect(const std::function<void(const TextSink&)>& write) {
+  std::string text;
+  write([&](std::string_view piece) { text.append(piece); });
+  return text;
+}
 
-void write_report_html(const CampaignResult& r, const std::string& path) {
-  can::write_file_atomically(path, report_html_text(r));
+}  // namespace
+
+void write_summary_json(const CampaignResult& r, const TextSink& out) {
+  // to_json(r).dump(1), written a member at a time and the scenarios one by one, each
+  // built (its details read back) only while it is written.
+  const json head = summary_head(r);
+  out("{\n");
+  std::size_t left = head.size();
+  for (const auto& [key, value] : head.items()) {
+    out(" " + json(key).dump() + ": ");
+    if (key == "scenarios" && !r.scenarios.empty()) {
+      out("[\n");
+      for (std::size_t i = 0; i < r.scenarios.size(); ++i) {
+        out("  ");
+        write_nested(out, scenario_json(r.scenarios[i]).dump(1), 2);
+        out(i + 1 < r.scenarios.size() ? ",\n" : "\n");
+      }
+      out(" ]");
+    } else {
+      write_nested(out, value.dump(1), 1);
+    }
+    out(--left > 0 ? ",\n" : "\n");
+  }
+  out("}\n");
+}
+
+std::string summary_json_text(const CampaignResult& r) {
+  return collect([&](const TextSink& out) { write_summary_json(r, out); });
 }
 
 std::string junit_xml_text(const CampaignResult& r) {
+  return collect([&](const TextSink& out) { write_junit_xml(r, out); });
+}
+
+std::string report_html_text(const CampaignResult& r) {
+  return collect([&](const TextSink& out) { write_report_html(r, out); });
+}
+
+void write_summary_json(const CampaignResult& r, const std::string& path) {
+  can::AtomicFile f(path);
+  write_summary_json(r, [&](std::string_view piece) { f.write(piece); });
+  f.commit();
+}
+
+void write_junit_xml(const CampaignResult& r, const std::string& path) {
+  can::AtomicFile f(path);
+  write_junit_xml(r, [&](std::string_view piece) { f.write(piece); });
+  f.commit();
+}
+
+void write_report_html(const CampaignResult& r, const std::string& path) {
+  can::AtomicFile f(path);
+  write_report_html(r, [&](std::string_view piece) { f.write(piece); });
+  f.commit();
+}
+
+void write_junit_xml(const CampaignResult& r, const TextSink& out) {
   // An inconclusive scenario is a JUnit error (the test could not decide), with the
   // criteria that could not be decided and why.
   int failures = 0, errors = 0, skipped = 0;
@@ -447,13 +557,14 @@ std::string junit_xml_text(const CampaignResult& r) {
     else if (s.verdict == Verdict::inconclusive) ++errors;
     time += s.wall_s;
   }
-  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
+  std::string x = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";  // the head, then one testcase at a time
   x += fmt::format("<testsuites name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{:.3f}\">\n",
                    escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
   x += fmt::format("  <testsuite name=\"{}\" tests=\"{}\" failures=\"{}\" errors=\"{}\" skipped=\"{}\" time=\"{:.3f}\">\n",
                    escape(r.campaign), r.scenarios.size(), failures, errors, skipped, time);
+  out(x);
   for (const auto& s : r.scenarios) {
-    x += fmt::format("    <testcase classname=\"{}\" name=\"{}\" time=\"{:.3f}\">\n",
+    x = fmt::format("    <testcase classname=\"{}\" name=\"{}\" time=\"{:.3f}\">\n",
                      escape(r.campaign), escape(s.name), s.wall_s);
     std::string detail;
     for (const auto& c : s.criteria) {
@@ -480,9 +591,9 @@ std::string junit_xml_text(const CampaignResult& r) {
     }
     x += fmt::format("      <system-out>{}</system-out>\n", escape(detail));
     x += "    </testcase>\n";
+    out(x);
   }
-  x += "  </testsuite>\n</testsuites>\n";
-  return x;
+  out("  </testsuite>\n</testsuites>\n");
 }
 
 std::string summary_table(const CampaignResult& r) {

@@ -7,6 +7,8 @@
 // is whole or absent.
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string_view>
 #include <string>
@@ -143,6 +145,15 @@ struct WheelSwitch {
   bool normal = false;  // to the normal wheels (else back to the Mecanum wheels)
 };
 
+class DetailStore;  // detail_store.hpp
+
+/// Where a DetailStore holds a scenario's details (move_details).
+struct StoredDetails {
+  std::shared_ptr<const DetailStore> store;
+  std::uint64_t offset = 0, size = 0;  // of its record in the store's file
+  double bus_load_max_pct = 0;  // the largest value of its bus load series (bus_load_series_max_pct)
+};
+
 struct ScenarioResult {
   int index = 0;  // position in the campaign file
   std::string name;
@@ -173,7 +184,24 @@ struct ScenarioResult {
   std::vector<Vec2> targets;
   std::vector<FrictionPatch> patches;  // from the world and from low_friction faults
   std::vector<WheelSwitch> wheel_switches;
+  /// Set when a DetailStore holds this scenario's details (move_details) instead of this
+  /// result; the report writers read them back (with_details).
+  std::optional<StoredDetails> stored;
 };
+
+/// Moves what only a scenario's own entry shows (its section of report.html, its object in
+/// summary.json, its messages in certificate.json) from `from` into `to`: the path, the bus
+/// load series, the events, the per-message figures, the signal traces, the floor plan
+/// (world, start, targets, patches, wheel switches) and each criterion's excerpt and
+/// messages. `from` keeps what the tables of every report show: its verdicts, its figures
+/// and its texts. The one list of them, for DetailStore (detail_store.hpp).
+void move_details(ScenarioResult& from, ScenarioResult& to);
+/// `s` with its details: `s` itself when they are in memory, else a copy with them read
+/// back from its DetailStore, held in `storage`. Throws what DetailStore::details throws.
+const ScenarioResult& with_details(const ScenarioResult& s, ScenarioResult& storage);
+/// The largest value of `s`'s bus load series (0 when empty), also when its details are
+/// stored.
+double bus_load_series_max_pct(const ScenarioResult& s);
 
 /// What `hilbench certify` adds to the report: the build under test and every attempt.
 struct Certification {
@@ -210,13 +238,26 @@ struct CampaignResult {
 };
 
 nlohmann::json to_json(const CampaignResult& r);
+/// A scenario's object in summary.json (with_details first, if its details are stored).
+nlohmann::json scenario_json(const ScenarioResult& s);
+/// Reads what scenario_json wrote; throws std::runtime_error or nlohmann::json::exception.
+ScenarioResult scenario_from_json(const nlohmann::json& j);
 /// Reads what to_json wrote; throws std::runtime_error naming `source` on bad content.
 CampaignResult campaign_from_json(const nlohmann::json& j, const std::string& source);
 
-/// The report texts of a campaign (runner.cpp writes them as one set with the traces).
+/// Where a report is written piece by piece (an AtomicFile's write, a string's append).
+using TextSink = std::function<void(std::string_view)>;
+/// The report texts of a campaign (runner.cpp writes them as one set with the traces),
+/// each written to `out` piece by piece, a scenario at a time, so that no text of the
+/// whole campaign is held at once and a scenario's details are read back from its
+/// DetailStore only while its part is written.
+void write_summary_json(const CampaignResult& r, const TextSink& out);
+void write_junit_xml(const CampaignResult& r, const TextSink& out);
+/// report.html: bench/campaign/report_page.cpp, drawn through analyzer/html_plot.hpp.
+void write_report_html(const CampaignResult& r, const TextSink& out);
+/// The same texts whole (tests): summary_json_text is to_json(r).dump(1) and a newline.
 std::string summary_json_text(const CampaignResult& r);
 std::string junit_xml_text(const CampaignResult& r);
-/// report.html: bench/campaign/report_page.cpp, drawn through analyzer/html_plot.hpp.
 std::string report_html_text(const CampaignResult& r);
 /// Each written alone, whole or absent (tests).
 void write_summary_json(const CampaignResult& r, const std::string& path);

@@ -22,6 +22,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "bench/campaign/certificate.hpp"
+#include "bench/campaign/detail_store.hpp"
 #include "bench/campaign/run/common.hpp"
 #include "bench/campaign/run/scenario_run.hpp"
 #include "bench/io/schedstat.hpp"
@@ -129,6 +130,7 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
   int done = 0;
   std::atomic<bool> output_failed{false};
   std::exception_ptr output_error;  // the first OutputError: rethrown after the workers end
+  std::shared_ptr<DetailStore> details;  // made at the first scenario's end
   auto worker = [&] {
     for (;;) {
       const std::size_t k = next.fetch_add(1);
@@ -165,10 +167,30 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
         r.error = e.what();
         r.verdict = Verdict::fail;
       }
-      std::lock_guard lock(mu);
-      results[k] = std::move(r);
-      ++done;
-      if (progress) progress(results[k], done, static_cast<int>(mine.size()));
+      {
+        std::lock_guard lock(mu);
+        results[k] = std::move(r);
+        ++done;
+        if (progress) progress(results[k], done, static_cast<int>(mine.size()));
+      }
+      // What the campaign keeps of a finished scenario is what the tables of its reports
+      // show; its details wait on disk for the reports (DetailStore). Only this thread
+      // touches results[k].
+      if (options.files != nullptr && !options.out_dir.empty()) {
+        try {
+          std::shared_ptr<DetailStore> store;
+          {
+            std::lock_guard lock(mu);
+            if (!details) details = DetailStore::open(options.out_dir);  // made by the scenario's set, if not before
+            store = details;
+          }
+          store->keep(results[k]);
+        } catch (const std::system_error& e) {
+          std::lock_guard lock(mu);
+          if (!output_error) output_error = std::make_exception_ptr(OutputError(e.what()));
+          output_failed.store(true);
+        }
+      }
     }
   };
   const int jobs = std::max(1, std::min<int>(options.jobs, static_cast<int>(mine.size())));
@@ -321,9 +343,10 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     can::AtomicFile& log = set.add((out / "trace.log").string());
     can::AtomicFile& pcap = set.add((out / "trace.pcapng").string());
     can::AtomicFile& lcm_member = set.add((out / "telemetry.lcmlog").string());
-    summary.write(summary_json_text(result));
-    junit.write(junit_xml_text(result));
-    html.write(report_html_text(result));
+    // Each written piece by piece, a scenario at a time (its details read back then).
+    write_summary_json(result, [&](std::string_view piece) { summary.write(piece); });
+    write_junit_xml(result, [&](std::string_view piece) { junit.write(piece); });
+    write_report_html(result, [&](std::string_view piece) { html.write(piece); });
     for (const auto& [name, content] : extra) set.add((out / name).string()).write(content);
     // A file of an earlier run's set this one lacks (certificate.json of a certify run)
     // goes with the commit.
