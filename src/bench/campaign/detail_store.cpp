@@ -74,6 +74,7 @@ void DetailStore::keep(ScenarioResult& s) {
   StoredDetails where{shared_from_this(), at, record.size(), bus_load_series_max_pct(s)};
   ScenarioResult gone;
   move_details(s, gone);
+  s.criteria.shrink_to_fit();  // kept to the end of the campaign: no spare room
   s.stored = std::move(where);
 }
 

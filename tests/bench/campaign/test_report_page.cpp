@@ -207,6 +207,30 @@ TEST(ReportPage, AMergedPageIsThePageOfOneProcess) {
   }
 }
 
+// The verdict table is written a scenario's rows at a time: still one table, its failing
+// rows first in campaign order, then the rest in campaign order.
+TEST(ReportPage, TheVerdictTableInPiecesListsFailingRowsFirstInCampaignOrder) {
+  CampaignResult r = campaign(Verdict::fail);
+  ScenarioResult c = r.scenarios[1];
+  c.index = 2;
+  c.name = "again";
+  r.scenarios.push_back(c);
+  const std::string html = report_html_text(r);
+  const auto begin = html.find("<table class=\"sortable\" id=\"verdicts\">");
+  ASSERT_NE(begin, std::string::npos);
+  const auto end = html.find("</tbody></table>\n<div class=\"detail\" id=\"verdicts-detail\" hidden></div>\n", begin);
+  ASSERT_NE(end, std::string::npos);
+  const std::string table = html.substr(begin, end - begin);
+  EXPECT_EQ(count(table, "<table"), 1U);
+  EXPECT_EQ(count(html, "id=\"verdicts\""), 1U);
+  std::vector<std::string> rows;  // "scenario criterion" of each row, in order
+  static const std::regex kRow("<tr( class=\"failing\")?[^>]*><td[^>]*>(?:<span class=\"sign\"[^<]*</span> )?<a href=\"#s\\d+\">([^<]+)</a></td><td[^>]*>([^<]*)</td>");
+  for (auto it = std::sregex_iterator(table.begin(), table.end(), kRow); it != std::sregex_iterator(); ++it)
+    rows.push_back(std::string((*it)[1].matched ? "! " : "") + (*it)[2].str() + " " + (*it)[3].str());
+  EXPECT_EQ(rows, (std::vector<std::string>{"! busy cycle_time", "! again cycle_time", "quiet goal_reached",
+                                            "busy bus_load_max", "again bus_load_max"}));
+}
+
 TEST(ReportPage, TheCertifyPageShowsTheBuildAndEveryAttempt) {
   CampaignResult r = campaign(Verdict::pass);
   EXPECT_EQ(report_html_text(r).find("id=\"certification\""), std::string::npos);

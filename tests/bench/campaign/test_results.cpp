@@ -182,5 +182,33 @@ TEST(Results, MessageTimingFieldsHaveOneHome) {
   EXPECT_EQ(cert.at("scenarios").at(1).at("bus").at("messages").at(0), timing);
 }
 
+// summary.json is written a member and a scenario at a time (write_summary_json): its
+// text is the dump of the whole summary, byte for byte, with and without scenarios.
+TEST(Results, TheSummaryWrittenInPiecesIsTheDumpOfTheWholeSummary) {
+  CampaignResult r = two_scenarios(Verdict::inconclusive);
+  r.scenario_names = {"a", "b"};
+  r.seeds = {1, 2};
+  r.wall_s = 0.25;
+  ScenarioResult& b = r.scenarios[1];
+  b.description = "with \"quotes\", a tab\t and a newline\n";
+  b.events = {{1.5, EventKind::fault, "fault: node 3 crashes"}};
+  b.criteria[1].excerpt = {"   4.000000 s  0x062  WHEEL2_STATUS", "   4.010000 s  0x063"};
+  b.path = {{0, 1, 2, 3}, {0.1, 1.5, 2, 3}};
+  b.world.obstacles = {{1, 2, 3, 4}};
+  std::size_t pieces = 0;
+  std::string text;
+  write_summary_json(r, [&](std::string_view piece) {
+    text.append(piece);
+    ++pieces;
+  });
+  EXPECT_EQ(text, to_json(r).dump(1) + "\n");
+  EXPECT_GT(pieces, 20U);  // not one text
+  EXPECT_EQ(summary_json_text(r), text);
+  CampaignResult none;
+  none.campaign = "empty";
+  EXPECT_EQ(summary_json_text(none), to_json(none).dump(1) + "\n");
+  EXPECT_NE(summary_json_text(none).find("\"scenarios\": [],"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace hil::bench
