@@ -36,10 +36,13 @@ add_test(NAME bench.hostile
 set_tests_properties(bench.hostile PROPERTIES TIMEOUT 600)
 
 # Soak: many short scenarios with -j 2, resident set and descriptors sampled (40 in CI,
-# AGV_SOAK_BENCH=1 for 1000).
+# AGV_SOAK_BENCH=1 for 1000), judged by soak_bounds.py.
 add_test(NAME bench.soak
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench.soak PROPERTIES TIMEOUT 3600)
+# The soak's bounds (soak_bounds.py) on planted series: flat and kept-size growth pass,
+# the growth and the end peak measured before the details were kept on disk fail.
+add_test(NAME bench.soak_bounds COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/soak_bounds_test.py)
 
 # The bench and the analyzer agree: every paper scenario's trace.bench, analysed by
 # cananalyze with the requirements.yaml the bench wrote, gives the bench's pass/fail.

@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Soak: hilbench runs a campaign of many short scenarios with -j 2 while its resident set
 # and open file descriptors are sampled from /proc (with the number of scenarios finished
-# at each sample, from the progress lines). Bounds:
+# at each sample, from the progress lines). The bounds are judged by soak_bounds.py, which
+# states them from what the campaign must keep per finished scenario (about 2.5 KB: its
+# verdicts and figures; its details wait on disk until the reports are written):
 #   - open descriptors never above 64 (each scenario's files are closed when it ends);
-#   - while the scenarios run, after warm-up (from the first finished scenario to a quarter), the resident set grows by
-#     at most 16 KiB per scenario (what the campaign keeps of each for its reports:
-#     verdicts, events, path, load series) plus 8 MiB; with the reports of the whole
-#     campaign rendered at the end it never exceeds 256 MiB;
+#   - while the scenarios run, after warm-up (from the first finished scenario to a
+#     quarter), the resident set grows by at most 4 KiB per scenario plus 4 MiB;
+#   - with the reports of the whole campaign written (a scenario's part at a time) it never
+#     exceeds the warm-up peak plus 4 KiB per scenario plus 8 MiB;
 #   - every scenario ran and has its files; the set of the campaign is whole.
 #   soak_test.sh HILBENCH SOURCE_DIR
 # CI runs 40 scenarios; AGV_SOAK_BENCH=1 runs 1000.
@@ -41,35 +43,18 @@ wait "$pid"
 status=$?
 # Exit 2 is expected: goal_reached cannot be met in 1.5 s; the soak judges resources.
 [ "$status" -eq 2 ] || [ "$status" -eq 0 ] || { echo "FAIL: hilbench exit $status"; tail "$work/progress"; exit 1; }
-python3 - "$work/samples" "$work/out" "$n" <<'PY'
+python3 - "$work/out" "$n" <<'PY' || exit 1
 import json, os, sys
-samples = [tuple(map(int, l.split())) for l in open(sys.argv[1]) if len(l.split()) == 3]
-out, n = sys.argv[2], int(sys.argv[3])
-assert samples, "no samples"
+out, n = sys.argv[1], int(sys.argv[2])
 summary = json.load(open(f"{out}/summary.json"))
 assert len(summary["scenarios"]) == n, len(summary["scenarios"])
 for s in summary["scenarios"]:
     assert s["error"] == "", (s["name"], s["error"])
     for f in ("trace.bench", "trace.log", "trace.pcapng", "telemetry.lcmlog"):
         assert os.path.getsize(f"{out}/scenarios/{s['name']}/{f}") > 0, (s["name"], f)
+    # The details waited on disk while the campaign ran; the report has them all.
+    assert s["path"] and s["bus_load"] and s["messages"] and s["signals"], s["name"]
 stray = [f for _, _, fs in os.walk(out) for f in fs if ".tmp." in f or ".old." in f]
 assert not stray, stray[:5]
-# Warm-up starts once a scenario has finished: a sample taken while the process is still
-# loading its libraries is no base to measure growth from.
-warm = [kb for d, kb, _ in samples if 1 <= d < n // 4] or [next((kb for d, kb, _ in samples if d >= 1), samples[-1][1])]
-running = [kb for d, kb, _ in samples if n // 4 <= d < n]  # while scenarios run
-base = max(warm)
-top_running = max(running or [base])
-top = max(kb for _, kb, _ in samples)  # the reports of the whole campaign rendered at the end
-fds = max(f for _, _, f in samples)
-allowed = 8192 + 16 * (n - n // 4)
-print(f"bench soak: {n} scenarios, -j 2, {len(samples)} samples; RSS warm-up max {base} kB, while running "
-      f"max {top_running} kB (growth {top_running - base} kB, allowed {allowed} kB), overall max {top} kB; "
-      f"open descriptors max {fds}")
-assert fds <= 64, f"{fds} descriptors open"
-if os.environ.get("AGV_SANITIZED"):
-    print("note: under the sanitizers the resident-set bounds are not judged")
-else:
-    assert top_running - base <= allowed, f"resident set grew by {top_running - base} kB after warm-up"
-    assert top <= 262144, f"resident set {top} kB above 256 MiB"
 PY
+python3 "$(dirname "$0")/soak_bounds.py" "$work/samples" "$n"

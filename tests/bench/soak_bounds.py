@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""The soak's resource bounds (tests/bench/soak_test.sh), judged on its samples.
+
+  soak_bounds.py SAMPLES N
+
+SAMPLES has one line per sample of hilbench's /proc: "DONE RSS_KB FDS" (scenarios finished,
+resident set, open descriptors). N is the number of scenarios of the campaign.
+
+What the campaign must keep of a finished scenario until its reports are written is what
+the tables of the reports show: its ScenarioResult (about 0.9 KB), its verdicts with their
+one-line evidence (about 0.2 KB each, 5 here) and its folder's five staged temporaries in
+the run's set (their paths, about 1.1 KB); its details (path, load series, events,
+per-message figures, signals, floor plan, excerpts) wait on disk (DetailStore). That is
+about 2.5 KB; the bound allows KEPT_KIB = 4 KiB per scenario. Hence:
+  - growth: while the scenarios run, after warm-up (from the first finished scenario to a
+    quarter), the resident set grows by at most KEPT_KIB per scenario finished since, plus
+    SLACK_KIB for the allocator (the two scenario threads' arenas keep freed blocks, so a
+    later sample may sit higher by a part of one scenario's working set);
+  - peak: with the reports written (a scenario's part at a time, its details read back
+    only then), the resident set never exceeds the warm-up peak plus KEPT_KIB per scenario
+    plus REPORT_KIB for the report writing;
+  - open descriptors never above 64 (each scenario's files are closed when it ends).
+Under the sanitizers (AGV_SANITIZED) the resident-set bounds are not judged.
+Exit 0 when within the bounds, 1 with the reason otherwise.
+"""
+import os
+import sys
+
+KEPT_KIB = 4
+SLACK_KIB = 4096
+REPORT_KIB = 8192
+MAX_FDS = 64
+
+
+def judge(samples, n, sanitized=False):
+    """The figures line and the list of bounds broken."""
+    if not samples:
+        return "no samples", ["no samples"]
+    warm = [kb for d, kb, _ in samples if 1 <= d < n // 4] or [
+        next((kb for d, kb, _ in samples if d >= 1), samples[-1][1])]
+    running = [kb for d, kb, _ in samples if n // 4 <= d < n]
+    base = max(warm)
+    top_running = max(running or [base])
+    top = max(kb for _, kb, _ in samples)
+    fds = max(f for _, _, f in samples)
+    growth_allowed = KEPT_KIB * (n - n // 4) + SLACK_KIB
+    peak_allowed = base + KEPT_KIB * n + REPORT_KIB
+    line = (f"bench soak: {n} scenarios, {len(samples)} samples; RSS warm-up max {base} kB, while running max "
+            f"{top_running} kB (growth {top_running - base} kB, allowed {growth_allowed} kB), overall max {top} kB "
+            f"(allowed {peak_allowed} kB); open descriptors max {fds}")
+    broken = []
+    if fds > MAX_FDS:
+        broken.append(f"{fds} descriptors open")
+    if not sanitized:
+        if top_running - base > growth_allowed:
+            broken.append(f"resident set grew by {top_running - base} kB after warm-up, allowed {growth_allowed} kB")
+        if top > peak_allowed:
+            broken.append(f"resident set peaked at {top} kB, allowed {peak_allowed} kB")
+    return line, broken
+
+
+def main():
+    samples = [tuple(map(int, l.split())) for l in open(sys.argv[1]) if len(l.split()) == 3]
+    n = int(sys.argv[2])
+    sanitized = bool(os.environ.get("AGV_SANITIZED"))
+    line, broken = judge(samples, n, sanitized)
+    print(line)
+    if sanitized:
+        print("note: under the sanitizers the resident-set bounds are not judged")
+    for b in broken:
+        print(f"FAIL: {b}")
+    return 1 if broken else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""soak_bounds.py's bounds on planted series: each must pass where the resident set is flat
+or grows by what a finished scenario must keep, and fail where it grows as it did before
+the details were kept on disk (about 90 KB per scenario), by the old 16 KiB allowance, or
+peaks at the end as the whole-campaign reports once did (952 MB for 1000 scenarios)."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import soak_bounds  # noqa: E402
+
+BASE_KB = 28000
+
+
+def series(n, per_scenario_kb=0.0, end_kb=None, fds=19):
+    """A sample per finished scenario: flat to a quarter, then `per_scenario_kb` more per
+    scenario; with `end_kb`, a last sample (all finished, the reports being written) at it."""
+    out = [(0, 9000, 5)]
+    for d in range(1, n + 1):
+        grown = per_scenario_kb * max(0, d - n // 4)
+        out.append((d, int(BASE_KB + grown), fds))
+    if end_kb is not None:
+        out.append((n, end_kb, fds))
+    return out
+
+
+CASES = [
+    # (what, samples, n, sanitized, passes)
+    ("flat, 1000 scenarios", series(1000), 1000, False, True),
+    ("flat, 40 scenarios", series(40), 40, False, True),
+    ("2.7 KB kept per scenario (measured)", series(1000, 2.7), 1000, False, True),
+    ("the report phase within its allowance", series(1000, 2.7, end_kb=BASE_KB + 3000 + 8000), 1000, False, True),
+    ("90 KB kept per scenario (measured before)", series(1000, 88.0), 1000, False, False),
+    ("16 KiB per scenario (the old allowance)", series(1000, 16.0), 1000, False, False),
+    ("the whole-campaign reports' peak (measured before)", series(1000, 0, end_kb=952232), 1000, False, False),
+    ("a peak 12 MiB above the kept data", series(1000, 0, end_kb=BASE_KB + 4000 + 12288), 1000, False, False),
+    ("70 descriptors open", series(40, fds=70), 40, False, False),
+    ("90 KB per scenario under the sanitizers (not judged)", series(1000, 88.0), 1000, True, True),
+    ("70 descriptors under the sanitizers (judged)", series(40, fds=70), 40, True, False),
+    ("no samples", [], 40, False, False),
+]
+
+failures = 0
+for what, samples, n, sanitized, passes in CASES:
+    line, broken = soak_bounds.judge(samples, n, sanitized)
+    ok = (not broken) == passes
+    failures += 0 if ok else 1
+    print(f"{'ok  ' if ok else 'FAIL'} {what}: {'within the bounds' if not broken else '; '.join(broken)}")
+    if not ok:
+        print(f"     {line}")
+print(f"{len(CASES) - failures} of {len(CASES)} cases as expected")
+sys.exit(1 if failures else 0)
