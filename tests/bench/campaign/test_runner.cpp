@@ -19,6 +19,7 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include "agvlcm/agv_pose_t.hpp"
@@ -687,6 +688,34 @@ TEST(Runner, RequirementsFileNamesTheScenariosPlotSignals) {
 
 // A killed run leaves its staged temporaries; the next run into the folder removes them
 // (those of processes that are gone, of the run's own files only).
+// A run keeps of each finished scenario what the tables of its reports show; its details
+// wait on disk (DetailStore, a file with no name in OUT) and are in the reports.
+TEST(Runner, FinishedScenariosKeepTheirDetailsOnDiskUntilTheReports) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_details_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  {
+    RunFiles files;
+    const CampaignResult r = run_into(short_smoke(0), out, files);
+    ASSERT_EQ(r.scenarios.size(), 2U);
+    for (const ScenarioResult& s : r.scenarios) {
+      EXPECT_TRUE(s.stored) << s.name;
+      EXPECT_TRUE(s.path.empty() && s.bus_load.empty() && s.messages.empty() && s.signals.empty()) << s.name;
+      EXPECT_FALSE(s.criteria.empty()) << s.name;  // the verdicts stay
+      ScenarioResult storage;
+      EXPECT_FALSE(with_details(s, storage).path.empty()) << s.name;
+    }
+    write_campaign_outputs(r, out.string(), {}, &files);
+  }
+  std::ifstream in(out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  for (const auto& s : summary.at("scenarios")) {
+    EXPECT_FALSE(s.at("path").empty()) << s.at("name");
+    EXPECT_FALSE(s.at("messages").empty()) << s.at("name");
+  }
+  for (const auto& [name, text] : tree(out)) EXPECT_EQ(name.find(".tmp."), std::string::npos) << name;
+  fs::remove_all(out);
+}
+
 TEST(Runner, StaleTemporariesOfAKilledRunAreRemoved) {
   const fs::path out = fs::temp_directory_path() / ("agv_run_stale_" + std::to_string(::getpid()));
   fs::remove_all(out);
