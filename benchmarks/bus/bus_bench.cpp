@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -62,6 +63,10 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
     for (int f = 2; f < bench::kRxFilterCount; ++f) rx.filters[static_cast<std::size_t>(f)] = bench::std_filter(id_of((n + 1) % nodes, 0));
     if (!accept_all) c.configure_rx(rx);
   }
+  // The frame each buffer sends next, kept by its "firmware" as the bench's nodes keep
+  // their messages: the reload timer refers to it (a timer capturing a whole 76-byte
+  // can::Frame does not fit the scheduler's in-place storage and costs an allocation).
+  std::vector<can::Frame> next(static_cast<std::size_t>(nodes) * bench::kTxBufferCount);
   for (int n = 0; n < nodes; ++n) {
     auto& c = bus.controller(n);
     for (int b = 0; b < bench::kTxBufferCount; ++b) {
@@ -71,16 +76,18 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
       c.submit(b, can::Frame::make_data(id, payload), b);
     }
     const std::int64_t period_ns = static_cast<std::int64_t>(3.0 * nodes * kFrameTimeNs / 0.95);
-    c.on_tx([&c, &sched, &sent, n, traffic, period_ns](const bench::TxResult& done) {
+    c.on_tx([&c, &sched, &sent, &next, n, traffic, period_ns](const bench::TxResult& done) {
       ++sent[static_cast<std::size_t>(n)];
-      can::Frame f = done.frame;
+      const int buffer = done.buffer;
+      can::Frame& f = next[static_cast<std::size_t>(n * bench::kTxBufferCount + buffer)];
+      f = done.frame;
       ++f.data[7];  // new contents, new stuffing
       if (f.data[7] == 0) ++f.data[6];
       if (traffic == Traffic::greedy) {
-        c.submit(done.buffer, f, done.buffer);
+        c.submit(buffer, f, buffer);
       } else {
-        const int buffer = done.buffer;
-        sched.schedule_after(period_ns, [&c, f, buffer] { c.submit(buffer, f, buffer); });
+        const can::Frame* frame = &f;
+        sched.schedule_after(period_ns, [&c, frame, buffer] { c.submit(buffer, *frame, buffer); });
       }
     });
   }
@@ -125,9 +132,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(hil::bench::kMinRuns, 100));
   bool accept_all = false;
   app.add_flag("--accept-all", accept_all, "every node's filters off: each takes every frame");
+  std::vector<std::string> shapes{"greedy", "periodic"};
+  app.add_option("--shape", shapes, "traffic shapes to run (for profiling one; the figure is the lowest of those run)")
+      ->check(CLI::IsMember({"greedy", "periodic"}));
   CLI11_PARSE(app, argc, argv);
   double worst = 0;
   for (const Traffic traffic : {Traffic::greedy, Traffic::periodic}) {
+    if (std::find(shapes.begin(), shapes.end(), traffic == Traffic::greedy ? "greedy" : "periodic") == shapes.end()) continue;
     const char* shape = traffic == Traffic::greedy ? "greedy" : "periodic";
     for (int n : sizes) {
       std::vector<double> cpu, wall;
