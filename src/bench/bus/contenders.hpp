@@ -7,6 +7,15 @@
 // changed offer costs at most log2(nodes) steps, stopping early where a minimum does not
 // change. Beside it a bit per node, for the highest index holding an offer.
 //
+// Few contenders: on a bus that is not saturated most frames have one or two offers
+// behind them, and then each offer made and each frame sent climbed the whole tree for a
+// minimum that a look at the few offering leaves gives at once. So the inner entries are
+// kept only while more than kSmall nodes offer: at or below kSmall/2 offers they are left
+// alone and best() looks at the offering leaves (the bits); when the offers pass kSmall the
+// inner entries are rebuilt from the leaves, once. The gap between the two bounds keeps a
+// count that hovers around one of them from rebuilding again and again. Leaves are always
+// kept, so both ways give the same answer.
+//
 // Written by hand: Boost.Heap's mutable heaps allocate a node per element and order equal
 // keys by insertion, not by index; std::priority_queue cannot change or remove an entry.
 
@@ -19,6 +28,8 @@ namespace hil::bench {
 class ContenderTree {
  public:
   static constexpr std::uint64_t kNone = UINT64_MAX;
+  /// More offers than this: the inner entries are kept (rebuilt when the count passes it).
+  static constexpr int kSmall = 8;
 
   static std::uint64_t pack(std::uint64_t key, int index) {
     return (key << 32) | static_cast<std::uint32_t>(index);
@@ -36,6 +47,8 @@ class ContenderTree {
     leaves_ = leaves;
     tree_.assign(2 * leaves_, kNone);
     members_.assign((leaves_ + 63) / 64, 0);
+    count_ = 0;
+    built_ = false;
     for (std::size_t i = 0; i < old.size(); ++i) {
       if (old[i] != kNone) set(static_cast<int>(i), key_of(old[i]));
     }
@@ -43,19 +56,52 @@ class ContenderTree {
 
   /// Node `index` offers `key` (replacing what it offered).
   void set(int index, std::uint64_t key) {
-    members_[static_cast<std::size_t>(index) / 64] |= 1ULL << (static_cast<unsigned>(index) % 64);
-    update(index, pack(key, index));
+    std::uint64_t& word = members_[static_cast<std::size_t>(index) / 64];
+    const std::uint64_t bit = 1ULL << (static_cast<unsigned>(index) % 64);
+    if ((word & bit) == 0) {
+      word |= bit;
+      ++count_;
+    }
+    const std::uint64_t value = pack(key, index);
+    if (built_) {
+      update(index, value);
+    } else {
+      tree_[leaves_ + static_cast<std::size_t>(index)] = value;
+      if (count_ > kSmall) build();
+    }
   }
   /// Node `index` offers nothing.
   void clear(int index) {
-    members_[static_cast<std::size_t>(index) / 64] &= ~(1ULL << (static_cast<unsigned>(index) % 64));
-    update(index, kNone);
+    std::uint64_t& word = members_[static_cast<std::size_t>(index) / 64];
+    const std::uint64_t bit = 1ULL << (static_cast<unsigned>(index) % 64);
+    if ((word & bit) != 0) {
+      word &= ~bit;
+      --count_;
+    }
+    if (built_ && count_ > kSmall / 2) {
+      update(index, kNone);
+    } else {
+      built_ = false;
+      tree_[leaves_ + static_cast<std::size_t>(index)] = kNone;
+    }
   }
   bool contains(int index) const {
     return ((members_[static_cast<std::size_t>(index) / 64] >> (static_cast<unsigned>(index) % 64)) & 1U) != 0;
   }
   /// The winner, packed (key_of, index_of), or kNone when nobody offers.
-  std::uint64_t best() const { return tree_.size() > 1 ? tree_[1] : kNone; }
+  std::uint64_t best() const {
+    if (built_) return tree_[1];
+    std::uint64_t m = kNone;
+    for (std::size_t w = 0; w < members_.size(); ++w) {
+      for (std::uint64_t bits = members_[w]; bits != 0; bits &= bits - 1) {
+        const std::uint64_t v = tree_[leaves_ + w * 64 + static_cast<std::size_t>(std::countr_zero(bits))];
+        m = v < m ? v : m;
+      }
+    }
+    return m;
+  }
+  /// Nodes with an offer.
+  int size() const { return count_; }
   /// The highest index with an offer, or -1.
   int highest() const {
     for (std::size_t w = members_.size(); w-- > 0;) {
@@ -77,7 +123,19 @@ class ContenderTree {
     }
   }
 
+  // The inner entries from the leaves, bottom up.
+  void build() {
+    for (std::size_t p = leaves_; p-- > 1;) {
+      const std::uint64_t a = tree_[2 * p];
+      const std::uint64_t b = tree_[2 * p + 1];
+      tree_[p] = a < b ? a : b;
+    }
+    built_ = true;
+  }
+
   std::size_t leaves_ = 0;
+  int count_ = 0;       // nodes with an offer
+  bool built_ = false;  // the inner entries hold the minima of their leaves
   std::vector<std::uint64_t> tree_;     // [1] root, [leaves_ + i] node i
   std::vector<std::uint64_t> members_;  // bit i: node i has an offer
 };
