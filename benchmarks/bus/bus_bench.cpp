@@ -6,10 +6,11 @@
 // lowest identifiers wins every arbitration and the others only contend (the bus's worst
 // case for starvation, and the cheapest for the model: one sender). "periodic": each buffer
 // is reloaded one period after its frame went out, the period chosen so that all 3 x N
-// buffers together ask for about 95 % of the bus: every node sends, every arbitration has
-// many contenders, as on the AGV's bus. Prints simulated frames per second of CPU time (one
-// core) and of wall-clock time for 8 and 64 nodes and both shapes, the median of --runs
-// runs (default 5) with min and max; the last line is the lowest median CPU-time figure.
+// buffers together ask for about 95 % of the bus: every node sends (the reloads settle
+// into a rotation, so arbitrations seldom have more than one offer: docs/bus.md). Prints
+// simulated frames per second of CPU time (one core) and of wall-clock time for 8 and 64
+// nodes and both shapes, the median of --runs runs (default 5) with min and max; the last
+// line is the lowest median CPU-time figure.
 #include <time.h>
 
 #include <algorithm>
