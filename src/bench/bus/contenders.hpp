@@ -29,7 +29,7 @@ class ContenderTree {
  public:
   static constexpr std::uint64_t kNone = UINT64_MAX;
   /// More offers than this: the inner entries are kept (rebuilt when the count passes it).
-  static constexpr int kSmall = 8;
+  static constexpr int kSmall = 4;
 
   static std::uint64_t pack(std::uint64_t key, int index) {
     return (key << 32) | static_cast<std::uint32_t>(index);
