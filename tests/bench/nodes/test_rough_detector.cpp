@@ -27,6 +27,27 @@ struct Crossing {
   double peak_vertical = 0, peak_tilt = 0;
 };
 
+// The wheels' speed loops: feed-forward of the back EMF plus PI on the rate error, every
+// 1 ms step, towards `target_rad_s` per wheel.
+class SpeedLoops {
+ public:
+  explicit SpeedLoops(const pl::Plant& plant)
+      : k_e_(plant.config().motor.torque_constant_nm_a * plant.config().motor.gear_ratio) {}
+  template <typename Target>
+  void drive(pl::Plant& plant, Target&& target_rad_s) {
+    for (int n = 0; n < pl::kWheelCount; ++n) {
+      const double target = target_rad_s(n);
+      const double e = target - plant.wheel_rate_rad_s(n);
+      integral_[static_cast<std::size_t>(n)] += e * 1e-3;
+      plant.set_motor_voltage(n, k_e_ * target + 3.0 * e + 30.0 * integral_[static_cast<std::size_t>(n)]);
+    }
+  }
+
+ private:
+  double k_e_;
+  std::array<double, pl::kWheelCount> integral_{};
+};
+
 // Rests 1 s, speeds up at 0.4 m/s^2 and drives from x = 20 to 30 along +x; the rough area spans x 23..27 (full width).
 // `roller_friction`: the area's (0 for bumps without grit), `disagreement` fed as given.
 Crossing cross(pl::WheelMode mode, double bump_height_m, bool disagreement, std::uint64_t seed = 51) {
@@ -41,18 +62,13 @@ Crossing cross(pl::WheelMode mode, double bump_height_m, bool disagreement, std:
   RoughDetector det;
   Crossing c;
   const double r = plant.config().vehicle.kinematics.wheel_radius_m;
-  const double k_e = plant.config().motor.torque_constant_nm_a * plant.config().motor.gear_ratio;
   const double cruise = 0.4 / r;
-  std::array<double, 4> integral{};
+  SpeedLoops loops(plant);
   for (int k = 0; k < 40000; ++k) {
     const double t = k * 1e-3;
     // At rest for 1 s (settling on the springs, node 5's calibration), then 0.4 m/s^2.
     const double target = cruise * std::clamp(t - 1.0, 0.0, 1.0);
-    for (int n = 0; n < pl::kWheelCount; ++n) {
-      const double e = target - plant.wheel_rate_rad_s(n);
-      integral[static_cast<std::size_t>(n)] += e * 1e-3;
-      plant.set_motor_voltage(n, k_e * target + 3.0 * e + 30.0 * integral[static_cast<std::size_t>(n)]);
-    }
+    loops.drive(plant, [&](int) { return target; });
     plant.step(1e-3);
     const double x = plant.pose().x_m;
     if (c.enter_s < 0 && x + 0.30 >= 23) c.enter_s = t;
@@ -135,8 +151,7 @@ double change_course_on_smooth_floor(Feed&& detector) {
   pl::Plant plant(pl::parse_world("floor: {size_m: [40, 40], friction: 0.8}\nstart: {pose: [20, 20, 0]}\n", "course"),
                   pl::PlantConfig{}, rng);
   const pl::MecanumKinematics kin(plant.config().vehicle.kinematics);
-  const double k_e = plant.config().motor.torque_constant_nm_a * plant.config().motor.gear_ratio;
-  std::array<double, 4> integral{};
+  SpeedLoops loops(plant);
   double peak_tilt = 0;
   RoughDetector probe;  // for the spread only
   for (int k = 0; k < 9000; ++k) {
@@ -144,11 +159,7 @@ double change_course_on_smooth_floor(Feed&& detector) {
     const double speed = 0.38 * std::clamp(t - 1.0, 0.0, 1.0);
     const double turned = std::clamp((t - 5.0) / 0.25, 0.0, 1.0) * M_PI / 2;
     const pl::WheelVector target = kin.inverse(pl::Twist(speed * std::cos(turned), -speed * std::sin(turned), 0));
-    for (int n = 0; n < pl::kWheelCount; ++n) {
-      const double e = target(n) - plant.wheel_rate_rad_s(n);
-      integral[static_cast<std::size_t>(n)] += e * 1e-3;
-      plant.set_motor_voltage(n, k_e * target(n) + 3.0 * e + 30.0 * integral[static_cast<std::size_t>(n)]);
-    }
+    loops.drive(plant, [&](int n) { return target(n); });
     plant.step(1e-3);
     if (k % 5 == 0 && t >= 1.0) {
       const pl::ImuSample s = plant.imu_sample();
