@@ -12,8 +12,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <limits>
 #include <memory>
+#include <string>
 #include <system_error>
 #include <vector>
 
@@ -216,21 +218,26 @@ ssize_t short_then_io_error(int fd, void* buf, std::size_t n, off_t at) {
   return -1;
 }
 
+// `call` throws a std::system_error with `error` whose text holds every one of `texts`.
+template <typename Call>
+void expect_system_error(Call&& call, int error, std::initializer_list<std::string> texts) {
+  try {
+    call();
+    ADD_FAILURE() << "expected a system_error";
+  } catch (const std::system_error& e) {
+    EXPECT_EQ(e.code().value(), error);
+    for (const std::string& t : texts) EXPECT_NE(std::string(e.what()).find(t), std::string::npos) << e.what();
+  }
+}
+
 TEST(DetailStore, AFailedWriteIsAnErrorWithErrnoAndTheResultKeepsItsDetails) {
   Folder dir("agv_details_enospc");
   DetailStore::Calls calls;
   calls.pwrite = &full_disk;
   const auto store = DetailStore::open(dir.path.string(), calls);
   ScenarioResult s = long_scenario(0, 5);
-  try {
-    store->keep(s);
-    ADD_FAILURE() << "expected a system_error";
-  } catch (const std::system_error& e) {
-    EXPECT_EQ(e.code().value(), ENOSPC);
-    EXPECT_NE(std::string(e.what()).find(dir.path.string() + ": cannot write the details of scenario 's0'"), std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos) << e.what();
-  }
+  expect_system_error([&] { store->keep(s); }, ENOSPC,
+                      {dir.path.string() + ": cannot write the details of scenario 's0'", "No space left on device"});
   EXPECT_FALSE(s.stored);
   EXPECT_EQ(s.path.size(), 50U);
   EXPECT_EQ(s.criteria[0].excerpt.size(), 120U);
@@ -244,13 +251,7 @@ TEST(DetailStore, AFailedReadBackIsAnErrorWithErrno) {
   ScenarioResult s = long_scenario(0, 5);
   store->keep(s);
   ScenarioResult storage;
-  try {
-    with_details(s, storage);
-    ADD_FAILURE() << "expected a system_error";
-  } catch (const std::system_error& e) {
-    EXPECT_EQ(e.code().value(), EIO);
-    EXPECT_NE(std::string(e.what()).find("cannot read the details of scenario 's0' back"), std::string::npos) << e.what();
-  }
+  expect_system_error([&] { with_details(s, storage); }, EIO, {"cannot read the details of scenario 's0' back"});
 }
 
 }  // namespace
