@@ -82,19 +82,48 @@ CandumpReader::CandumpReader(const std::string& path, CandumpReadOptions options
   if (options_.end_offset > options_.begin_offset) remaining_ = options_.end_offset - options_.begin_offset;
   capacity_ = options_.buffer_bytes;
   buffer_.reset(new char[capacity_ + 1]);  // + 1: a '\n' after a last line that lacks one
+  data_ = buffer_.get();
+  if (path != "-" && options_.map_file) map_from(options_.begin_offset);
 }
 
 CandumpReader::CandumpReader(InputFile file, CandumpReadOptions options)
     : path_(file.path() == "-" ? "<stdin>" : file.path()), options_(options) {
   if (options_.buffer_bytes < 4096) options_.buffer_bytes = 4096;
   std::string unread;
+  const bool standard_input = file.standard_input();
   fd_ = file.release(unread);
   capacity_ = std::max(options_.buffer_bytes, unread.size());
   buffer_.reset(new char[capacity_ + 1]);  // + 1: a '\n' after a last line that lacks one
+  data_ = buffer_.get();
+  if (!standard_input && options_.map_file) {
+    // The bytes read to sniff the format are the mapping's first bytes.
+    const off_t at = ::lseek(fd_, 0, SEEK_CUR);
+    if (at >= 0 && static_cast<std::uint64_t>(at) >= unread.size()) {
+      map_from(static_cast<std::uint64_t>(at) - unread.size());
+      if (map_.valid()) return;
+    }
+  }
   std::memcpy(buffer_.get(), unread.data(), unread.size());
   size_ = unread.size();
   const void* last = size_ > 0 ? ::memrchr(buffer_.get(), '\n', size_) : nullptr;
   if (last != nullptr) complete_ = static_cast<std::size_t>(static_cast<const char*>(last) - buffer_.get()) + 1;
+}
+
+void CandumpReader::map_from(std::uint64_t begin) {
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) throw_errno("cannot stat candump log '" + path_ + "'");
+  if (!S_ISREG(st.st_mode)) return;
+  std::uint64_t end = static_cast<std::uint64_t>(st.st_size);
+  if (remaining_ != ~std::uint64_t{0}) end = std::min(end, begin + remaining_);
+  if (end <= begin) return;
+  map_ = MappedRange::map(fd_, begin, end);
+  if (!map_.valid()) return;  // read(2) as for a stream
+  if (remaining_ != ~std::uint64_t{0}) remaining_ -= end - begin;
+  mapped_end_ = end;
+  data_ = map_.data();
+  pos_ = 0;
+  size_ = map_.size();
+  complete_ = 0;
 }
 
 CandumpReader::~CandumpReader() {
@@ -106,6 +135,9 @@ CandumpReader::CandumpReader(CandumpReader&& other) noexcept
       options_(other.options_),
       fd_(std::exchange(other.fd_, -1)),
       buffer_(std::move(other.buffer_)),
+      map_(std::move(other.map_)),
+      data_(std::exchange(other.data_, nullptr)),
+      mapped_end_(other.mapped_end_),
       capacity_(other.capacity_),
       pos_(other.pos_),
       size_(other.size_),
@@ -132,6 +164,9 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
     options_ = other.options_;
     fd_ = std::exchange(other.fd_, -1);
     buffer_ = std::move(other.buffer_);
+    map_ = std::move(other.map_);
+    data_ = std::exchange(other.data_, nullptr);
+    mapped_end_ = other.mapped_end_;
     capacity_ = other.capacity_;
     pos_ = other.pos_;
     size_ = other.size_;
@@ -157,7 +192,55 @@ const std::string& CandumpReader::interface_name() const {
   return interfaces_.empty() ? kNoInterface : interfaces_[interface_index_];
 }
 
+bool CandumpReader::fill_mapped() {
+  // Every whole line of the window before is parsed: pos_ is the start of a line.
+  if (map_.shrunk(fd_)) fail_shrank(line_ + 1);
+  map_.release_before(pos_);
+  const std::size_t left = size_ - pos_;
+  if (left > 0) {
+    map_.populate(pos_, std::min(left, capacity_));
+    const void* last = ::memrchr(data_ + pos_, '\n', std::min(left, capacity_));
+    if (last != nullptr) {
+      complete_ = static_cast<std::size_t>(static_cast<const char*>(last) - data_) + 1;
+      return true;
+    }
+    if (left >= capacity_) {  // as read(2) into the buffer finds it
+      throw TraceParseError(path_, line_ + 1, 0, fmt::format("line longer than {} bytes", capacity_));
+    }
+  }
+  // The rest, a last line without its '\n' and whatever was appended to the file since it
+  // was mapped, is read(2) after the mapping's end as for a stream.
+  std::memcpy(buffer_.get(), data_ + pos_, left);
+  if (map_.shrunk(fd_)) fail_shrank(line_ + 1);
+  if (::lseek(fd_, static_cast<off_t>(map_.end_offset()), SEEK_SET) == static_cast<off_t>(-1)) {
+    throw_errno("cannot seek in candump log '" + path_ + "'");
+  }
+  map_ = MappedRange();
+  data_ = buffer_.get();
+  pos_ = 0;
+  size_ = left;
+  complete_ = 0;
+  return fill();
+}
+
+bool CandumpReader::shrank() const {
+  if (mapped_end_ == 0) return false;
+  if (map_.valid()) return map_.shrunk(fd_);
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) throw_errno("cannot stat candump log '" + path_ + "'");
+  return static_cast<std::uint64_t>(st.st_size) < mapped_end_;
+}
+
+void CandumpReader::fail_shrank(std::uint64_t line) const {
+  struct stat st {};
+  const std::uint64_t now = ::fstat(fd_, &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+  throw TraceParseError(path_, line, 0,
+                        fmt::format("the file shrank while it was read ({} bytes, {} when it was opened)", now,
+                                    mapped_end_));
+}
+
 bool CandumpReader::fill() {
+  if (map_.valid()) return fill_mapped();
   if (eof_) return false;
   const std::size_t tail = size_ - pos_;
   if (pos_ > 0) {
@@ -201,7 +284,7 @@ bool CandumpReader::next(TimedFrame& out) {
       if (!fill()) return false;
       continue;
     }
-    const char* base = buffer_.get();
+    const char* base = data_;
     const char* begin = base + pos_;
     const char* limit = base + complete_ - 1;  // a '\n'
     ++line_;
@@ -209,6 +292,7 @@ bool CandumpReader::next(TimedFrame& out) {
     if (*begin != '(') {
       const auto* nl = static_cast<const char*>(
           std::memchr(begin, '\n', static_cast<std::size_t>(limit - begin) + 1));
+      if (nl == nullptr) [[unlikely]] fail_shrank(line_);  // zeros where a mapped line was
       pos_ = static_cast<std::size_t>(nl - base) + 1;
       ++skipped_;
       continue;
@@ -224,6 +308,7 @@ bool CandumpReader::next(TimedFrame& out) {
 }
 
 void CandumpReader::fail(const char* line_begin, const char* at, const std::string& message) const {
+  if (shrank()) fail_shrank(line_);  // the bytes were zeros where the file ended, not the file's
   throw TraceParseError(path_, line_, static_cast<std::uint64_t>(at - line_begin) + 1, message);
 }
 
@@ -317,8 +402,10 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   if (p == nullptr) fail(begin, frame_begin + error.offset, detail::describe(error));
   if (out.frame.fdf && options_.skip_fd) {
     ++skipped_fd_;
-    next = static_cast<const char*>(
-               std::memchr(frame_begin, '\n', static_cast<std::size_t>(limit - frame_begin) + 1)) + 1;
+    const auto* nl =
+        static_cast<const char*>(std::memchr(frame_begin, '\n', static_cast<std::size_t>(limit - frame_begin) + 1));
+    if (nl == nullptr) [[unlikely]] fail_shrank(line_);  // zeros where a mapped line was
+    next = nl + 1;
     return false;
   }
 

@@ -19,8 +19,10 @@
 //   they are skipped and counted in skipped_fd_lines() instead. The len8_dlc suffix
 //   ("_9".."_F", classical DLC 9..15) is read.
 //
-// Hand-written parser (no library fits, and it must not allocate per line): read(2) in
-// large blocks into one buffer, lines parsed in place.
+// Hand-written parser (no library fits, and it must not allocate per line): a regular file
+// is mapped (can/mapped_file.hpp) and its lines parsed in place, a window of buffer_bytes
+// at a time; standard input, pipes, FIFOs and files that cannot be mapped are read(2) in
+// large blocks into one buffer. Both give the same frames, errors and limits.
 
 #include <cstddef>
 #include <cstdint>
@@ -31,6 +33,7 @@
 
 #include "can/file_io.hpp"
 #include "can/frame.hpp"
+#include "can/mapped_file.hpp"
 
 namespace hil::can {
 
@@ -44,6 +47,8 @@ struct CandumpReadOptions {
   /// line. Line numbers in errors count from the chunk's first line.
   std::uint64_t begin_offset = 0;
   std::uint64_t end_offset = 0;
+  /// false: a regular file is read(2) like a stream instead of mapped.
+  bool map_file = true;
 };
 
 /// Streams the frames of a candump log file. Move-only; owns its file descriptor.
@@ -83,8 +88,14 @@ class CandumpReader {
 
  private:
   // Moves the unparsed tail to the front and reads until the buffer holds a whole line;
-  // false when no data is left.
+  // false when no data is left. A mapped file: the next window of whole lines.
   bool fill();
+  bool fill_mapped();
+  // Maps the regular file from `begin` (its offset now) to the end of the range.
+  void map_from(std::uint64_t begin);
+  // A mapped file is shorter than when it was mapped (checked on every parse error).
+  bool shrank() const;
+  [[noreturn]] void fail_shrank(std::uint64_t line) const;
   [[noreturn]] void fail(const char* line_begin, const char* at, const std::string& message) const;
   // Parses the line at `begin`; `limit` is a '\n' at or after its end. Sets `next` to the
   // start of the following line. False if the line was skipped (CAN FD with skip_fd).
@@ -103,6 +114,9 @@ class CandumpReader {
   CandumpReadOptions options_;
   int fd_ = -1;
   std::unique_ptr<char[]> buffer_;
+  MappedRange map_;               // a regular file's range, while it is parsed in place
+  const char* data_ = nullptr;    // map_.data(), or buffer_ once reading through it
+  std::uint64_t mapped_end_ = 0;  // the file offset the mapping ended at (0: never mapped)
   std::size_t capacity_ = 0;
   std::size_t pos_ = 0;       // start of the unparsed data
   std::size_t size_ = 0;      // end of the valid data

@@ -26,6 +26,7 @@ InputFile::InputFile(const std::string& path, std::size_t buffer_bytes)
     : path_(path), buffer_(new char[buffer_bytes]), capacity_(buffer_bytes) {
   if (path == "-") {
     path_ = "<stdin>";
+    standard_input_ = true;
     fd_ = ::fcntl(STDIN_FILENO, F_DUPFD_CLOEXEC, 0);  // our own descriptor: closing it keeps stdin
     if (fd_ < 0) throw_errno("cannot duplicate standard input");
   } else {
@@ -108,7 +109,7 @@ InputFile::~InputFile() {
 InputFile::InputFile(InputFile&& o) noexcept
     : path_(std::move(o.path_)), fd_(std::exchange(o.fd_, -1)), buffer_(std::move(o.buffer_)),
       capacity_(o.capacity_), pos_(o.pos_), size_(o.size_), eof_(o.eof_), offset_(o.offset_),
-      file_size_(o.file_size_) {}
+      file_size_(o.file_size_), standard_input_(o.standard_input_) {}
 
 InputFile& InputFile::operator=(InputFile&& o) noexcept {
   if (this != &o) {
@@ -122,6 +123,7 @@ InputFile& InputFile::operator=(InputFile&& o) noexcept {
     eof_ = o.eof_;
     offset_ = o.offset_;
     file_size_ = o.file_size_;
+    standard_input_ = o.standard_input_;
   }
   return *this;
 }

@@ -46,6 +46,8 @@ class InputFile {
   /// The file's size for progress, 0 when it is not a regular file (a pipe, stdin).
   std::uint64_t size() const { return file_size_; }
   const std::string& path() const { return path_; }
+  /// True when opened as "-": standard input, read as a stream even if it is a file.
+  bool standard_input() const { return standard_input_; }
   std::size_t buffer_size() const { return capacity_; }
 
  private:
@@ -59,6 +61,7 @@ class InputFile {
   bool eof_ = false;
   std::uint64_t offset_ = 0;
   std::uint64_t file_size_ = 0;
+  bool standard_input_ = false;
 };
 
 /// Limits of read_text_file().

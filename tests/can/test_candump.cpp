@@ -5,6 +5,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -371,6 +373,171 @@ TEST(CandumpReader, LineLongerThanTheBufferIsAnError) {
     EXPECT_EQ(e.line(), 2U);
     EXPECT_NE(e.message().find("line longer than 4096 bytes"), std::string::npos);
   }
+}
+
+// What one reader gives for a file: every frame with its line, the counts, and the error
+// that stopped it (empty if none).
+struct Outcome {
+  std::vector<Record> records;
+  std::uint64_t skipped = 0, skipped_fd = 0;
+  std::string error;
+  bool operator==(const Outcome& o) const {
+    if (records.size() != o.records.size() || skipped != o.skipped || skipped_fd != o.skipped_fd || error != o.error)
+      return false;
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      if (!(records[i].frame == o.records[i].frame) || records[i].interface_name != o.records[i].interface_name ||
+          records[i].direction != o.records[i].direction || records[i].line != o.records[i].line)
+        return false;
+    }
+    return true;
+  }
+};
+
+Outcome outcome_of(const std::string& path, CandumpReadOptions options) {
+  Outcome out;
+  try {
+    CandumpReader reader(path, options);
+    TimedFrame tf;
+    while (reader.next(tf)) out.records.push_back({tf, reader.interface_name(), reader.direction(), reader.line_number()});
+    out.skipped = reader.skipped_lines();
+    out.skipped_fd = reader.skipped_fd_lines();
+  } catch (const TraceParseError& e) {
+    out.error = e.what();
+  }
+  return out;
+}
+
+// A seeded log of classical and CAN FD lines, comments, blank lines and CRLF ends.
+std::string random_log(std::mt19937_64& rng, std::size_t lines) {
+  std::string text;
+  TimeNs t = 1765623600000000000LL;
+  for (std::size_t i = 0; i < lines; ++i) {
+    const unsigned kind = static_cast<unsigned>(rng() % 16);
+    if (kind == 0) {
+      text += "# " + std::string(rng() % 300, 'c') + "\n";
+      continue;
+    }
+    if (kind == 1) {
+      text += "\n";
+      continue;
+    }
+    t += static_cast<TimeNs>(rng() % 2'000'000);
+    std::array<std::uint8_t, 64> bytes{};
+    for (auto& b : bytes) b = static_cast<std::uint8_t>(rng());
+    Frame f = kind < 8 ? Frame::make_data(static_cast<std::uint32_t>(rng() & 0x7FF), std::span(bytes.data(), rng() % 9))
+                       : Frame::make_fd(static_cast<std::uint32_t>(rng() & 0x7FF),
+                                        std::span(bytes.data(), fd_dlc_to_length(static_cast<std::uint8_t>(rng() % 16))),
+                                        (rng() & 1) != 0);
+    std::string l = format_candump_line({t, f}, kind % 3 == 0 ? "vcan1" : "can0", kind == 9 ? 'R' : '\0');
+    if (kind == 5) l.insert(l.size() - 1, "\r");
+    text += l;
+  }
+  return text;
+}
+
+TEST(CandumpReader, MappedAndReadGiveTheSameFramesLinesAndErrors) {
+  // Seeded logs, whole, cut anywhere (a last line without '\n'), with one byte changed
+  // anywhere (an error, or a comment, or another frame), a line longer than the buffer,
+  // and chunks between line starts: the mapped reader and read(2) agree on everything.
+  std::mt19937_64 rng(20261215);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string text = random_log(rng, static_cast<std::size_t>(rng() % 400) + 1);
+    const unsigned what = static_cast<unsigned>(rng() % 5);
+    if (what == 1) text.resize(static_cast<std::size_t>(rng() % text.size()) + 1);
+    if (what == 2) text[static_cast<std::size_t>(rng() % text.size())] = "x#( .\n\r0Z"[rng() % 9];
+    if (what == 3) text.insert(static_cast<std::size_t>(rng() % text.size()), std::string(4096 + rng() % 3, 'L'));
+    const std::string path = write_text("log" + std::to_string(trial), text);
+    for (bool skip_fd : {false, true}) {
+      CandumpReadOptions mapped{.skip_fd = skip_fd, .buffer_bytes = 4096};
+      CandumpReadOptions read = mapped;
+      read.map_file = false;
+      if (what == 4) {  // a chunk: from the start of one line to the start of a later one
+        std::vector<std::uint64_t> starts{0};
+        for (std::size_t i = 0; i + 1 < text.size(); ++i)
+          if (text[i] == '\n') starts.push_back(i + 1);
+        const std::size_t a = static_cast<std::size_t>(rng() % starts.size());
+        const std::size_t b = a + static_cast<std::size_t>(rng() % (starts.size() - a));
+        mapped.begin_offset = read.begin_offset = starts[a];
+        mapped.end_offset = read.end_offset = b > a ? starts[b] : 0;
+      }
+      const Outcome m = outcome_of(path, mapped);
+      const Outcome r = outcome_of(path, read);
+      ASSERT_TRUE(m == r) << "trial " << trial << " skip_fd " << skip_fd << ": mapped " << m.records.size() << " frames, '"
+                          << m.error << "'; read " << r.records.size() << " frames, '" << r.error << "'";
+    }
+  }
+}
+
+// A log of `n` classical lines of equal length, as candump writes them.
+std::string even_log(std::size_t n) {
+  std::string text;
+  for (std::size_t i = 0; i < n; ++i) {
+    text += format_candump_line({static_cast<TimeNs>(1'000'000'000 + i * 1000),
+                                 Frame::make_data(0x123, std::vector<std::uint8_t>{1, 2, 3, 4, 5, 6, 7, 8})},
+                                "can0");
+  }
+  return text;
+}
+
+TEST(CandumpReader, AFileThatShrinksWhileMappedIsAnErrorNotACrash) {
+  // Cut at a page boundary (the pages after it raise SIGBUS, answered with zeros) and
+  // inside a page (zeros without a signal), before and after the window being parsed.
+  const std::string text = even_log(20000);  // 920 kB: several windows of 64 KiB
+  const std::uint64_t line = text.size() / 20000;
+  for (const std::uint64_t cut : {std::uint64_t{8192}, std::uint64_t{8192 + 1000}, std::uint64_t{300'000}}) {
+    const std::string path = write_text("shrinks.log", text);
+    CandumpReader reader(path, CandumpReadOptions{.buffer_bytes = 65536});
+    TimedFrame tf;
+    for (int i = 0; i < 100; ++i) ASSERT_TRUE(reader.next(tf));
+    ASSERT_EQ(::truncate(path.c_str(), static_cast<off_t>(cut)), 0);
+    std::uint64_t frames = 100;
+    try {
+      while (reader.next(tf)) {
+        EXPECT_EQ(tf.time_ns, static_cast<TimeNs>(1'000'000'000 + frames * 1000)) << "a frame made of zeros";
+        ++frames;
+      }
+      FAIL() << "no error after " << frames << " frames, cut at " << cut;
+    } catch (const TraceParseError& e) {
+      EXPECT_NE(e.message().find("the file shrank while it was read (" + std::to_string(cut) + " bytes, " +
+                                 std::to_string(text.size()) + " when it was opened)"),
+                std::string::npos)
+          << e.what();
+      EXPECT_EQ(e.line(), frames + 1) << e.what();
+    }
+    // Every line before the cut is read when the cut is in the window being parsed.
+    if (cut < 65536) {
+      EXPECT_EQ(frames, cut / line);
+    }
+    EXPECT_LE(frames, cut / line) << "frames read past the cut";
+  }
+}
+
+TEST(CandumpReader, AFileThatKeepsItsLengthReadsToTheEnd) {
+  // The shrink check's passing side: the same file, untouched, is read whole.
+  const std::string text = even_log(20000);
+  const std::string path = write_text("whole.log", text);
+  const auto r = read_all(path, CandumpReadOptions{.buffer_bytes = 65536});
+  ASSERT_EQ(r.size(), 20000U);
+  EXPECT_EQ(r.back().frame.time_ns, 1'000'000'000 + 19999 * 1000);
+}
+
+TEST(CandumpReader, LinesAppendedAfterOpeningAreReadAsBefore) {
+  // A mapped file is read to its size when opened, then on with read(2): what was
+  // appended meanwhile (a log still being written) is read as read(2) alone reads it,
+  // the line cut at the old end included.
+  const std::string whole = even_log(3000);
+  const std::size_t line = whole.size() / 3000;
+  std::string text = whole.substr(0, whole.size() - 20);
+  const std::string path = write_text("grows.log", text);
+  CandumpReader reader(path);
+  TimedFrame tf;
+  ASSERT_TRUE(reader.next(tf));
+  std::ofstream(path, std::ios::binary | std::ios::app) << whole.substr(text.size()) << whole.substr(0, line);
+  std::uint64_t frames = 1;
+  while (reader.next(tf)) ++frames;
+  EXPECT_EQ(frames, 3001U);
+  EXPECT_EQ(tf.time_ns, 1'000'000'000);  // the appended copy of the first line
+  EXPECT_EQ(reader.line_number(), 3001U);
 }
 
 TEST(CandumpReader, DashReadsStandardInput) {

@@ -1,0 +1,108 @@
+// The mapped view of a file range: its bytes, the pages given back, and a file that
+// shrinks under it (zero pages instead of SIGBUS for a live range, the old disposition for
+// any other address).
+#include "can/mapped_file.hpp"
+
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <string>
+
+#include "can/unique_fd.hpp"
+#include "trace_test_util.hpp"
+
+namespace hil::can {
+namespace {
+
+std::string numbered_bytes(std::size_t n) {
+  std::string s(n, '\0');
+  for (std::size_t i = 0; i < n; ++i) s[i] = static_cast<char>('a' + (i * 7 + i / 4096) % 26);
+  return s;
+}
+
+UniqueFd open_read(const std::string& path) {
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  EXPECT_TRUE(fd.valid()) << path;
+  return fd;
+}
+
+TEST(MappedRange, HoldsTheBytesOfARangeThatStartsInsideAPage) {
+  test::TempDir dir;
+  const std::string path = dir.file("bytes");
+  const std::string text = numbered_bytes(5 * 4096 + 123);
+  test::write_text(path, text);
+  const UniqueFd fd = open_read(path);
+  MappedRange r = MappedRange::map(fd.get(), 5000, 3 * 4096 + 77);
+  ASSERT_TRUE(r.valid());
+  ASSERT_EQ(r.size(), 3 * 4096 + 77 - 5000U);
+  EXPECT_EQ(std::string(r.data(), r.size()), text.substr(5000, r.size()));
+  EXPECT_EQ(r.end_offset(), 3 * 4096 + 77U);
+  // Pages given back are read again from the file when touched.
+  r.release_before(r.size() - 10);
+  EXPECT_EQ(std::string(r.data(), r.size()), text.substr(5000, r.size()));
+  EXPECT_FALSE(r.shrunk(fd.get()));
+  // Moved, the range is the new owner's.
+  MappedRange moved = std::move(r);
+  EXPECT_FALSE(r.valid());
+  EXPECT_EQ(std::string(moved.data(), 10), text.substr(5000, 10));
+  EXPECT_THROW(MappedRange::map(fd.get(), 10, 10), std::invalid_argument);
+}
+
+TEST(MappedRange, AFileCutShortReadsZerosPastItsEndAndSaysItShrank) {
+  test::TempDir dir;
+  const std::string path = dir.file("bytes");
+  const std::string text = numbered_bytes(16 * 4096);
+  test::write_text(path, text);
+  const UniqueFd fd = open_read(path);
+  const MappedRange r = MappedRange::map(fd.get(), 0, text.size());
+  ASSERT_TRUE(r.valid());
+  ASSERT_EQ(::truncate(path.c_str(), 4 * 4096 + 100), 0);
+  EXPECT_TRUE(r.shrunk(fd.get()));
+  // Inside the last page: the kernel's zeros. Past it: the SIGBUS answered with zero pages.
+  EXPECT_EQ(r.data()[4 * 4096 + 99], text[4 * 4096 + 99]);
+  EXPECT_EQ(r.data()[4 * 4096 + 100], '\0');
+  volatile const char* far = r.data() + 9 * 4096 + 5;
+  EXPECT_EQ(*far, '\0');
+  EXPECT_EQ(r.data()[16 * 4096 - 1], '\0');
+  EXPECT_EQ(std::string(r.data(), 4 * 4096), text.substr(0, 4 * 4096));
+}
+
+TEST(MappedRange, AFileThatKeepsItsLengthHasNotShrunk) {
+  test::TempDir dir;
+  const std::string path = dir.file("bytes");
+  test::write_text(path, numbered_bytes(3 * 4096));
+  const UniqueFd fd = open_read(path);
+  const MappedRange r = MappedRange::map(fd.get(), 4096, 3 * 4096);
+  ASSERT_TRUE(r.valid());
+  EXPECT_FALSE(r.shrunk(fd.get()));
+  // Shrinking only below the range's start is still a shrink of the range.
+  ASSERT_EQ(::truncate(path.c_str(), 3 * 4096 - 1), 0);
+  EXPECT_TRUE(r.shrunk(fd.get()));
+}
+
+// A SIGBUS at an address of no live range (here a mapping of our own) still ends the
+// process: the handler passes it on to the default disposition.
+TEST(MappedRangeDeathTest, ASigbusOutsideEveryRangeStillEndsTheProcess) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  test::TempDir dir;
+  const std::string path = dir.file("bytes");
+  test::write_text(path, numbered_bytes(4 * 4096));
+  EXPECT_EXIT(
+      {
+        const UniqueFd fd = open_read(path);
+        const MappedRange live = MappedRange::map(fd.get(), 0, 4 * 4096);  // installs the handler
+        void* p = ::mmap(nullptr, 4 * 4096, PROT_READ, MAP_PRIVATE, fd.get(), 0);
+        if (p == MAP_FAILED || ::truncate(path.c_str(), 100) != 0) std::_Exit(3);
+        volatile const char* outside = static_cast<const char*>(p) + 3 * 4096;
+        (void)*outside;
+        std::_Exit(live.valid() ? 0 : 4);
+      },
+      ::testing::KilledBySignal(SIGBUS), "");
+}
+
+}  // namespace
+}  // namespace hil::can
