@@ -70,14 +70,14 @@ struct StuffCounter {
   void feed(const std::uint8_t* bytes, std::size_t n) {
     if (n == 0) return;
     std::uint64_t x = state;
-    unsigned s = stuffed;
+    std::uint64_t s = 0;  // 64 x the stuff bits: their two bits summed in place
 #pragma GCC unroll 4
     for (std::size_t k = 0; k < n; ++k) {
       x = kStuffTable[bytes[k]] >> (x & 63U);
-      s += static_cast<unsigned>(x >> 6) & 3U;
+      s += x & 0xC0U;
     }
     state = static_cast<unsigned>(x) & 63U;
-    stuffed = s;
+    stuffed += static_cast<unsigned>(s >> 6);
     last_bit = bytes[n - 1] & 1U;
   }
   unsigned trailing() const { return ((state >> 5) ^ last_bit) & 1U; }
