@@ -114,6 +114,15 @@ void BusSet::add(const std::string& bus, const Record& record) {
   if (buses_[last_].signals) buses_[last_].signals->add(record);
 }
 
+void BusSet::add_and_learn(Route& route, std::size_t index, const std::string& bus, const Record& record) {
+  add(bus, record);
+  // An unselected bus is not learnt: its records keep taking add(), which counts them.
+  if (last_ < buses_.size() && buses_[last_].name == bus) {
+    if (route.bus_.size() <= index) route.bus_.resize(index + 1, 0);
+    route.bus_[index] = static_cast<std::uint32_t>(last_ + 1);
+  }
+}
+
 BusSet::Bus& BusSet::create(const std::string& bus) {
   MetricsConfig config = base_;
   config.bitrate_bps = bitrates_.for_bus(bus);

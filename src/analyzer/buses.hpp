@@ -80,6 +80,24 @@ class BusSet {
 
   /// Adds a record of bus `bus` (skipped, and counted, if that bus is not selected).
   void add(const std::string& bus, const Record& record);
+  /// For a source that numbers its buses (a candump log's interface index): which bus
+  /// each number is, learnt from its first record. One Route per source, for as long as
+  /// it is read; buses are only ever appended, so a route stays right.
+  class Route {
+    friend class BusSet;
+    std::vector<std::uint32_t> bus_;  // number -> index in buses_ + 1; 0: not known
+  };
+  /// add() of the record of bus number `index`, named `bus`, of the source of `route`:
+  /// the same result, the name compared only for the first record of each number.
+  void add(Route& route, std::size_t index, const std::string& bus, const Record& record) {
+    if (index < route.bus_.size() && route.bus_[index] != 0) {
+      Bus& b = buses_[route.bus_[index] - 1];
+      b.engine->add(record);
+      if (b.signals) b.signals->add(record);
+      return;
+    }
+    add_and_learn(route, index, bus, record);
+  }
   /// The buses in order of first appearance (names as the trace gives them).
   std::vector<std::string> names() const;
   /// Every bus the records named, the skipped (unselected) ones after the others.
@@ -120,6 +138,7 @@ class BusSet {
   bool continuation_ = false;
   std::map<std::string, std::vector<TimeNs>> origins_;
   Bus& create(const std::string& bus);
+  void add_and_learn(Route& route, std::size_t index, const std::string& bus, const Record& record);
 };
 
 /// One bus's name and its one-bus report context.

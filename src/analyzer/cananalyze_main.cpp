@@ -266,8 +266,9 @@ int run_analysis(const Options& o) {
     if (can::CandumpReader* candump = candump_reader_of(*source)) {
       // A candump log, the common input, read without a virtual call per record (the
       // records' other fields stay unknown, as CandumpSource leaves them).
+      BusSet::Route route;
       while (candump->next(r.frame)) {
-        set.add(candump->interface_name(), r);
+        set.add(route, candump->interface_index(), candump->interface_name(), r);
         added();
       }
     } else {

@@ -49,8 +49,9 @@ std::uint64_t read_range(const std::string& path, std::uint64_t begin, std::uint
   can::CandumpReader reader(path, options);
   Record r;
   std::uint64_t n = 0;
+  BusSet::Route route;
   while ((limit == 0 || n < limit) && reader.next(r.frame)) {
-    set.add(reader.interface_name(), r);
+    set.add(route, reader.interface_index(), reader.interface_name(), r);
     ++n;
   }
   return n;

@@ -188,9 +188,7 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
   return *this;
 }
 
-const std::string& CandumpReader::interface_name() const {
-  return interfaces_.empty() ? kNoInterface : interfaces_[interface_index_];
-}
+const std::string& CandumpReader::no_interface() { return kNoInterface; }
 
 bool CandumpReader::fill_mapped() {
   // Every whole line of the window before is parsed: pos_ is the start of a line.

@@ -70,7 +70,9 @@ class CandumpReader {
   bool next(TimedFrame& out);
 
   /// Of the frame last returned by next():
-  const std::string& interface_name() const;
+  const std::string& interface_name() const {
+    return interfaces_.empty() ? no_interface() : interfaces_[interface_index_];
+  }
   std::size_t interface_index() const { return interface_index_; }  // into interface_names()
   char direction() const { return direction_; }            // 'R', 'T', or '\0' if absent
   int timestamp_decimals() const { return decimals_; }     // 1 to 9
@@ -101,6 +103,7 @@ class CandumpReader {
   // start of the following line. False if the line was skipped (CAN FD with skip_fd).
   bool parse_line(const char* begin, const char* limit, TimedFrame& out, const char*& next);
   std::size_t intern(std::string_view name);
+  static const std::string& no_interface();
   // True if `name` is the interface of the previous frame (the common case), inline.
   bool same_name(std::string_view name) const {
     if (name.size() != last_name_size_) return false;

@@ -4,6 +4,8 @@
 
 #include <array>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace hil::analyzer {
 namespace {
@@ -106,6 +108,42 @@ TEST(BusSet, OnlySelectedBusesAreAnalysed) {
   EXPECT_EQ(set.names(), (std::vector<std::string>{"can1"}));
   EXPECT_EQ(set.all_names(), (std::vector<std::string>{"can1", "can0"}));
   EXPECT_EQ(set.skipped_records(), 2U);
+}
+
+TEST(BusSet, RoutedRecordsGoWhereTheirNamesSendThem) {
+  // Two sources numbering the same buses differently, one bus unselected: the routed
+  // adds give the buses, frames, identifiers and skipped count of adds by name.
+  const std::vector<std::string> names{"can0", "can1", "vcan2"};
+  BusSet by_name(MetricsConfig{}, BitrateOptions{}, {"can1", "vcan2"}, nullptr);
+  BusSet routed(MetricsConfig{}, BitrateOptions{}, {"can1", "vcan2"}, nullptr);
+  for (int source = 0; source < 2; ++source) {
+    BusSet::Route route;
+    for (int i = 0; i < 300; ++i) {
+      const std::size_t bus = static_cast<std::size_t>((i * 7 + source) % 3);
+      const std::size_t number = source == 0 ? bus : 2 - bus;  // the second source counts backwards
+      const Record r = data(source * 10'000'000'000LL + i * 1'000'000, 0x100 + static_cast<std::uint32_t>(bus) * 16 + i % 5);
+      by_name.add(names[bus], r);
+      routed.add(route, number, names[bus], r);
+    }
+  }
+  EXPECT_EQ(routed.names(), by_name.names());
+  EXPECT_EQ(routed.all_names(), by_name.all_names());
+  EXPECT_EQ(routed.skipped_records(), by_name.skipped_records());
+  EXPECT_EQ(routed.skipped_records(), 200U);
+  const auto a = routed.finish();
+  const auto b = by_name.finish();
+  ASSERT_EQ(a.size(), 2U);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].bus.frames, b[k].bus.frames);
+    EXPECT_EQ(a[k].bus.bits_exact, b[k].bus.bits_exact);
+    ASSERT_EQ(a[k].ids.size(), b[k].ids.size());
+    for (std::size_t j = 0; j < a[k].ids.size(); ++j) {
+      EXPECT_EQ(a[k].ids[j].id, b[k].ids[j].id);
+      EXPECT_EQ(a[k].ids[j].count, b[k].ids[j].count);
+    }
+  }
+  EXPECT_EQ(a[0].bus.frames, 200U);
 }
 
 }  // namespace
