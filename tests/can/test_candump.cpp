@@ -19,6 +19,7 @@
 #include "can/cansend.hpp"
 #include "can/error_frame.hpp"
 #include "can/trace_error.hpp"
+#include "trace_test_util.hpp"
 
 namespace hil::can {
 namespace {
@@ -33,10 +34,12 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-// A fresh path in the test's temporary directory.
+// A fresh path in this test program's own temporary directory, which is removed with
+// its files when the program exits (a test left files behind in /tmp before).
 std::string temp_path(const std::string& name) {
+  static const hil::can::test::TempDir dir;
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return ::testing::TempDir() + "agv_" + info->name() + "_" + std::to_string(::getpid()) + "_" + name;
+  return dir.file(std::string(info->name()) + "_" + name);
 }
 
 std::string write_text(const std::string& name, const std::string& text) {
