@@ -22,12 +22,23 @@
 // "pacing: P99 us": the median p99 of certify's default, SCHED_FIFO with the hybrid wait
 // (of SCHED_OTHER's hybrid wait when FIFO was refused).
 //
+// The peer: rt-tests' cyclictest, the field's measure of wake-up latency, runs between
+// the runs of the figure's mode for as long, at the same rate, policy and priority, with
+// locked memory when ours has it, and without writing /dev/cpu_dma_latency (--laptop),
+// which would change the machine for it alone. Its lateness is the same quantity as the
+// plain sleep's (a clock_nanosleep to an absolute time, then a clock read); its p50, p99
+// and max come from its histogram (1 us buckets) by the same rank rule as ours, and its
+// max is the host's own floor: no pacer on this machine can be sure to beat it.
+//
 // --ab KNOB measures one of the pacer's settings against its alternative, runs of the
 // two interleaved (A, B, A, B, ...) so that a change of the machine's load falls on both:
 // margin (mean + 4 deviations | 99th percentile), serve (the idle handler while spinning |
 // nothing while spinning), mlock (munlockall | mlockall), priority (10 | --priority),
 // pin (every CPU | --cpu), slack (50 us | 1 ns, under SCHED_OTHER, where it applies).
+#include <fcntl.h>
 #include <poll.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
@@ -35,8 +46,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <map>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -47,11 +60,14 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "bench/io/realtime.hpp"
 #include "bench/io/rt_scheduling.hpp"
 #include "bench/io/schedstat.hpp"
 #include "common/bench_stats.hpp"
+
+extern char** environ;
 
 namespace {
 
@@ -87,6 +103,7 @@ struct Setup {
   int cpu = -1;  // -1: every CPU
   unsigned long slack_ns = 1;
   bool lock = true;
+  bool peer = false;  // rt-tests' cyclictest, not the pacer: no spin, no run-queue wait measured
 };
 
 void check(bool ok, const std::string& what) {
@@ -181,12 +198,111 @@ RunFigures one_run(double seconds, const Setup& setup) {
   return f;
 }
 
+/// Where cyclictest is, or empty (PATH, then /usr/bin).
+std::string cyclictest_path() {
+  for (const char* c : {"/usr/bin/cyclictest", "/usr/local/bin/cyclictest"}) {
+    if (::access(c, X_OK) == 0) return c;
+  }
+  return {};
+}
+
+/// The lateness at rank q of a histogram of whole microseconds (bucket -> count), with
+/// `above` samples beyond its last bucket (returned as that bucket's edge).
+double histogram_percentile_us(const std::map<long, std::uint64_t>& buckets, std::uint64_t above, long edge_us,
+                               double q) {
+  std::uint64_t n = above;
+  for (const auto& [us, count] : buckets) n += count;
+  if (n == 0) return 0;
+  const auto k = static_cast<std::uint64_t>(q * static_cast<double>(n - 1));  // 0-based, as percentile_us
+  std::uint64_t seen = 0;
+  for (const auto& [us, count] : buckets) {
+    seen += count;
+    if (seen > k) return static_cast<double>(us);
+  }
+  return static_cast<double>(edge_us);
+}
+
+/// One cyclictest run of `seconds` at 1 kHz (SCHED_FIFO at `priority` when fifo, memory
+/// locked when lock); its figures, CPU from the child's rusage.
+RunFigures peer_run(const std::string& tool, double seconds, bool fifo, int priority, bool lock) {
+  constexpr long kEdgeUs = 100'000;  // histogram up to 100 ms; cyclictest counts the rest as overflows
+  char json_path[] = "/tmp/pacing-cyclictest-XXXXXX";
+  const int fd = ::mkstemp(json_path);
+  check(fd >= 0, "mkstemp(/tmp/pacing-cyclictest-XXXXXX)");
+  ::close(fd);
+  std::vector<std::string> args = {tool, "--quiet", "--laptop", "--interval=1000", "--distance=0",
+                                   fmt::format("--loops={}", static_cast<long>(seconds * 1000.0)),
+                                   fmt::format("--histogram={}", kEdgeUs), "--histfile=/dev/null",
+                                   fmt::format("--json={}", json_path)};
+  if (fifo) args.push_back(fmt::format("--priority={}", priority));
+  if (lock) args.emplace_back("--mlockall");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  check(::posix_spawn_file_actions_init(&actions) == 0, "posix_spawn_file_actions_init");
+  // Its banner (/dev/cpu_dma_latency, the summary) would interleave with ours.
+  ::posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  ::posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  const double wall0 = hil::bench::wall_s(), steal0 = steal_ms();
+  pid_t pid = 0;
+  const int spawned = ::posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ);
+  ::posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) {
+    ::unlink(json_path);
+    throw std::system_error(spawned, std::generic_category(), "posix_spawn " + tool);
+  }
+  int status = 0;
+  rusage u{};
+  while (::wait4(pid, &status, 0, &u) < 0) check(errno == EINTR, "wait4(cyclictest)");
+  RunFigures f;
+  const double wall = hil::bench::wall_s() - wall0;
+  f.steal_ms = steal_ms() - steal0;
+  f.cpu_pct = 100.0 * (static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+                       static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6) / wall;
+  f.preempted = static_cast<double>(u.ru_nivcsw);
+  f.scheduling = fifo ? fmt::format("SCHED_FIFO {}", priority) : "SCHED_OTHER";
+  nlohmann::json j;
+  {
+    std::ifstream in(json_path);
+    if (in) j = nlohmann::json::parse(in, nullptr, false);
+  }
+  ::unlink(json_path);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || j.is_discarded() || !j.contains("thread")) {
+    throw std::runtime_error(fmt::format("{} exited with status {} and no readable --json", tool, status));
+  }
+  const nlohmann::json& t = j["thread"]["0"];
+  std::map<long, std::uint64_t> buckets;
+  std::uint64_t counted = 0;
+  for (const auto& [us, count] : t["histogram"].items()) {
+    buckets[std::stol(us)] = count.get<std::uint64_t>();
+    counted += count.get<std::uint64_t>();
+  }
+  const auto cycles = t["cycles"].get<std::uint64_t>();
+  const std::uint64_t above = cycles > counted ? cycles - counted : 0;
+  f.p50_us = histogram_percentile_us(buckets, above, kEdgeUs, 0.50);
+  f.p99_us = histogram_percentile_us(buckets, above, kEdgeUs, 0.99);
+  f.p999_us = histogram_percentile_us(buckets, above, kEdgeUs, 0.999);
+  f.max_us = t["max"].get<double>();
+  for (const auto& [us, count] : buckets) f.over_500us += us > 500 ? static_cast<double>(count) : 0.0;
+  f.over_500us += static_cast<double>(above);
+  return f;
+}
+
 struct Summary {
   hil::bench::Stats p50, p99, p999, max, over, cpu, spin, preempted, steal, queued;
   std::string scheduling;  // the last run's
+  std::string name;        // the mode's
 };
 
 void print_run(const Setup& s, int i, const RunFigures& f) {
+  if (s.peer) {
+    fmt::print("  {} run {}: p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us, {:.0f} over 500 us; CPU {:.1f} %; "
+               "{:.0f} preemptions, steal {:.0f} ms\n",
+               s.name, i, f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.preempted, f.steal_ms);
+    std::fflush(stdout);
+    return;
+  }
   fmt::print("  {} run {}: p50 {:.1f} us, p99 {:.1f} us, p99.9 {:.1f} us, max {:.1f} us, {:.0f} over 500 us; CPU {:.1f} % "
              "(spin {:.1f} %){}; {:.0f} preemptions, {:.1f} ms on a run queue, steal {:.0f} ms{}\n",
              s.name, i, f.p50_us, f.p99_us, f.p999_us, f.max_us, f.over_500us, f.cpu_pct, f.spin_pct,
@@ -205,7 +321,7 @@ Summary summarize(const std::vector<RunFigures>& runs) {
   }
   using hil::bench::stats_of;
   return {stats_of(v[0]), stats_of(v[1]), stats_of(v[2]), stats_of(v[3]), stats_of(v[4]), stats_of(v[5]),
-          stats_of(v[6]), stats_of(v[7]), stats_of(v[8]), stats_of(v[9]), runs.empty() ? std::string() : runs.back().scheduling};
+          stats_of(v[6]), stats_of(v[7]), stats_of(v[8]), stats_of(v[9]), runs.empty() ? std::string() : runs.back().scheduling, {}};
 }
 
 std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) {
@@ -213,6 +329,15 @@ std::string range(const hil::bench::Stats& s, const char* unit, int digits = 1) 
 }
 
 void print_summary(const Setup& s, const Summary& m, double seconds_per_run) {
+  if (s.peer) {
+    fmt::print("{}: lateness p50 {}, p99 {}, p99.9 {}, max {}; over 500 us {}; CPU {} of a core; preemptions {}, steal {} "
+               "(median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
+               s.name, range(m.p50, " us"), range(m.p99, " us"), range(m.p999, " us"), range(m.max, " us"),
+               range(m.over, "", 0), range(m.cpu, " %"), range(m.preempted, "", 0), range(m.steal, " ms", 0),
+               m.p99.runs, seconds_per_run, m.scheduling);
+    std::fflush(stdout);
+    return;
+  }
   fmt::print("{}: lateness p50 {}, p99 {}, p99.9 {}, max {}; over 500 us {}; CPU {} of a core, spinning {} of the "
              "time; preemptions {}, run-queue wait {}, steal {} (median [min..max] of {} runs of {:.0f} s at 1 kHz; {})\n",
              s.name, range(m.p50, " us"), range(m.p99, " us"), range(m.p999, " us"), range(m.max, " us"),
@@ -221,15 +346,45 @@ void print_summary(const Setup& s, const Summary& m, double seconds_per_run) {
   std::fflush(stdout);
 }
 
-Summary mode(const Setup& s, int runs, double seconds) {
+/// The peer's runs, made between the runs of one of our modes.
+struct Peer {
+  std::string tool;  // empty: not measured
+  Setup setup;       // its name and policy, for the printed lines
+  std::vector<RunFigures> runs;
+};
+
+Summary mode(const Setup& s, int runs, double seconds, Peer* peer = nullptr) {
   std::vector<RunFigures> figures;
   for (int i = 0; i < runs; ++i) {
     figures.push_back(one_run(seconds / runs, s));
     print_run(s, i + 1, figures.back());
+    if (peer != nullptr && !peer->tool.empty()) {
+      Setup plain = peer->setup;
+      plain.fifo = false;
+      apply(plain);  // this process only waits for the peer meanwhile
+      peer->runs.push_back(peer_run(peer->tool, seconds / runs, peer->setup.fifo, peer->setup.priority, peer->setup.lock));
+      print_run(peer->setup, i + 1, peer->runs.back());
+    }
   }
-  const Summary m = summarize(figures);
+  Summary m = summarize(figures);
+  m.name = s.name;
   print_summary(s, m, seconds / runs);
+  if (peer != nullptr && !peer->runs.empty()) print_summary(peer->setup, summarize(peer->runs), seconds / runs);
   return m;
+}
+
+/// The ratio lines of ours against the peer (lower lateness is better: ours / peer).
+void print_peer_ratio(const Summary& ours, const Peer& peer) {
+  if (peer.tool.empty()) {
+    fmt::print("peer: not measured ({})\n", peer.setup.name);
+    return;
+  }
+  const Summary p = summarize(peer.runs);
+  const auto ratio = [](double a, double b) { return b > 0 ? fmt::format("{:.2f}", a / b) : std::string("-"); };
+  fmt::print("{} against {} on the same machine, runs interleaved: p99 {:.1f} us against {:.1f} us (ratio {}); max {:.1f} "
+             "against {:.1f} us (ratio {}); over 500 us {:.0f} against {:.0f} per run (medians)\n",
+             ours.name, peer.setup.name, ours.p99.median, p.p99.median, ratio(ours.p99.median, p.p99.median), ours.max.median,
+             p.max.median, ratio(ours.max.median, p.max.median), ours.over.median, p.over.median);
 }
 
 std::string load_average() {
@@ -286,6 +441,8 @@ int main(int argc, char** argv) {
   int priority = 10;
   int cpu = -1;
   std::string ab;
+  bool no_peer = false;
+  app.add_flag("--no-peer", no_peer, "Do not run cyclictest (rt-tests) beside the figure's mode");
   app.add_option("--seconds", seconds, "Seconds per mode, split over the runs")->capture_default_str()->check(CLI::Range(1.0, 3600.0));
   app.add_option("--runs", runs, "Runs per mode (the figure is their median)")->capture_default_str()->check(CLI::Range(hil::bench::kMinRuns, 100));
   app.add_option("--priority", priority, "SCHED_FIFO priority of the pacer")->capture_default_str()->check(CLI::Range(1, 99));
@@ -345,6 +502,13 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  Peer peer;
+  peer.tool = no_peer ? std::string() : cyclictest_path();
+  peer.setup.name = no_peer ? "--no-peer" : peer.tool.empty() ? "cyclictest not installed: Debian's rt-tests" : "cyclictest";
+  peer.setup.lock = lock_ok;
+  peer.setup.fifo = fifo_ok;
+  peer.setup.priority = priority;
+  peer.setup.peer = true;
   Setup other;
   other.lock = lock_ok;
   other.cpu = cpu;
@@ -352,9 +516,10 @@ int main(int argc, char** argv) {
   mode(other, runs, seconds);
   other.name = "SCHED_OTHER hybrid";
   other.wait = PacerWait::hybrid;
-  const Summary m_other = mode(other, runs, seconds);
+  const Summary m_other = mode(other, runs, seconds, fifo_ok ? nullptr : &peer);
   if (!fifo_ok) {
     fmt::print("SCHED_FIFO: not measured (refused, above); the figure is SCHED_OTHER's with the hybrid wait\n");
+    print_peer_ratio(m_other, peer);
     fmt::print("load average at the end {}\n", load_average());
     fmt::print("pacing cost: {:.1f} % of a core\n", m_other.cpu.median);
     fmt::print("pacing: {:.1f} us\n", m_other.p99.median);
@@ -365,10 +530,15 @@ int main(int argc, char** argv) {
   rt.priority = priority;
   rt.wait = PacerWait::sleep;
   rt.name = "SCHED_FIFO sleep";
-  mode(rt, runs, seconds);
+  // The peer beside both: the sleep is its mechanism (what the pacer adds to the kernel's
+  // wake-up), the hybrid wait is the figure.
+  Peer beside_sleep = peer;
+  const Summary m_sleep = mode(rt, runs, seconds, &beside_sleep);
+  print_peer_ratio(m_sleep, beside_sleep);
   rt.wait = PacerWait::hybrid;
   rt.name = "SCHED_FIFO hybrid";
-  const Summary m = mode(rt, runs, seconds);
+  const Summary m = mode(rt, runs, seconds, &peer);
+  print_peer_ratio(m, peer);
   fmt::print("load average at the end {}\n", load_average());
   fmt::print("the figure: p99 of SCHED_FIFO with the hybrid wait (certify's default); it costs {} of a core\n",
              range(m.cpu, " %"));
