@@ -284,6 +284,7 @@ bool CandumpReader::next(TimedFrame& out) {
     }
     const char* base = data_;
     const char* begin = base + pos_;
+    __builtin_prefetch(begin + 1024);  // a mapped file is read from memory the kernel did not copy into cache
     const char* limit = base + complete_ - 1;  // a '\n'
     ++line_;
     // canplayer reads on until a line whose first character is '(' (canplayer.c).
