@@ -21,6 +21,7 @@
 #include "bench/bus/tx_driver.hpp"
 #include "bench/io/socketcan_node.hpp"
 #include "bench/nodes/mission.hpp"
+#include "bench/nodes/node.hpp"
 #include "can/dbc.hpp"
 #include "can/frame.hpp"
 
@@ -114,6 +115,9 @@ struct Scenario {
   /// careful (the default: the best pending frame is always offered) or buffer-order (the
   /// firmware of earlier versions, which inverts priorities inside a node).
   TxPolicy tx_policy = TxPolicy::careful;
+  /// Node 5's rules (nodes/node.hpp); not in campaign files: tests switch one off to run
+  /// the earlier firmware and show what it failed.
+  InertialRules inertial;
   Criteria criteria;
   /// DBC signals report.html plots over time (`plot_signals: [MESSAGE.Signal, ...]`, in
   /// the scenario or in defaults); empty: the defaults (plot_signals_of).

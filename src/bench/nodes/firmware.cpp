@@ -134,7 +134,13 @@ class WheelNode final : public NodeFirmware {
 /// Either sets the slip flag (held 1.5 s); while slipping the pose integrates the
 /// inertial velocity instead of the encoders'. Rough floor (IMU_MOTION RoughFloor): the
 /// vibration of every sample against its limits, with the two slip indicators as the
-/// encoder/IMU disagreement (bench/nodes/rough_detector.hpp).
+/// encoder/IMU disagreement (bench/nodes/rough_detector.hpp); the wheel speed commands
+/// heard on the bus restart its steady test.
+/// On the normal wheels (every WHEELn_STATUS says WheelSetMode 1) the odometry is theirs:
+/// a normal wheel rolls only forwards, so the encoders give the velocity along the body
+/// (no Mecanum gains); the bumps the wheels are down for shake the accelerometer, so a
+/// slip flag there does not hand the pose to the inertial velocity (the chassis' tilt on
+/// the bumps puts g sin(tilt) into it: 0.1 m/s too fast within a second in rough-floor).
 class InertialNode final : public NodeFirmware {
  public:
   InertialNode(NodeConfig c, Scheduler& s, NodePort& p, const Catalogue& cat, ImuHw hw)
@@ -160,6 +166,13 @@ class InertialNode final : public NodeFirmware {
       wheel_rate_[static_cast<std::size_t>(w)] =
           d.get("EncoderPulseRate") / cfg_.vehicle.counts_per_wheel_rad();
       wheel_ns_[static_cast<std::size_t>(w)] = t;
+      wheel_mode_[static_cast<std::size_t>(w)] = static_cast<int>(std::lround(d.get("WheelSetMode")));
+      normal_wheels_ = cfg_.inertial.wheel_set_odometry &&
+                       std::all_of(wheel_mode_.begin(), wheel_mode_.end(), [](int m) { return m == 1; });
+    } else if (n.size() == 10 && n.starts_with("WHEEL") && n.ends_with("_CMD")) {
+      const int w = n[5] - '1';
+      if (w < 0 || w > 3 || !cfg_.inertial.steady_restart_on_commands) return;
+      rough_.commanded(t, static_cast<std::size_t>(w), d.get(agv_names::kTargetSpeed) * cfg_.vehicle.wheel_radius_m);
     }
   }
   bool local_io_ok() const override { return imu_ok_; }
@@ -201,7 +214,8 @@ class InertialNode final : public NodeFirmware {
           now() - wheel_ns_[static_cast<std::size_t>(w)] > 60 * kMs) {
         continue;
       }
-      const Eigen::Vector3d row = j_.row(w).transpose();
+      Eigen::Vector3d row = j_.row(w).transpose();
+      if (normal_wheels_) row.y() = 0;  // a normal wheel rolls forwards only
       ata += row * row.transpose();
       atb += row * wheel_rate_[static_cast<std::size_t>(w)];
       ++wheels;
@@ -221,19 +235,21 @@ class InertialNode final : public NodeFirmware {
       // and the gains would bias it: on the diagonal of wheels 1+4 by 2.2 % along the
       // track and 1.3 degrees across it (0.47 m over the 17 m route).
       const Eigen::Vector3d tw = ata.ldlt().solve(atb);
-      enc_vx_ = tw.x() * (all_wheels_ ? cfg_.vehicle.odometry_gain_x : 1.0);
-      enc_vy_ = tw.y() * (all_wheels_ ? cfg_.vehicle.odometry_gain_y : 1.0);
+      const bool gains = all_wheels_ && !normal_wheels_;  // the gains are the rollers' creep
+      enc_vx_ = tw.x() * (gains ? cfg_.vehicle.odometry_gain_x : 1.0);
+      enc_vy_ = tw.y() * (gains ? cfg_.vehicle.odometry_gain_y : 1.0);
     }
     // Inertial velocity in the rotating body frame: dv/dt = a - omega x v.
     imu_vx_ += (ax + gz * imu_vy_) * dt;
     imu_vy_ += (ay - gz * imu_vx_) * dt;
     const bool disagree = judge_slip(ax, ay, gz, wheels);
     rough_.sample(now(), r.accel_z_m_s2, r.gyro_x_rad_s, r.gyro_y_rad_s, enc_vx_, enc_vy_, disagree);
-    if (now() >= slip_until_ns_ && enc_valid_) {  // no slip: the encoders are the truth
+    // On the normal wheels the encoders stay the truth along the body (class comment).
+    const bool slip = now() < slip_until_ns_ && !normal_wheels_;
+    if (!slip && enc_valid_) {  // no slip: the encoders are the truth
       imu_vx_ = enc_vx_;
       imu_vy_ = enc_vy_;
     }
-    const bool slip = now() < slip_until_ns_;
     vx_ = slip || !enc_valid_ ? imu_vx_ : enc_vx_;
     vy_ = slip || !enc_valid_ ? imu_vy_ : enc_vy_;
     const double c = std::cos(pose_.yaw_rad), s = std::sin(pose_.yaw_rad);
@@ -353,6 +369,8 @@ class InertialNode final : public NodeFirmware {
   double yaw_rate_ = 0, ax_ = 0, ay_ = 0;
   std::array<double, 4> wheel_rate_{};
   std::array<TimeNs, 4> wheel_ns_{-1, -1, -1, -1};
+  std::array<int, 4> wheel_mode_{};  // WheelSetMode heard: 0 Mecanum, 1 normal, 2 switching
+  bool normal_wheels_ = false;       // all four report the normal wheels down
   double enc_vx_ = 0, enc_vy_ = 0, imu_vx_ = 0, imu_vy_ = 0, vx_ = 0, vy_ = 0;
   double acc_int_x_ = 0, acc_int_y_ = 0;
   std::array<double, kRing> innov_x_{}, innov_y_{}, encv_x_{}, encv_y_{}, residual_{};

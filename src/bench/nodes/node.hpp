@@ -117,6 +117,17 @@ struct VehicleConstants {
   double counts_per_wheel_rad() const { return counts_per_motor_rad * gear_ratio; }
 };
 
+/// Two rules of node 5's firmware that earlier versions lacked (docs/bench.md, "The paper
+/// campaign across seeds"); each can be switched off so that a test shows what it failed.
+struct InertialRules {
+  /// The wheel speed commands heard on the bus restart the rough detector's steady test.
+  bool steady_restart_on_commands = true;
+  /// On the normal wheels: their own kinematics (no sideways rolling, no Mecanum gains)
+  /// and the encoders as the velocity even while slip is flagged. Off: the Mecanum
+  /// kinematics whatever the set, and the inertial velocity while slip is flagged.
+  bool wheel_set_odometry = true;
+};
+
 /// What every node knows at start-up (its configuration).
 struct NodeConfig {
   int node = 1;  // 1..8
@@ -128,6 +139,7 @@ struct NodeConfig {
   std::uint32_t laser_baud = 38400;
   int laser_angle_deg = 180;
   int laser_resolution_cdeg = 100;
+  InertialRules inertial;  // node 5 only
 };
 
 /// Counts a node keeps about itself (for tests and evidence).

@@ -22,6 +22,14 @@ double RoughDetector::tilt_sd_rad_s() const {
   return std::sqrt(sx * sx + sy * sy);
 }
 
+void RoughDetector::commanded(can::TimeNs now_ns, std::size_t wheel, double rim_speed_m_s) {
+  if (wheel >= command_ref_m_s_.size()) return;
+  double& ref = command_ref_m_s_[wheel];
+  if (std::abs(rim_speed_m_s - ref) <= lim_.steady_band_m_s) return;
+  ref = rim_speed_m_s;
+  steady_since_ns_ = now_ns;
+}
+
 void RoughDetector::sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_x_rad_s,
                            double gyro_y_rad_s, double encoder_vx_m_s, double encoder_vy_m_s,
                            bool disagreement) {

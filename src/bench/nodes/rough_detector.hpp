@@ -18,7 +18,11 @@
 // bumps, and speeding up, braking or changing direction pitches and rolls the chassis on
 // its springs as bumps would. The vector, not the speed: a Mecanum vehicle turns its
 // course from forward to sideways at an unchanged speed (the corners of the RF wire when
-// homing), and that rolls the chassis as much as braking pitches it. Released
+// homing), and that rolls the chassis as much as braking pitches it. The commands too:
+// the wheel speed commands the node hears on the bus (WHEELn_CMD) restart the steady test
+// when one of them leaves the same band, because the chassis answers the motors' torque
+// at once, tens of milliseconds before the encoders' velocity (reported every 25 ms, and
+// the wheels still speeding up) has left the band. Released
 // after release_ns of such motion without vibration above the low limits, so that the
 // flag holds across the area and drops on smooth floor.
 
@@ -51,6 +55,11 @@ class RoughDetector {
   void sample(can::TimeNs now_ns, double accel_z_m_s2, double gyro_x_rad_s, double gyro_y_rad_s,
               double encoder_vx_m_s, double encoder_vy_m_s, bool disagreement);
 
+  /// A wheel speed command heard (WHEELn_CMD of wheel `wheel`, 0..3), as the rim speed it
+  /// asks for [m/s]: a target more than steady_band_m_s from the one the band was set
+  /// around restarts the steady test (class comment).
+  void commanded(can::TimeNs now_ns, std::size_t wheel, double rim_speed_m_s);
+
   bool rough() const { return rough_; }
   /// The window's vibration figures (0 until the window is full). sample() computes them
   /// only when it judges; these compute them from the window, with the same arithmetic.
@@ -65,6 +74,7 @@ class RoughDetector {
   can::TimeNs quiet_since_ns_ = -1;
   double steady_ref_vx_m_s_ = 0, steady_ref_vy_m_s_ = 0;  // the velocity the steady band is around
   can::TimeNs steady_since_ns_ = 0;
+  std::array<double, 4> command_ref_m_s_{};  // per wheel: the target the band is around
 };
 
 }  // namespace hil::bench

@@ -173,6 +173,7 @@ void Run::build() {
     nc.laser_baud = sc_.laser.baud;
     nc.laser_angle_deg = sc_.laser.angle_deg;
     nc.laser_resolution_cdeg = sc_.laser.resolution_cdeg;
+    nc.inertial = sc_.inertial;
     NodeHardware hw;
     if (n <= 4) {
       const int w = n - 1;
