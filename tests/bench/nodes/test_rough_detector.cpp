@@ -201,4 +201,86 @@ TEST(RoughDetector, JudgedOnTheSpeedAloneTheCourseChangeWouldBeRoughFloor) {
   EXPECT_TRUE(ever_rough);
 }
 
+// On smooth floor, on the Mecanum wheels, with node 5's view of the wheels: forward at
+// 0.4 m/s, then at 5 s the supervisor's command steps to 0.4 m/s forward and 0.3 m/s to
+// the right (low-battery's course change at seed 5: the wheels' targets from 0.4 m/s to
+// 0.7 and 0.1 m/s at the rim). The wheel nodes ramp their targets at the commands'
+// AccelLimit (20 rad/s^2); node 5 hears the commands at once and the encoders' velocity
+// only in WHEELn_STATUS, every 25 ms, each the rate of the 5 ms before it. `detector`
+// gets each 5 ms sample (time, IMU, encoder velocity in the body frame) and `command`
+// the four rim speeds of each new command, at its time.
+template <typename Feed, typename Command>
+void command_step_on_smooth_floor(const pl::Twist& after, Feed&& detector, Command&& command) {
+  std::mt19937_64 rng(54);
+  pl::Plant plant(pl::parse_world("floor: {size_m: [40, 40], friction: 0.8}\nstart: {pose: [10, 20, 0]}\n", "step"),
+                  pl::PlantConfig{}, rng);
+  const pl::MecanumKinematics kin(plant.config().vehicle.kinematics);
+  const double r = plant.config().vehicle.kinematics.wheel_radius_m;
+  SpeedLoops loops(plant);
+  pl::WheelVector ramped = pl::WheelVector::Zero(), target = pl::WheelVector::Zero();
+  pl::WheelVector reported = pl::WheelVector::Zero();  // the rates of the last WHEELn_STATUS
+  pl::WheelVector last_target = pl::WheelVector::Constant(-1.0);
+  for (int k = 0; k < 8000; ++k) {
+    const double t = k * 1e-3;
+    const TimeNs now = static_cast<TimeNs>(k) * 1'000'000;
+    if (k % 25 == 2) {  // the supervisor's 25 ms decision
+      const double speed = 0.4 * std::clamp(t - 1.0, 0.0, 1.0);
+      target = kin.inverse(t < 5.0 ? pl::Twist(speed, 0, 0) : after);
+      if (target != last_target) {
+        std::array<double, 4> rim{};
+        for (int n = 0; n < pl::kWheelCount; ++n) rim[static_cast<std::size_t>(n)] = target(n) * r;
+        command(now, rim);
+        last_target = target;
+      }
+    }
+    for (int n = 0; n < pl::kWheelCount; ++n) ramped(n) += std::clamp(target(n) - ramped(n), -20e-3, 20e-3);
+    loops.drive(plant, [&](int n) { return ramped(n); });
+    plant.step(1e-3);
+    if (k % 25 == 1) {
+      for (int n = 0; n < pl::kWheelCount; ++n) reported(n) = plant.wheel_rate_rad_s(n);
+    }
+    if (k % 5 == 0 && t >= 1.0) {
+      const pl::ImuSample s = plant.imu_sample();
+      const pl::Twist enc = kin.forward(reported);
+      detector(now, s.specific_force_m_s2.z(), s.rate_rad_s.x(), s.rate_rad_s.y(), enc.x(), enc.y());
+    }
+  }
+}
+
+// Both fed as the seed-5 course change with the encoders and the IMU disagreeing from the
+// step on (node 5's slip indicators, while the wheels speed up and the body follows):
+// the tilt spread passes the low limit within 40 ms of the command, before the encoders'
+// velocity, 25 ms old and the wheels still ramping, has left the steady band.
+bool course_change_sets_rough_floor(bool commands_heard, double* peak_tilt) {
+  RoughDetector det;
+  bool ever_rough = false;
+  command_step_on_smooth_floor(
+      pl::Twist(0.4, -0.3, 0),
+      [&](TimeNs t, double z, double gx, double gy, double vx, double vy) {
+        det.sample(t, z, gx, gy, vx, vy, t > 5'000'000'000);
+        ever_rough = ever_rough || det.rough();
+        *peak_tilt = std::max(*peak_tilt, det.tilt_sd_rad_s());
+      },
+      [&](TimeNs t, const std::array<double, 4>& rim) {
+        if (!commands_heard) return;
+        for (std::size_t w = 0; w < rim.size(); ++w) det.commanded(t, w, rim[w]);
+      });
+  return ever_rough;
+}
+
+TEST(RoughDetector, ACommandedCourseChangeRestartsTheSteadyTest) {
+  double peak_tilt = 0;
+  EXPECT_FALSE(course_change_sets_rough_floor(true, &peak_tilt));
+  std::printf("commanded course change on smooth floor: peak tilt spread %.4f rad/s (high limit %.4f)\n", peak_tilt,
+              RoughDetectorLimits{}.tilt_high_rad_s);
+  EXPECT_GT(peak_tilt, RoughDetectorLimits{}.tilt_high_rad_s);
+}
+
+TEST(RoughDetector, WithoutTheCommandsTheEncodersAloneTakeTheCourseChangeForRoughFloor) {
+  // The failing case of the test above: the same run with the commands not heard (the
+  // rule before) sets the flag.
+  double peak_tilt = 0;
+  EXPECT_TRUE(course_change_sets_rough_floor(false, &peak_tilt));
+}
+
 }  // namespace
