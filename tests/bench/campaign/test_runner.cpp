@@ -1064,6 +1064,55 @@ TEST(Runner, PaperLowBatteryHomesOnTheMecanumWheels) {
   EXPECT_TRUE(run.result.wheel_switches.empty());
 }
 
+// Seeds other than the campaign's (docs/bench.md, "The paper campaign across seeds"). At
+// seed 5 the homing's course change at 42.58 s tilts the chassis within 30 ms, before the
+// encoders show it: node 5 restarts its steady test on the commands it hears.
+ScenarioRun paper_scenario_at_seed(const std::string& name, std::uint64_t seed, InertialRules rules = {}) {
+  Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
+  const int i = index_of(c, name);
+  EXPECT_GE(i, 0);
+  Scenario& sc = c.scenarios.at(static_cast<std::size_t>(i));
+  sc.seed = seed;
+  sc.inertial = rules;
+  return run_scenario(c, i, catalogue(), RunOptions{});
+}
+
+TEST(Runner, PaperLowBatteryAtSeed5KeepsRoughFloorOffThroughTheCourseChange) {
+  const ScenarioRun run = paper_scenario_at_seed("low-battery", 5);
+  for (const char* k : {"goal_reached", "rf_guidance", "rough_floor_only_on_rough"}) expect(run.result, k, true);
+  EXPECT_TRUE(run.result.wheel_switches.empty());
+}
+
+TEST(Runner, PaperLowBatteryAtSeed5WithoutTheCommandRestartSetsRoughFloorOnSmoothFloor) {
+  InertialRules rules;
+  rules.steady_restart_on_commands = false;  // node 5's earlier rule: the encoders alone
+  const ScenarioRun run = paper_scenario_at_seed("low-battery", 5, rules);
+  expect(run.result, "rough_floor_only_on_rough", false);
+  const CriterionResult* r = find(run.result, "rough_floor_only_on_rough");
+  ASSERT_TRUE(r != nullptr);
+  EXPECT_NEAR(r->at_s, 42.66, 0.05);
+}
+
+// At seeds 1-4 node 5's odometry on the normal wheels (the Mecanum kinematics, and the
+// accelerometer whenever the bumps set the slip flag) drifted across the rough area: the
+// vehicle stopped where it believed the goal was, 0.35-0.60 m from it.
+TEST(Runner, PaperRoughFloorAtSeeds1To4ReachesTheGoal) {
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    SCOPED_TRACE(seed);
+    const ScenarioRun run = paper_scenario_at_seed("rough-floor", seed);
+    for (const char* k : {"goal_reached", "rough_switch", "no_lateral_on_normal_wheels", "switch_back_on_smooth",
+                          "normal_wheels_on_rough", "rough_floor_only_on_rough"})
+      expect(run.result, k, true);
+  }
+}
+
+TEST(Runner, PaperRoughFloorAtSeed2WithTheMecanumOdometryOnTheNormalWheelsMissesTheGoal) {
+  InertialRules rules;
+  rules.wheel_set_odometry = false;
+  const ScenarioRun run = paper_scenario_at_seed("rough-floor", 2, rules);
+  expect(run.result, "goal_reached", false);
+}
+
 TEST(Runner, PaperRoughFloorThatFeelsSmoothFailsTheRoughCriteria) {
   Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
   const int i = index_of(c, "rough-floor");
