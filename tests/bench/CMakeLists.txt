@@ -61,3 +61,17 @@ add_test(NAME bench.slurm_campaign
                  ${PROJECT_SOURCE_DIR}/fixtures ${PROJECT_SOURCE_DIR}/scripts/slurm/campaign.sbatch
                  ${CMAKE_CURRENT_BINARY_DIR}/slurm)
 set_tests_properties(bench.slurm_campaign PROPERTIES TIMEOUT 480 SKIP_RETURN_CODE 77)
+
+# The paper campaign across seeds (fixtures/campaigns/paper-seeds.yaml, generated from
+# paper.yaml by the script): every verdict must PASS, and the fixture must be what
+# paper.yaml gives. Its failing side: rough-floor at seed 5, which still misses its goal
+# (docs/bench.md, "The paper campaign across seeds"; when it no longer does, the sweep's
+# rough-floor seeds grow and this case moves to the next failing seed).
+add_test(NAME bench.seed_sweep
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/seed_sweep_test.py $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
+set_tests_properties(bench.seed_sweep PROPERTIES TIMEOUT 300)
+add_test(NAME bench.seed_sweep_sees_a_failing_seed
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/seed_sweep_test.py $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR}
+                 --only rough-floor:5)
+set_tests_properties(bench.seed_sweep_sees_a_failing_seed PROPERTIES
+                     PASS_REGULAR_EXPRESSION "rough-floor-s5: FAIL goal_reached")
