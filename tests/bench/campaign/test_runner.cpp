@@ -1106,6 +1106,23 @@ TEST(Runner, PaperRoughFloorAtSeeds1To4ReachesTheGoal) {
   }
 }
 
+// At seed 3 with node 5's earlier odometry (the crossing as it was found), the braking
+// for the switch back tilted the chassis before the encoders showed it, with the slip
+// indicators disagreeing: RoughFloor rose again on smooth floor at 22.88 s, unless the
+// commands restart the steady test. (With the new odometry the crossing ends elsewhere
+// and no rise comes, with or without the restart.)
+TEST(Runner, PaperRoughFloorAtSeed3TheCommandRestartKeepsRoughFloorOffAfterTheSwitchBack) {
+  InertialRules rules;
+  rules.wheel_set_odometry = false;
+  expect(paper_scenario_at_seed("rough-floor", 3, rules).result, "rough_floor_only_on_rough", true);
+  rules.steady_restart_on_commands = false;
+  const ScenarioRun run = paper_scenario_at_seed("rough-floor", 3, rules);
+  expect(run.result, "rough_floor_only_on_rough", false);
+  const CriterionResult* r = find(run.result, "rough_floor_only_on_rough");
+  ASSERT_TRUE(r != nullptr);
+  EXPECT_NEAR(r->at_s, 22.88, 0.05);
+}
+
 TEST(Runner, PaperRoughFloorAtSeed2WithTheMecanumOdometryOnTheNormalWheelsMissesTheGoal) {
   InertialRules rules;
   rules.wheel_set_odometry = false;
