@@ -231,10 +231,10 @@ bool CandumpReader::shrank() const {
 
 void CandumpReader::fail_shrank(std::uint64_t line) const {
   struct stat st {};
-  const std::uint64_t now = ::fstat(fd_, &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+  if (::fstat(fd_, &st) != 0) throw_errno("cannot stat candump log '" + path_ + "'");
   throw TraceParseError(path_, line, 0,
-                        fmt::format("the file shrank while it was read ({} bytes, {} when it was opened)", now,
-                                    mapped_end_));
+                        fmt::format("the file shrank while it was read (now {} bytes, mapped up to byte {})",
+                                    static_cast<std::uint64_t>(st.st_size), mapped_end_));
 }
 
 bool CandumpReader::fill() {

@@ -1,5 +1,6 @@
 #include "can/mapped_file.hpp"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -7,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <cerrno>
 #include <mutex>
 #include <stdexcept>
@@ -84,12 +86,35 @@ int claim_slot() {
   return -1;
 }
 
+
+// True if the process holds locked memory (mlock, mlockall: /proc/self/status VmLck). With
+// mlockall(MCL_FUTURE), as a real-time bench runs, a new mapping would be read in and
+// locked whole at once, and its pages could not be given back: such a process reads.
+bool memory_locked() {
+  const int fd = ::open("/proc/self/status", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;  // no /proc: nothing says so
+  char buf[4096];
+  ssize_t n;
+  do {
+    n = ::read(fd, buf, sizeof buf - 1);
+  } while (n < 0 && errno == EINTR);
+  ::close(fd);
+  if (n <= 0) return false;
+  buf[n] = '\0';
+  const char* at = std::strstr(buf, "VmLck:");
+  if (at == nullptr) return false;
+  at += 6;
+  while (*at == ' ' || *at == '\t') ++at;
+  return *at != '0';
+}
+
 }  // namespace
 
 MappedRange MappedRange::map(int fd, std::uint64_t begin, std::uint64_t end) {
   if (end <= begin) throw std::invalid_argument("an empty or reversed range cannot be mapped");
-  std::call_once(g_install_once, install_handler);
   MappedRange r;
+  if (memory_locked()) return r;
+  std::call_once(g_install_once, install_handler);
   const int slot = claim_slot();
   if (slot < 0) return r;  // more live ranges than the table holds: read(2) instead
   const std::uint64_t aligned = begin & ~static_cast<std::uint64_t>(g_page - 1);
@@ -151,6 +176,11 @@ void MappedRange::release_before(std::size_t offset) {
   const std::size_t upto = (static_cast<std::size_t>(data_ - base_) + offset) & ~static_cast<std::size_t>(g_page - 1);
   if (upto <= released_) return;
   if (::madvise(base_ + released_, upto - released_, MADV_DONTNEED) != 0) {
+    // EINVAL: the pages were locked since (mlockall after the mapping): they stay.
+    if (errno == EINVAL) {
+      released_ = length_;
+      return;
+    }
     throw std::system_error(errno, std::generic_category(), "cannot release pages of a mapped file");
   }
   released_ = upto;

@@ -27,8 +27,10 @@ class MappedRange {
   MappedRange() = default;
   /// Maps bytes [begin, end) of the open regular file `fd` (not owned). Returns an empty
   /// range (valid() false) when the kernel cannot map this file (e.g. a file system
-  /// without mmap) or when the table of live ranges is full: the caller then reads the
-  /// file as before. Throws std::invalid_argument for an empty or reversed range.
+  /// without mmap), when the table of live ranges is full, or when the process holds
+  /// locked memory (mlockall: a mapping would be read in and locked whole): the caller
+  /// then reads the file as before. Throws std::invalid_argument for an empty or
+  /// reversed range.
   static MappedRange map(int fd, std::uint64_t begin, std::uint64_t end);
   ~MappedRange();
   MappedRange(MappedRange&& other) noexcept;
@@ -41,7 +43,8 @@ class MappedRange {
   const char* data() const { return data_; }
   std::size_t size() const { return size_; }
   /// Gives back the pages wholly before data() + offset (they are read again from the
-  /// file if touched later). Throws std::system_error if madvise fails.
+  /// file if touched later); none once they are locked (mlockall after the mapping).
+  /// Throws std::system_error if madvise fails otherwise.
   void release_before(std::size_t offset);
   /// Maps the pages of bytes [offset, offset + n) of the range ahead of their use, in one
   /// system call instead of a page fault per few pages. A hint: failures are ignored (a

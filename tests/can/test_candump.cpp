@@ -501,8 +501,8 @@ TEST(CandumpReader, AFileThatShrinksWhileMappedIsAnErrorNotACrash) {
       }
       FAIL() << "no error after " << frames << " frames, cut at " << cut;
     } catch (const TraceParseError& e) {
-      EXPECT_NE(e.message().find("the file shrank while it was read (" + std::to_string(cut) + " bytes, " +
-                                 std::to_string(text.size()) + " when it was opened)"),
+      EXPECT_NE(e.message().find("the file shrank while it was read (now " + std::to_string(cut) +
+                                 " bytes, mapped up to byte " + std::to_string(text.size()) + ")"),
                 std::string::npos)
           << e.what();
       EXPECT_EQ(e.line(), frames + 1) << e.what();

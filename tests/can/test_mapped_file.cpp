@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstring>
@@ -82,6 +83,29 @@ TEST(MappedRange, AFileThatKeepsItsLengthHasNotShrunk) {
   // Shrinking only below the range's start is still a shrink of the range.
   ASSERT_EQ(::truncate(path.c_str(), 3 * 4096 - 1), 0);
   EXPECT_TRUE(r.shrunk(fd.get()));
+}
+
+// A process with locked memory (mlockall, as the real-time bench runs) is not given a
+// mapping: it would be read in and locked whole, its pages never given back. Before the
+// lock the same file is mapped. In a child process, which the lock does not outlive.
+TEST(MappedRange, AProcessWithLockedMemoryReadsInsteadOfMapping) {
+  test::TempDir dir;
+  const std::string path = dir.file("bytes");
+  test::write_text(path, numbered_bytes(8 * 4096));
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+    if (!fd.valid()) std::_Exit(3);
+    if (!MappedRange::map(fd.get(), 0, 8 * 4096).valid()) std::_Exit(4);  // unlocked: mapped
+    if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) std::_Exit(5);
+    std::_Exit(MappedRange::map(fd.get(), 0, 8 * 4096).valid() ? 6 : 0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 5) GTEST_SKIP() << "mlockall is not permitted here";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "3: open failed, 4: not mapped unlocked, 6: mapped while locked";
 }
 
 // A SIGBUS at an address of no live range (here a mapping of our own) still ends the
