@@ -57,45 +57,100 @@ void Scheduler::cancel(EventId id) {
   --pending_;
 }
 
-void Scheduler::drop_cancelled_head() {
-  while (!heap_.empty()) {
-    Slot& s = slot_of(heap_.front().id);
-    if (s.state != State::cancelled) return;
-    std::pop_heap(heap_.begin(), heap_.end(), Later{});
-    heap_.pop_back();
+void Scheduler::push_slow(TimeNs at_ns, EventId id) {
+  try {
+    const int k = lane_for(at_ns - now_ns_, at_ns);
+    if (k < 0) {
+      heap_.push_back(Entry{at_ns, id});
+      std::push_heap(heap_.begin(), heap_.end(), Later{});
+    } else {
+      Lane& l = lanes_[k];
+      l.ring[(l.head + l.count) & (l.ring.size() - 1)] = Entry{at_ns, id};
+      if (l.count++ == 0) heads_[k] = Entry{at_ns, id};
+      l.tail_at_ns = at_ns;
+      lane_used_at_[k] = next_seq_;
+    }
+  } catch (...) {
+    release(slot_of(id));
+    throw;
+  }
+  ++pending_;
+}
+
+int Scheduler::lane_for(TimeNs delay, TimeNs at_ns) {
+  int k = 0;
+  while (k < lanes_used_ && lane_delay_[k] != delay) ++k;
+  if (k == lanes_used_) {
+    // A lane pays only for a delay whose entries overlap: given when an entry comes while
+    // the last one with its delay (as far as this small table knows) still waits. Others,
+    // such as the bus's one frame end at a time, stay in the heap.
+    const std::size_t h = seen_index(delay);
+    const bool overlaps = seen_delay_[h] == delay && seen_at_ns_[h] > now_ns_;
+    seen_delay_[h] = delay;
+    seen_at_ns_[h] = at_ns;
+    if (!overlaps) return -1;
+    if (lanes_used_ < kLanes) {
+      k = lanes_used_++;
+    } else {
+      // The empty lane pushed to longest ago, if any.
+      k = -1;
+      for (int j = 0; j < kLanes; ++j) {
+        if (lanes_[j].count == 0 && (k < 0 || lane_used_at_[j] < lane_used_at_[k])) k = j;
+      }
+      if (k < 0) return -1;
+    }
+    lane_delay_[k] = delay;
+    lanes_[k].head = 0;
+    lanes_[k].tail_at_ns = INT64_MIN;
+  }
+  Lane& l = lanes_[k];
+  if (at_ns < l.tail_at_ns) return -1;  // not after the lane's last: the heap keeps order
+  if (l.count == l.ring.size()) {
+    std::vector<Entry> grown(l.ring.empty() ? 16 : 2 * l.ring.size());
+    for (std::uint32_t i = 0; i < l.count; ++i) grown[i] = l.ring[(l.head + i) & (l.ring.size() - 1)];
+    l.ring.swap(grown);
+    l.head = 0;
+  }
+  return k;
+}
+
+int Scheduler::front_slow(int from) {
+  for (;;) {
+    Slot& s = slot_of(entry_of(from).id);
+    pop(from);
     release(s);
+    from = -2;
+    Entry best = kNoEntry;
+    if (!heap_.empty()) {
+      best = heap_.front();
+      from = -1;
+    }
+    for (int k = 0; k < lanes_used_; ++k) {
+      if (earlier(heads_[k], best)) {
+        best = heads_[k];
+        from = k;
+      }
+    }
+    if (from == -2 || slot_of(best.id).state != State::cancelled) return from;
   }
 }
 
 TimeNs Scheduler::next_event_time() {
-  drop_cancelled_head();
-  return heap_.empty() ? INT64_MAX : heap_.front().at_ns;
+  const int from = front();
+  return from == -2 ? INT64_MAX : entry_of(from).at_ns;
 }
 
 bool Scheduler::step() {
-  drop_cancelled_head();
-  if (heap_.empty()) return false;
-  const Entry top = heap_.front();
-  std::pop_heap(heap_.begin(), heap_.end(), Later{});
-  heap_.pop_back();
-  Slot& s = slot_of(top.id);
-  s.state = State::running;  // cancel() of its own id is a no-op now
-  --pending_;
-  now_ns_ = top.at_ns;
-  // The slot does not move while its action runs, even if the action schedules events.
-  struct Done {
-    Scheduler& self;
-    Slot& slot;
-    ~Done() { self.release(slot); }
-  } done{*this, s};
-  s.invoke(s.storage);
+  const int from = front();
+  if (from == -2) return false;
+  run_front(from);
   return true;
 }
 
 std::uint64_t Scheduler::run_until(TimeNs end_ns) {
   std::uint64_t count = 0;
-  while (next_event_time() <= end_ns) {
-    step();
+  for (int from = front(); from != -2 && entry_of(from).at_ns <= end_ns; from = front()) {
+    run_front(from);
     ++count;
   }
   if (end_ns > now_ns_) now_ns_ = end_ns;

@@ -10,12 +10,22 @@
 // Cost: an event's action lives in a slot that does not move while it waits (slots are
 // allocated in chunks and reused), constructed in place when it fits kInlineBytes (every
 // action of the bench does: a pointer and a few numbers), on the heap otherwise. The
-// queue orders only 16-byte entries (time, id) with the standard library's binary heap;
-// the id is the scheduling order in its high bits and the slot in its low bits, so
-// cancel() finds its slot at once and marks it, and the entry is dropped when it comes to
-// the top. The slot part was written by hand: std::function allocates for captures above
-// 16 bytes and moves its callable on every sift of the heap, and std::move_only_function
-// is C++23.
+// queue orders only 16-byte entries (time, id); the id is the scheduling order in its high
+// bits and the slot in its low bits, so cancel() finds its slot at once and marks it, and
+// the entry is dropped when it comes to the front (lazy deletion).
+//
+// Where the entries wait: most of a simulation's events are timers that a periodic task
+// or a fixed latency sets the same delay after now (a buffer reloaded one period after
+// its frame, the plant's next step, an ISR's read): events scheduled with one delay come
+// in nondecreasing time and increasing scheduling order, already sorted. Each such delay
+// gets a lane, a FIFO ring (kLanes of them, given to a delay when a second entry with it
+// comes while the first still waits); the other events go into the standard library's binary heap. The next
+// event is the lowest (time, id) of the heap's top and the lanes' heads, so equal times
+// still run in scheduling order, and a lane's timer costs no sift at all. A lane is given
+// to another delay only while it is empty.
+//
+// The slot part was written by hand: std::function allocates for captures above 16 bytes
+// and moves its callable on every sift of the heap, and std::move_only_function is C++23.
 
 #include <algorithm>
 #include <cstddef>
@@ -70,6 +80,12 @@ class Scheduler {
   bool empty() { return next_event_time() == INT64_MAX; }
   /// Events scheduled and neither run nor cancelled.
   std::size_t pending() const { return pending_; }
+  /// Entries (cancelled ones not yet dropped included) waiting in lanes, not in the heap.
+  std::size_t lane_entries() const {
+    std::size_t n = 0;
+    for (int k = 0; k < lanes_used_; ++k) n += lanes_[k].count;
+    return n;
+  }
 
  private:
   static constexpr unsigned kSlotBits = 24;  // up to 16.7 M events waiting at once
@@ -88,10 +104,22 @@ class Scheduler {
     TimeNs at_ns;
     EventId id;  // also the tie-breaker: scheduling order (high bits)
   };
+  static bool earlier(const Entry& a, const Entry& b) {
+    return a.at_ns != b.at_ns ? a.at_ns < b.at_ns : a.id < b.id;
+  }
   struct Later {
-    bool operator()(const Entry& a, const Entry& b) const {
-      return a.at_ns != b.at_ns ? a.at_ns > b.at_ns : a.id > b.id;
-    }
+    bool operator()(const Entry& a, const Entry& b) const { return earlier(b, a); }
+  };
+  // Past every real entry: an id of all ones is never made (acquire() stops at 2^40).
+  static constexpr Entry kNoEntry{INT64_MAX, ~EventId{0}};
+
+  // A FIFO of entries scheduled with one delay, in (time, id) order.
+  static constexpr int kLanes = 8;
+  struct Lane {
+    std::vector<Entry> ring;  // capacity a power of two (or 0)
+    std::uint32_t head = 0;   // index of the first entry
+    std::uint32_t count = 0;
+    TimeNs tail_at_ns = INT64_MIN;  // time of the last entry pushed
   };
 
   Slot& slot_of(EventId id) { return chunks_[(id & kSlotMask) / kChunkSlots][(id & kSlotMask) % kChunkSlots]; }
@@ -112,7 +140,35 @@ class Scheduler {
   }
   /// The slot's action destroyed, the slot back on the free list.
   void release(Slot& s);
+  /// Queues the entry of a slot whose action is in place: into the lane of its delay, or
+  /// the heap. On failure (no memory) the slot is released and the exception passed on.
   void push(TimeNs at_ns, EventId id) {
+    const TimeNs delay = at_ns - now_ns_;
+    for (int k = 0; k < lanes_used_; ++k) {
+      if (lane_delay_[k] == delay) {
+        Lane& l = lanes_[k];
+        if (l.count != l.ring.size() && at_ns >= l.tail_at_ns) {
+          l.ring[(l.head + l.count) & (l.ring.size() - 1)] = Entry{at_ns, id};
+          if (l.count++ == 0) heads_[k] = Entry{at_ns, id};
+          l.tail_at_ns = at_ns;
+          lane_used_at_[k] = next_seq_;
+          ++pending_;
+          return;
+        }
+        break;
+      }
+    }
+    // A delay whose entries overlap gets a lane (lane_for()); the others go to the heap.
+    // Nothing waiting: nothing to overlap with.
+    if (pending_ != 0) {
+      const std::size_t h = seen_index(delay);
+      if (seen_delay_[h] == delay && seen_at_ns_[h] > now_ns_) {
+        push_slow(at_ns, id);
+        return;
+      }
+      seen_delay_[h] = delay;
+      seen_at_ns_[h] = at_ns;
+    }
     try {
       heap_.push_back(Entry{at_ns, id});
     } catch (...) {
@@ -122,9 +178,70 @@ class Scheduler {
     std::push_heap(heap_.begin(), heap_.end(), Later{});
     ++pending_;
   }
-  void drop_cancelled_head();
+  static std::size_t seen_index(TimeNs delay) {
+    return static_cast<std::size_t>((static_cast<std::uint64_t>(delay) * 0x9E3779B97F4A7C15ULL) >> 60);
+  }
+  /// push() for a delay that may get a lane, or whose lane's ring is full.
+  void push_slow(TimeNs at_ns, EventId id);
+  /// The lane for `delay` with room for one more entry, or -1 (use the heap).
+  int lane_for(TimeNs delay, TimeNs at_ns);
+  /// The earliest entry not cancelled (cancelled ones in front are dropped on the way):
+  /// -1 the heap's top, k lane k's head, -2 none.
+  int front() {
+    int from = -2;
+    Entry best = kNoEntry;
+    if (!heap_.empty()) {
+      best = heap_.front();
+      from = -1;
+    }
+    for (int k = 0; k < lanes_used_; ++k) {
+      if (earlier(heads_[k], best)) {
+        best = heads_[k];
+        from = k;
+      }
+    }
+    if (from == -2 || slot_of(best.id).state != State::cancelled) return from;
+    return front_slow(from);
+  }
+  /// front() whose earliest entry `from` was cancelled.
+  int front_slow(int from);
+  Entry entry_of(int from) const { return from < 0 ? heap_.front() : heads_[from]; }
+  void pop(int from) {
+    if (from < 0) {
+      std::pop_heap(heap_.begin(), heap_.end(), Later{});
+      heap_.pop_back();
+      return;
+    }
+    Lane& l = lanes_[from];
+    l.head = (l.head + 1) & static_cast<std::uint32_t>(l.ring.size() - 1);
+    heads_[from] = --l.count == 0 ? kNoEntry : l.ring[l.head];
+  }
+  /// Runs the entry front() returned.
+  void run_front(int from) {
+    const Entry top = entry_of(from);
+    pop(from);
+    Slot& s = slot_of(top.id);
+    s.state = State::running;  // cancel() of its own id is a no-op now
+    --pending_;
+    now_ns_ = top.at_ns;
+    // The slot does not move while its action runs, even if the action schedules events.
+    struct Done {
+      Scheduler& self;
+      Slot& slot;
+      ~Done() { self.release(slot); }
+    } done{*this, s};
+    s.invoke(s.storage);
+  }
 
   std::vector<Entry> heap_;                      // std::push_heap order, by Later
+  Lane lanes_[kLanes];
+  Entry heads_[kLanes] = {kNoEntry, kNoEntry, kNoEntry, kNoEntry, kNoEntry, kNoEntry, kNoEntry, kNoEntry};
+  TimeNs lane_delay_[kLanes] = {};               // the delay of lane k's entries
+  EventId lane_used_at_[kLanes] = {};            // next_seq_ at its last push
+  int lanes_used_ = 0;                           // lanes given a delay so far
+  // Delays seen without a lane and the time of the last entry with each (lane_for()).
+  TimeNs seen_delay_[16] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
+  TimeNs seen_at_ns_[16] = {};
   std::vector<std::unique_ptr<Slot[]>> chunks_;  // kChunkSlots slots each; never move
   std::vector<std::uint32_t> free_;              // free slot indices
   std::uint32_t slots_ = 0;                      // slots made so far

@@ -55,18 +55,22 @@ class PlainQueue {
  public:
   using Id = std::size_t;
   bool reverse_ties = false;  // a planted defect: equal times run last scheduled first
+  // A planted defect: equal times run the event scheduled with the shorter delay first
+  // (what merging FIFOs of one delay each by time alone would do).
+  bool ties_by_delay = false;
   TimeNs now() const { return now_; }
   template <class F>
   Id schedule_at(TimeNs at, F f) {
     if (at < now_) throw std::logic_error("past");
-    events_.push_back(Event{at, events_.size(), true, std::move(f)});
+    events_.push_back(Event{at, events_.size(), true, std::move(f), at - now_});
     return events_.size() - 1;
   }
   void cancel(Id id) { events_[id].live = false; }
   bool step() {
     Event* next = nullptr;
     for (Event& e : events_) {
-      if (e.live && (next == nullptr || e.at < next->at || (reverse_ties && e.at == next->at))) {
+      if (e.live && (next == nullptr || e.at < next->at || (reverse_ties && e.at == next->at) ||
+                     (ties_by_delay && e.at == next->at && e.delay < next->delay))) {
         next = &e;  // the first of equal times, unless reverse_ties
       }
     }
@@ -84,6 +88,7 @@ class PlainQueue {
     std::size_t order;
     bool live;
     std::function<void()> action;
+    TimeNs delay;
   };
   std::vector<Event> events_;
   TimeNs now_ = 0;
@@ -123,9 +128,98 @@ std::vector<int> random_run(Queue& q, std::uint64_t seed) {
   return log;
 }
 
+// Periodic timers as a bench has them: 48 timers over 12 periods (some shared, more
+// periods than the scheduler has lanes), each rescheduling itself one period on; beside
+// them one-off events at short random delays, one at a time like a bus's frame end, and
+// cancels of any waiting event (in the middle of a lane too). Times are multiples of
+// 250 ns, so events of different delays often fall on one instant. Returns the log of
+// (label, time) as ints.
+template <class Queue>
+std::vector<std::int64_t> timer_run(Queue& q, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<std::int64_t> log;
+  std::vector<typename Queue::Id> ids;
+  auto rand_below = [&rng](std::uint64_t n) { return static_cast<std::uint64_t>(rng() % n); };
+  static constexpr TimeNs kPeriods[12] = {1000, 1000, 1500, 2000, 2000, 2500, 3000, 4000, 5000, 6000, 7500, 10000};
+  std::function<void(int)> tick;
+  bool one_off_waiting = false;
+  tick = [&](int timer) {
+    log.push_back(timer);
+    log.push_back(q.now());
+    if (log.size() > 40000) return;
+    ids.push_back(q.schedule_at(q.now() + kPeriods[timer % 12], [&tick, timer] { tick(timer); }));
+    if (!one_off_waiting && rand_below(2) == 0) {
+      one_off_waiting = true;
+      const int label = 1000 + static_cast<int>(rand_below(100));
+      ids.push_back(q.schedule_at(q.now() + static_cast<TimeNs>(rand_below(12)) * 250, [&, label] {
+        one_off_waiting = false;
+        log.push_back(label);
+        log.push_back(q.now());
+      }));
+    }
+    if (rand_below(50) == 0) q.cancel(ids[rand_below(ids.size())]);
+  };
+  for (int t = 0; t < 48; ++t) {
+    ids.push_back(q.schedule_at(static_cast<TimeNs>(rand_below(40)) * 250, [&tick, t] { tick(t); }));
+  }
+  while (q.step()) {
+  }
+  return log;
+}
+
 struct SchedulerIds : Scheduler {
   using Id = EventId;
 };
+
+TEST(Scheduler, PeriodicTimersInLanesRunInTheOrderOfAPlainReference) {
+  for (std::uint64_t seed : {1U, 2U, 3U, 4U}) {
+    SchedulerIds fast;
+    PlainQueue plain;
+    const std::vector<std::int64_t> a = timer_run(fast, seed);
+    const std::vector<std::int64_t> b = timer_run(plain, seed);
+    EXPECT_GT(a.size(), 40000U) << "seed " << seed;
+    EXPECT_EQ(a, b) << "seed " << seed;
+    EXPECT_EQ(fast.pending(), 0U);
+  }
+}
+
+TEST(Scheduler, TheLaneComparisonSeesTiesBrokenByDelay) {
+  // The failing case of the comparison above: a queue that runs equal times by delay
+  // (shorter first), as FIFOs merged by time alone would, gives another log.
+  for (std::uint64_t seed : {1U, 2U}) {
+    SchedulerIds fast;
+    PlainQueue by_delay;
+    by_delay.ties_by_delay = true;
+    EXPECT_NE(timer_run(fast, seed), timer_run(by_delay, seed)) << "seed " << seed;
+  }
+}
+
+TEST(Scheduler, OverlappingTimersOfOneDelayWaitInALaneAndOneAtATimeInTheHeap) {
+  Scheduler s;
+  constexpr TimeNs kPeriod = 64 * 1000;
+  std::vector<int> order;
+  std::function<void(int)> reload = [&](int n) {
+    order.push_back(n);
+    if (order.size() <= 1000 - 64) s.schedule_after(kPeriod, [&reload, n] { reload(n); });
+  };
+  for (int n = 0; n < 64; ++n) s.schedule_at(n * 1000, [&reload, n] { reload(n); });
+  // A frame end: one waits at a time, each scheduled when the last one ran.
+  int frames = 0;
+  std::function<void()> frame_end = [&] {
+    if (++frames < 500) s.schedule_after(1000 + (frames % 3) * 8, [&frame_end] { frame_end(); });
+  };
+  s.schedule_at(0, [&frame_end] { frame_end(); });
+  s.run_until(2 * kPeriod);
+  // 64 timers wait, all but the first few in the lane of their delay; the frame end does
+  // not take a lane.
+  EXPECT_EQ(s.pending(), 65U);
+  EXPECT_GE(s.lane_entries(), 60U);
+  EXPECT_LE(s.lane_entries(), 64U);
+  s.run_until(INT64_MAX - 1);
+  ASSERT_EQ(order.size(), 1000U);
+  for (std::size_t i = 0; i < order.size(); ++i) EXPECT_EQ(order[i], static_cast<int>(i % 64)) << i;
+  EXPECT_EQ(s.lane_entries(), 0U);
+}
 
 TEST(Scheduler, RunsEventsInTheOrderOfAPlainReferenceWithCancelsAndNestedEvents) {
   for (std::uint64_t seed : {1U, 2U, 3U, 4U, 5U, 6U}) {
