@@ -214,7 +214,13 @@ class Scheduler {
     }
     Lane& l = lanes_[from];
     l.head = (l.head + 1) & static_cast<std::uint32_t>(l.ring.size() - 1);
-    heads_[from] = --l.count == 0 ? kNoEntry : l.ring[l.head];
+    if (--l.count == 0) {
+      heads_[from] = kNoEntry;
+    } else {
+      heads_[from] = l.ring[l.head];
+      // The lane's next event runs a little later: its slot is fetched meanwhile.
+      __builtin_prefetch(&slot_of(heads_[from].id));
+    }
   }
   /// Runs the entry front() returned.
   void run_front(int from) {
