@@ -20,7 +20,7 @@ Scheduler::Slot& Scheduler::acquire_slow(TimeNs at_ns) {
     throw std::logic_error(
         fmt::format("event scheduled in the past: {} ns < now {} ns", at_ns, now_ns_));
   }
-  if (next_seq_ >> (64 - kSlotBits) != 0) throw std::length_error("more than 2^40 events scheduled");
+  if ((next_seq_ + 1) >> (64 - kSlotBits) != 0) throw std::length_error("2^40 - 1 events scheduled");
   std::uint32_t index;
   if (!free_.empty()) {
     index = free_.back();

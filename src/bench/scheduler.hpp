@@ -110,7 +110,8 @@ class Scheduler {
   struct Later {
     bool operator()(const Entry& a, const Entry& b) const { return earlier(b, a); }
   };
-  // Past every real entry: an id of all ones is never made (acquire() stops at 2^40).
+  // Past every real entry: an id of all ones is never made (acquire() stops one short of
+  // 2^40 scheduling orders).
   static constexpr Entry kNoEntry{INT64_MAX, ~EventId{0}};
 
   // A FIFO of entries scheduled with one delay, in (time, id) order.
@@ -125,7 +126,7 @@ class Scheduler {
   Slot& slot_of(EventId id) { return chunks_[(id & kSlotMask) / kChunkSlots][(id & kSlotMask) % kChunkSlots]; }
   /// A free slot with a new id (state pending, no action yet).
   Slot& acquire(TimeNs at_ns) {
-    if (at_ns < now_ns_ || free_.empty() || (next_seq_ >> (64 - kSlotBits)) != 0) return acquire_slow(at_ns);
+    if (at_ns < now_ns_ || free_.empty() || ((next_seq_ + 1) >> (64 - kSlotBits)) != 0) return acquire_slow(at_ns);
     const std::uint32_t index = free_.back();
     free_.pop_back();
     return take(index);
