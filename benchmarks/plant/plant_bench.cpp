@@ -1,5 +1,6 @@
 // Real-time factor of the full plant: 1 ms steps (Bullet at 250 Hz, forces at 1 kHz), LMS291 at 75 Hz with 181 beams
-// (180 deg at 1 deg), IMU, ultrasonic and RF wire sampled as the nodes would, in the
+// (180 deg at 1 deg), its latest scan read as each telegram is due (a 372-byte telegram
+// every 96.875 ms at 38400 Bd, --laser-baud), IMU, ultrasonic and RF wire sampled as the nodes would, in the
 // warehouse world, on one core. Prints "plant: VALUE x realtime": simulated seconds per
 // wall-clock second, the median of the repeats (min and max beside it), after
 // the per-CPU-second figure of this thread. Then the same drive on the world's first rough
@@ -30,7 +31,8 @@ struct Factors {
   double on_rough = 0.0;  // share of wheel contacts on a rough area
 };
 
-Factors run_once(const WorldDescription& world, double seconds, std::uint64_t seed, double* checksum) {
+Factors run_once(const WorldDescription& world, double seconds, std::uint64_t seed, double laser_baud,
+                 double* checksum) {
   std::mt19937_64 rng(seed);
   PlantConfig config;  // laser: 180 deg, 1 deg, 75 Hz mirror
   Plant plant(world, config, rng);
@@ -38,6 +40,9 @@ Factors run_once(const WorldDescription& world, double seconds, std::uint64_t se
   const double dt = 1e-3;
   const long steps = static_cast<long>(seconds / dt);
   const double k_e = config.motor.torque_constant_nm_a * config.motor.gear_ratio;
+  // The laser node's telegrams: 0xB0 with 181 values, 2 N + 10 bytes of 10 bits (8N1).
+  const double telegram_s = (2.0 * plant.laser().beam_count() + 10.0) * 10.0 / laser_baud;
+  double next_telegram_s = telegram_s;
   double sum = 0.0;
   long rough_contacts = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -54,6 +59,11 @@ Factors run_once(const WorldDescription& world, double seconds, std::uint64_t se
     if (s % 50 == 0) sum += plant.ultrasonic_range().range_m;                    // sonar 20 Hz
     if (s % 10 == 5) sum += plant.rf_wire().signal_v;                            // RF 100 Hz
     if (s % 20 == 0) sum += static_cast<double>(plant.encoder_counts(static_cast<int>(s / 20 % 4)));  // encoders
+    if (t + dt >= next_telegram_s) {  // a telegram is due: the latest complete scan
+      const LaserScan& scan = plant.laser_scan();
+      for (std::uint16_t v : scan.values) sum += 1e-3 * v;
+      next_telegram_s += telegram_s;
+    }
     for (const auto& wheel : plant.world().wheels()) rough_contacts += wheel.on_rough ? 1 : 0;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -71,10 +81,13 @@ int main(int argc, char** argv) {
   double seconds = 20.0;
   int repeats = 5;
   std::uint64_t seed = 1;
+  double laser_baud = 38400;
   app.add_option("--world", world_path, "world file")->check(CLI::ExistingFile);
   app.add_option("--seconds", seconds, "simulated seconds per repeat")->check(CLI::PositiveNumber);
   app.add_option("--repeats", repeats, "repeats (median, min and max reported)")->check(CLI::Range(hil::bench::kMinRuns, 100));
   app.add_option("--seed", seed, "seed of the run's generator");
+  app.add_option("--laser-baud", laser_baud, "the laser's serial link: a scan is read as each telegram is due")
+      ->check(CLI::Range(9600.0, 500000.0));
   CLI11_PARSE(app, argc, argv);
   try {
     const WorldDescription world = load_world(world_path);
@@ -85,7 +98,7 @@ int main(int argc, char** argv) {
       double on_rough = 0.0;
       for (int r = 0; r < repeats; ++r) {
         double checksum = 0.0;
-        const Factors f = run_once(w, seconds, seed, &checksum);
+        const Factors f = run_once(w, seconds, seed, laser_baud, &checksum);
         wall.push_back(f.wall);
         cpu.push_back(f.cpu);
         on_rough = f.on_rough;

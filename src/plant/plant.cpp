@@ -44,6 +44,8 @@ Plant::Plant(const WorldDescription& world, const PlantConfig& config, std::mt19
       world_(std::make_unique<World>(world, config.vehicle, rng)),
       laser_(std::make_unique<LmsScanner>(config.laser)),
       battery_(config.battery_initial) {
+  laser_noise_key_ = (*rng_)();  // once, after the world's bumps
+  laser_measured_ = laser_->latest();
   for (auto& w : world_->wheels()) w.extra_inertia_kg_m2 = reflected_rotor_inertia_kg_m2(config_.motor);
   motion_.position_m = world_->position_m();
   motion_.rotation = world_->rotation();
@@ -117,21 +119,12 @@ void Plant::substep(std::int64_t dt_ns) {
   motion_.accel_m_s2 = (motion_.velocity_m_s - v0) / dt_s;
   motion_.alpha_rad_s2 = (motion_.omega_rad_s - w0) / dt_s;
 
-  // Laser beams due in this step, from the pose at its end.
+  // Laser beams due in this step: their pose is the step's end; they are measured when
+  // the scan is read (laser_scan).
   const std::int64_t t0 = time_ns_;
   time_ns_ += dt_ns;
-  const Eigen::Vector3d origin = motion_.position_m + motion_.rotation * config_.laser.position_body_m;
-  // Rays reach a little past the range so that noise around it still sees the target.
-  const double reach = laser_->max_range_m() + std::max(0.01, 4 * config_.laser.noise_m);
-  bool fan = false;  // the obstacles within reach, found at the step's first beam
-  auto range = [&](int beam) {
-    if (!fan) world_->begin_fan(origin, reach);
-    fan = true;
-    const double d = world_->fan_distance_m(motion_.rotation * laser_->beam_direction(beam));
-    if (d < 0) return -1.0;
-    return config_.laser.noise_m > 0 ? std::max(0.0, d + config_.laser.noise_m * laser_noise_(*rng_)) : d;
-  };
-  laser_->advance_with(t0, time_ns_, range);
+  laser_->record(t0, time_ns_, motion_.position_m + motion_.rotation * config_.laser.position_body_m,
+                 motion_.rotation);
 }
 
 std::int64_t Plant::encoder_counts(int wheel) const {
@@ -162,7 +155,27 @@ bool Plant::wheel_switching(int wheel) const {
 
 ImuSample Plant::imu_sample() { return imu_measure(config_.imu, motion_, *rng_); }
 ImuSample Plant::imu_truth_sample() const { return imu_truth(config_.imu, motion_); }
-const LaserScan& Plant::laser_scan() const { return laser_->latest(); }
+const LaserScan& Plant::laser_scan() const {
+  const LaserScan& mirror = laser_->latest();
+  if (laser_measured_.scan_count == mirror.scan_count) return laser_measured_;
+  laser_measured_.scan_count = mirror.scan_count;
+  laser_measured_.completed_ns = mirror.completed_ns;
+  // Rays reach a little past the range so that noise around it still sees the target.
+  const double reach = laser_->max_range_m() + std::max(0.01, 4 * config_.laser.noise_m);
+  const double noise_m = config_.laser.noise_m;
+  const int stride = laser_->interleave();
+  for (const LaserBeamPose& p : laser_->latest_poses()) {
+    // The obstacles within reach of this pose, each with the wedge it fills.
+    world_->begin_fan(p.origin_m, reach);
+    for (int beam = p.first_beam; beam <= p.last_beam; beam += stride) {
+      double d = world_->fan_distance_m(p.rotation * laser_->beam_direction(beam));
+      if (d >= 0 && noise_m > 0)
+        d = std::max(0.0, d + noise_m * laser_beam_noise(laser_noise_key_, mirror.scan_count, beam));
+      laser_measured_.values[static_cast<std::size_t>(beam)] = laser_->encode(d);
+    }
+  }
+  return laser_measured_;
+}
 
 UltrasonicReading Plant::ultrasonic_range() {
   return ultrasonic_measure(

@@ -74,7 +74,10 @@ class Plant {
   bool wheel_switching(int wheel) const;            // pneumatic cylinder still moving
   ImuSample imu_sample();                           // draws noise from the generator
   ImuSample imu_truth_sample() const;
-  const LaserScan& laser_scan() const;              // latest complete scan
+  /// The latest complete scan, its beams measured now (once per scan) from the poses
+  /// they fired at, with noise keyed by (run, scan, beam): reading it, or not, changes
+  /// nothing else, and a scan reads the same whenever it is read (docs/plant.md, "Sensors").
+  const LaserScan& laser_scan() const;
   const LmsScanner& laser() const { return *laser_; }
   UltrasonicReading ultrasonic_range();
   RfWireReading rf_wire();
@@ -99,7 +102,8 @@ class Plant {
   std::mt19937_64* rng_;
   std::unique_ptr<World> world_;
   std::unique_ptr<LmsScanner> laser_;
-  std::normal_distribution<double> laser_noise_{0.0, 1.0};
+  std::uint64_t laser_noise_key_ = 0;  // drawn once from the run's generator
+  mutable LaserScan laser_measured_;   // laser_->latest() with its beams measured
   std::array<double, kWheelCount> voltage_cmd_{};
   std::array<double, kWheelCount> voltage_applied_{};
   std::array<bool, kWheelCount> powered_{true, true, true, true};

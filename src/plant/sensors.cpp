@@ -55,6 +55,8 @@ LmsScanner::LmsScanner(const LaserConfig& c) : c_(c) {
     directions_.emplace_back(std::cos(beam_bearing_rad(b)), std::sin(beam_bearing_rad(b)), 0.0);
   building_.values.assign(static_cast<std::size_t>(beams_), kLmsInvalid);
   latest_.values = building_.values;
+  building_poses_.reserve(static_cast<std::size_t>(beams_));
+  latest_poses_.reserve(static_cast<std::size_t>(beams_));
 }
 
 double LmsScanner::beam_bearing_rad(int beam) const {
@@ -72,6 +74,44 @@ void LmsScanner::complete(std::int64_t at_ns) {
   latest_.completed_ns = building_.completed_ns;
   latest_.scan_count = building_.scan_count;
   std::copy(building_.values.begin(), building_.values.end(), latest_.values.begin());  // no allocation
+}
+
+void LmsScanner::record_beams(std::int64_t t0, std::int64_t t1, const Eigen::Vector3d& origin_m,
+                              const Eigen::Matrix3d& rotation) {
+  pose_of_this_step_ = false;
+  sweep(
+      t0, t1,
+      [&](int beam) {
+        // One pose per step and turn: a beam continues the last pose when that is this
+        // step's and the beam follows its last one in the same turn.
+        if (pose_of_this_step_ && building_poses_.back().last_beam + interleave_ == beam) {
+          building_poses_.back().last_beam = beam;
+        } else {
+          building_poses_.push_back(LaserBeamPose{beam, beam, origin_m, rotation});  // within the reserve
+          pose_of_this_step_ = true;
+        }
+      },
+      [this](std::int64_t at) {
+        latest_.completed_ns = at;
+        latest_.scan_count += 1;
+        std::swap(latest_poses_, building_poses_);
+        building_poses_.clear();
+        pose_of_this_step_ = false;
+      });
+}
+
+double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam) {
+  auto mix = [](std::uint64_t z) {  // SplitMix64's finaliser, a bijection of 64 bits
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  };
+  const std::uint64_t h = mix(key ^ mix((scan << 16) ^ static_cast<std::uint64_t>(beam >> 1)));
+  const double u1 = (static_cast<double>(h >> 32) + 0.5) * 0x1p-32;    // (0, 1)
+  const double u2 = static_cast<double>(h & 0xffffffffULL) * 0x1p-32;  // [0, 1)
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  return (beam & 1) ? r * std::sin(2 * kPi * u2) : r * std::cos(2 * kPi * u2);
 }
 
 // ---- Ultrasonic ---------------------------------------------------------------------

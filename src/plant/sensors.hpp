@@ -75,6 +75,24 @@ struct LaserScan {
   std::vector<std::uint16_t> values;  // right to left (LMS order), in the configured unit
 };
 
+/// Where the scanner stood while some of a scan's beams fired: beams first_beam,
+/// first_beam + interleave, ..., last_beam, all in one step, from `origin_m` (world frame)
+/// with the chassis' `rotation` (body -> world).
+struct LaserBeamPose {
+  int first_beam = 0;
+  int last_beam = 0;
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+};
+
+/// Range noise of beam `beam` in scan `scan` [standard normal], a pure function of the
+/// key, the scan and the beam: a scan measured when it is read gets the same noise
+/// whenever, and however often, it is read. The key is drawn once from the run's
+/// generator (Plant). SplitMix64's finaliser of (key, scan, beam pair) gives two 32-bit
+/// uniforms, Box-Muller two normals: the pair's even beam takes the cosine, the odd one
+/// the sine.
+double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam);
+
 /// The mirror and its beams. Beam i is at scanner angle start + i * step (0 deg = right,
 /// 90 deg = straight ahead); in one mirror turn every (step/1 deg)-th beam fires, at the
 /// time the mirror passes its angle, so 0.5 and 0.25 deg scans interleave 2 and 4 turns.
@@ -104,7 +122,28 @@ class LmsScanner {
   void advance_with(std::int64_t t0_ns, std::int64_t t1_ns, Range&& range);
   const LaserScan& latest() const { return latest_; }
 
+  int interleave() const { return interleave_; }
+  /// The same mirror, measuring later (the plant's path): every beam whose time is in
+  /// (t0_ns, t1_ns] fired from `origin_m` with `rotation` (the pose of that step), which
+  /// is recorded, not measured. A completed scan counts in latest() (its time and count;
+  /// its values stay as they are) and its poses become latest_poses(), for a reader to
+  /// measure the beams from (Plant::laser_scan). Allocates nothing after construction.
+  void record(std::int64_t t0_ns, std::int64_t t1_ns, const Eigen::Vector3d& origin_m,
+              const Eigen::Matrix3d& rotation) {
+    if (t1_ns <= t0_ns || t1_ns < next_beam_ns_) return;  // most steps: no beam due
+    record_beams(t0_ns, t1_ns, origin_m, rotation);
+  }
+  /// The poses of latest()'s beams as recorded, in firing order; each beam of the scan
+  /// is in exactly one (empty before the first scan completes).
+  const std::vector<LaserBeamPose>& latest_poses() const { return latest_poses_; }
+
  private:
+  // Calls fire(beam) for every beam whose time is in (t0, t1], in firing order, and
+  // complete(at_ns) right after the last beam of a scan.
+  template <class Fire, class Complete>
+  void sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&& complete);
+  void record_beams(std::int64_t t0_ns, std::int64_t t1_ns, const Eigen::Vector3d& origin_m,
+                    const Eigen::Matrix3d& rotation);
   void complete(std::int64_t at_ns);
   std::int64_t turn_start_ns(std::int64_t turn) const;
   std::int64_t beam_time_ns(std::int64_t turn_start_ns, int beam) const;
@@ -116,6 +155,11 @@ class LmsScanner {
   LaserScan building_;
   LaserScan latest_;
   std::int64_t next_beam_ns_ = 0;  // no beam fires before this (a step before it is skipped)
+  // record(): the poses of the scan under way and of the latest complete one; both hold
+  // room for one pose per beam, the most a scan can need.
+  std::vector<LaserBeamPose> building_poses_;
+  std::vector<LaserBeamPose> latest_poses_;
+  bool pose_of_this_step_ = false;  // record(): building_poses_.back() is this step's
 };
 
 inline std::uint16_t LmsScanner::encode(double d) const {
@@ -129,8 +173,8 @@ inline std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) 
   return turn_start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz)));
 }
 
-template <class Range>
-void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
+template <class Fire, class Complete>
+void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&& complete) {
   if (t1 <= t0 || t1 < next_beam_ns_) return;
   const double period_ns = 1e9 / c_.mirror_hz;
   std::int64_t next = INT64_MAX;  // the first beam after t1
@@ -160,11 +204,18 @@ void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
         next = std::min(next, at);
         break;
       }
-      building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
+      fire(beam);
       if (sub == interleave_ - 1 && beam + interleave_ >= beams_) complete(at);
     }
   }
   next_beam_ns_ = next;
+}
+
+template <class Range>
+void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
+  sweep(
+      t0, t1, [&](int beam) { building_.values[static_cast<std::size_t>(beam)] = encode(range(beam)); },
+      [this](std::int64_t at) { complete(at); });
 }
 
 // ---- Ultrasonic (node 8) ------------------------------------------------------------
