@@ -53,6 +53,10 @@ LmsScanner::LmsScanner(const LaserConfig& c) : c_(c) {
   start_qdeg_ = (180 - c.field_deg) / 2 * 4;  // 100 deg field spans 40..140 deg
   for (int b = 0; b < beams_; ++b)
     directions_.emplace_back(std::cos(beam_bearing_rad(b)), std::sin(beam_bearing_rad(b)), 0.0);
+  for (int b = 0; b < beams_; ++b) {
+    const int qdeg = start_qdeg_ + b * c_.resolution_qdeg;  // the mirror passes it this far into a turn
+    beam_offset_ns_.push_back(static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz))));
+  }
   building_.values.assign(static_cast<std::size_t>(beams_), kLmsInvalid);
   latest_.values = building_.values;
   building_poses_.reserve(static_cast<std::size_t>(beams_));

@@ -152,6 +152,7 @@ class LmsScanner {
   int interleave_ = 1;       // turns per complete scan
   int start_qdeg_ = 0;       // scanner angle of beam 0, quarter degrees
   std::vector<Eigen::Vector3d> directions_;
+  std::vector<std::int64_t> beam_offset_ns_;  // from the turn's start to the beam's time
   LaserScan building_;
   LaserScan latest_;
   std::int64_t next_beam_ns_ = 0;  // no beam fires before this (a step before it is skipped)
@@ -169,8 +170,7 @@ inline std::uint16_t LmsScanner::encode(double d) const {
 }
 
 inline std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) const {
-  const int qdeg = start_qdeg_ + beam * c_.resolution_qdeg;
-  return turn_start + static_cast<std::int64_t>(std::floor(qdeg / 1440.0 * (1e9 / c_.mirror_hz)));
+  return turn_start + beam_offset_ns_[static_cast<std::size_t>(beam)];
 }
 
 template <class Fire, class Complete>
