@@ -3,12 +3,30 @@
 // moves as the inverse kinematics says; where they do not (slip), it departs.
 #include "plant/plant.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <new>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "plant_helpers.hpp"
+
+// Every allocation of this test program is counted (Plant.StepsAndLaserReadsAllocateNothing).
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+// Not inlined: the compiler would then see malloc's pointer reach operator delete.
+[[gnu::noinline]] void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hil::plant {
 namespace {
@@ -394,6 +412,210 @@ TEST(Plant, SameSeedSameRun) {
   EXPECT_EQ(run(5), run(5));
   EXPECT_NE(std::get<2>(run(5)), std::get<2>(run(6)));
   EXPECT_NE(std::get<3>(run(5)), std::get<3>(run(6)));
+}
+
+// The drive of the laser tests: a slow curve with a wheel pattern changing every 0.25 s
+// (the chassis pitches and rolls on its springs), in the warehouse near rack A.
+WheelVector laser_drive_voltages(int step) {
+  WheelVector v;
+  const int leg = step / 250;
+  for (int n = 0; n < kWheelCount; ++n) v[n] = 4.0 + 1.5 * ((leg + n) % 3) - (n % 2 == leg % 2 ? 1.0 : 0.0);
+  return v;
+}
+
+WorldDescription laser_world() {
+  WorldDescription w = load_world(AGV_FIXTURES_DIR "/worlds/warehouse.yaml");
+  w.start = Pose2{6.0, 9.0, 0.6};  // rack A (y 11.5 to 12.5) ahead and to the left, walls in reach
+  return w;
+}
+
+TEST(Plant, LaserMeasuredWhenReadIsTheScanMeasuredAsItsBeamsFired) {
+  // Noise-free, every scan read once (at the step it completes) equals, to the unit, the
+  // scan measured beam by beam as the mirror passed each one, from the pose of the step
+  // it fired in: LmsScanner::advance stepped beside the plant, each step's beams cast
+  // from the plant's pose after that step through a World of the same description (its
+  // fan of that pose), as the plant measured them before it deferred the beams.
+  const WorldDescription w = laser_world();
+  std::mt19937_64 rng(23);
+  PlantConfig config;
+  config.laser.noise_m = 0.0;
+  Plant plant(w, config, rng);
+  std::mt19937_64 other(24);  // the reference world's bumps (which no beam sees)
+  World scene(w, config.vehicle, other);
+  LmsScanner reference(config.laser);
+  const double reach = reference.max_range_m() + 0.01;  // the plant's reach without noise
+  std::uint64_t compared = 0;
+  std::uint64_t last = 0;
+  int beams = 0;
+  int hits = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const WheelVector v = laser_drive_voltages(k);
+    for (int n = 0; n < kWheelCount; ++n) plant.set_motor_voltage(n, v[n]);
+    const std::int64_t t0 = plant.time_ns();
+    plant.step(kDt);
+    const BodyMotion& m = plant.motion();
+    bool fan = false;
+    reference.advance(t0, plant.time_ns(), [&](int beam) {
+      if (!fan) scene.begin_fan(m.position_m + m.rotation * config.laser.position_body_m, reach);
+      fan = true;
+      return scene.fan_distance_m(m.rotation * reference.beam_direction(beam));
+    });
+    const LaserScan& scan = plant.laser_scan();
+    ASSERT_EQ(scan.scan_count, reference.latest().scan_count) << "step " << k;
+    if (scan.scan_count == last) continue;
+    last = scan.scan_count;
+    ASSERT_EQ(scan.completed_ns, reference.latest().completed_ns);
+    ASSERT_EQ(scan.values, reference.latest().values) << "scan " << scan.scan_count;
+    ++compared;
+    for (std::uint16_t value : scan.values) {
+      ++beams;
+      hits += value == kLmsOverflow ? 0 : 1;
+    }
+  }
+  std::printf("%llu scans, %d beams compared, %d hits\n", static_cast<unsigned long long>(compared), beams, hits);
+  EXPECT_GE(compared, 220U);  // 75 a second for 3 s
+  EXPECT_GT(hits, beams / 2);  // walls and racks, not only overflow
+  EXPECT_GT(plant.pose().y_m - w.start.y_m, 0.3);  // the scans are from poses along a drive
+}
+
+TEST(Plant, LaserMeasuredFromTheLatestPoseInsteadWouldDiffer) {
+  // The failing side: the same comparison with every beam of a scan cast from the pose
+  // of the step it completed in (the scan measured at once when read, not from the
+  // poses its beams fired at) differs in most scans while the vehicle moves.
+  const WorldDescription w = laser_world();
+  std::mt19937_64 rng(23);
+  PlantConfig config;
+  config.laser.noise_m = 0.0;
+  Plant plant(w, config, rng);
+  std::mt19937_64 other(24);
+  World scene(w, config.vehicle, other);
+  LmsScanner laser(config.laser);
+  const double reach = laser.max_range_m() + 0.01;
+  int scans = 0;
+  int differing = 0;
+  std::uint64_t last = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const WheelVector v = laser_drive_voltages(k);
+    for (int n = 0; n < kWheelCount; ++n) plant.set_motor_voltage(n, v[n]);
+    plant.step(kDt);
+    const LaserScan& scan = plant.laser_scan();
+    if (scan.scan_count == last) continue;
+    last = scan.scan_count;
+    const BodyMotion& m = plant.motion();
+    scene.begin_fan(m.position_m + m.rotation * config.laser.position_body_m, reach);
+    std::vector<std::uint16_t> at_once(scan.values.size());
+    for (int b = 0; b < laser.beam_count(); ++b)
+      at_once[static_cast<std::size_t>(b)] = laser.encode(scene.fan_distance_m(m.rotation * laser.beam_direction(b)));
+    ++scans;
+    differing += at_once == scan.values ? 0 : 1;
+  }
+  EXPECT_GT(differing, scans * 3 / 4) << differing << " of " << scans;
+}
+
+// One step of the laser tests' drive, with the IMU and the sonar sampled as the bench
+// does; returns what the step gave that is not the laser.
+struct NonLaserOutputs {
+  double x_m, y_m, yaw_rad, imu_x, imu_z, sonar_m;
+  std::int64_t counts0;
+  bool operator==(const NonLaserOutputs&) const = default;
+};
+NonLaserOutputs laser_drive_step(Plant& plant, int k) {
+  const WheelVector v = laser_drive_voltages(k);
+  for (int n = 0; n < kWheelCount; ++n) plant.set_motor_voltage(n, v[n]);
+  plant.step(kDt);
+  const ImuSample imu = plant.imu_sample();
+  const double sonar = k % 50 == 0 ? plant.ultrasonic_range().range_m : 0.0;
+  return {plant.pose().x_m, plant.pose().y_m, plant.pose().yaw_rad, imu.specific_force_m_s2.x(),
+          imu.specific_force_m_s2.z(), sonar, plant.encoder_counts(0)};
+}
+
+TEST(Plant, ReadingTheLaserChangesNothingElseAndAScanReadsTheSameWheneverItIsRead) {
+  // Three runs of one seed: one reads the laser at every step, one every 37 ms, one
+  // never until the end. The poses, IMU samples (their noise), sonar and encoder counts
+  // are the same to the bit, and every scan read in two runs has the same values.
+  const WorldDescription w = laser_world();
+  auto run = [&](int read_every, std::vector<NonLaserOutputs>& outputs,
+                 std::map<std::uint64_t, std::vector<std::uint16_t>>& scans) {
+    std::mt19937_64 rng(29);
+    Plant plant(w, PlantConfig{}, rng);
+    for (int k = 0; k < 2000; ++k) {
+      outputs.push_back(laser_drive_step(plant, k));
+      if (read_every > 0 && k % read_every == 0) {
+        const LaserScan& s = plant.laser_scan();
+        scans.emplace(s.scan_count, s.values);
+      }
+    }
+    const LaserScan& s = plant.laser_scan();
+    scans.emplace(s.scan_count, s.values);
+  };
+  std::vector<NonLaserOutputs> every_step, every_37, never;
+  std::map<std::uint64_t, std::vector<std::uint16_t>> scans_1, scans_37, scans_end;
+  run(1, every_step, scans_1);
+  run(37, every_37, scans_37);
+  run(0, never, scans_end);
+  ASSERT_EQ(every_step.size(), never.size());
+  for (std::size_t k = 0; k < never.size(); ++k) {
+    ASSERT_EQ(every_step[k], never[k]) << "step " << k;
+    ASSERT_EQ(every_37[k], never[k]) << "step " << k;
+  }
+  EXPECT_GE(scans_1.size(), 149U);  // every scan of 2 s at 75 Hz
+  EXPECT_LT(scans_37.size(), scans_1.size());
+  int shared = 0;
+  for (const auto& [count, values] : scans_37) {
+    ASSERT_TRUE(scans_1.count(count)) << count;
+    EXPECT_EQ(values, scans_1.at(count)) << "scan " << count;
+    ++shared;
+  }
+  ASSERT_EQ(scans_end.size(), 1U);
+  EXPECT_EQ(scans_end.begin()->second, scans_1.at(scans_end.begin()->first));
+  EXPECT_GT(shared, 40);
+  // The scans are noisy: two successive scans of an almost unchanged scene differ.
+  EXPECT_NE(scans_1.rbegin()->second, std::next(scans_1.rbegin())->second);
+}
+
+TEST(Plant, TheLaserDrawnFromTheRunsGeneratorWhenReadWouldChangeTheImu) {
+  // The failing side of the test above: a laser that drew its noise from the run's
+  // generator when read (one normal per beam) moves the IMU's noise by the reads.
+  const WorldDescription w = laser_world();
+  auto run = [&](bool read) {
+    std::mt19937_64 rng(29);
+    Plant plant(w, PlantConfig{}, rng);
+    std::normal_distribution<double> draw(0.0, 1.0);
+    std::vector<NonLaserOutputs> out;
+    std::uint64_t last = 0;
+    for (int k = 0; k < 500; ++k) {
+      out.push_back(laser_drive_step(plant, k));
+      if (read && plant.laser_scan().scan_count != last) {
+        last = plant.laser_scan().scan_count;
+        for (int b = 0; b < plant.laser().beam_count(); ++b) draw(rng);
+      }
+    }
+    return out;
+  };
+  const std::vector<NonLaserOutputs> read = run(true);
+  const std::vector<NonLaserOutputs> unread = run(false);
+  int differing = 0;
+  for (std::size_t k = 0; k < read.size(); ++k) differing += read[k] == unread[k] ? 0 : 1;
+  EXPECT_GT(differing, 400);
+}
+
+TEST(Plant, StepsAndLaserReadsAllocateNothing) {
+  std::mt19937_64 rng(31);
+  Plant plant(laser_world(), PlantConfig{}, rng);
+  for (int k = 0; k < 100; ++k) laser_drive_step(plant, k);
+  (void)plant.laser_scan();
+  const long before = g_allocations.load();
+  std::uint64_t scans = 0;
+  for (int k = 100; k < 2100; ++k) {
+    laser_drive_step(plant, k);
+    if (k % 3 == 0) scans = plant.laser_scan().scan_count;
+  }
+  const long during = g_allocations.load() - before;
+  EXPECT_EQ(during, 0) << "allocations over 2 s of steps and " << scans << " scans";
+  EXPECT_GE(scans, 150U);
+  // The counter counts: one vector of the scan's values is one allocation.
+  const std::vector<std::uint16_t> copy = plant.laser_scan().values;
+  EXPECT_EQ(g_allocations.load() - before, 1) << copy.size();
 }
 
 }  // namespace

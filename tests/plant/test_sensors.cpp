@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <utility>
 #include <vector>
@@ -129,6 +130,136 @@ TEST_P(LmsTiming, EachBeamFiresOnceInTheStepHoldingItsTime) {
 INSTANTIATE_TEST_SUITE_P(Configs, LmsTiming,
                          ::testing::Values(ScanTiming{180, 4, 75}, ScanTiming{180, 2, 37},
                                            ScanTiming{100, 1, 18}));
+
+TEST_P(LmsTiming, RecordedPosesHoldEachBeamOnceWithThePoseOfItsStep) {
+  // record() beside advance() on the same random steps: the same scan counts and times,
+  // and each complete scan's poses hold every beam exactly once, in firing order, with
+  // the pose passed for the step that advance() fired it in.
+  LaserConfig c;
+  c.field_deg = GetParam().field;
+  c.resolution_qdeg = GetParam().qdeg;
+  LmsScanner fired(c);
+  LmsScanner recorded(c);
+  std::vector<int> step_of(static_cast<std::size_t>(fired.beam_count()), -1);  // scan under way
+  std::vector<int> latest_step_of = step_of;                                   // latest complete scan
+  std::mt19937_64 rng(19);
+  std::uniform_int_distribution<std::int64_t> length(1, 2'700'000);
+  int step = 0;
+  int scans = 0;
+  for (std::int64_t t = 0; t < 1'000'000'000; ++step) {
+    const std::int64_t t1 = t + length(rng);
+    const std::uint64_t before = fired.latest().scan_count;
+    fired.advance(t, t1, [&](int beam) {
+      // A scan completing in this step is complete at its last beam: keep its steps.
+      step_of[static_cast<std::size_t>(beam)] = step;
+      return 1.0;
+    });
+    if (fired.latest().scan_count != before) latest_step_of = step_of;
+    recorded.record(t, t1, Eigen::Vector3d(step, 0, 0), Eigen::Matrix3d::Identity() * (step + 1.0));
+    t = t1;
+    ASSERT_EQ(recorded.latest().scan_count, fired.latest().scan_count) << "step " << step;
+    ASSERT_EQ(recorded.latest().completed_ns, fired.latest().completed_ns);
+    if (fired.latest().scan_count == before || fired.latest().scan_count == 0) continue;
+    // A scan completed at this step (the next turn's beams start half a turn later, after
+    // this step: step_of holds the completed scan's steps).
+    ++scans;
+    std::vector<int> seen(static_cast<std::size_t>(fired.beam_count()), 0);
+    std::int64_t previous_step = -1;
+    for (const LaserBeamPose& p : recorded.latest_poses()) {
+      const int pose_step = static_cast<int>(p.origin_m.x());
+      EXPECT_EQ(p.rotation(0, 0), pose_step + 1.0);
+      EXPECT_GE(pose_step, previous_step);
+      previous_step = pose_step;
+      for (int b = p.first_beam; b <= p.last_beam; b += recorded.interleave()) {
+        ++seen[static_cast<std::size_t>(b)];
+        EXPECT_EQ(pose_step, latest_step_of[static_cast<std::size_t>(b)]) << "beam " << b;
+      }
+    }
+    // The first scan has no beam 0: it is due at time 0, before the first step.
+    for (int b = fired.latest().scan_count == 1 ? 1 : 0; b < fired.beam_count(); ++b)
+      ASSERT_EQ(seen[static_cast<std::size_t>(b)], 1) << "scan " << fired.latest().scan_count << " beam " << b;
+    EXPECT_LE(recorded.latest_poses().size(), static_cast<std::size_t>(fired.beam_count()));
+  }
+  EXPECT_EQ(static_cast<std::uint64_t>(scans), GetParam().scans_in_1s);
+}
+
+TEST(Lms, AStepOfSomeTurnsRecordsOnePosePerTurn) {
+  // One step of 95 ms holds several mirror turns: the latest complete scan's poses are
+  // its own turn's, one entry for its run of beams, not the earlier turns' of that step.
+  LmsScanner s{LaserConfig{}};
+  s.record(0, 95'000'000, Eigen::Vector3d(1, 2, 3), Eigen::Matrix3d::Identity());
+  ASSERT_EQ(s.latest().scan_count, 7U);  // turns 0..6 complete by 95 ms (6 T + T/2 = 86.7 ms), turn 7 under way
+  ASSERT_EQ(s.latest_poses().size(), 1U);
+  EXPECT_EQ(s.latest_poses()[0].first_beam, 0);
+  EXPECT_EQ(s.latest_poses()[0].last_beam, 180);
+  EXPECT_EQ(s.latest_poses()[0].origin_m, Eigen::Vector3d(1, 2, 3));
+}
+
+// Mean, standard deviation and share beyond two standard deviations of a series.
+struct NormalCheck {
+  double mean, sd, beyond_2;
+};
+NormalCheck normal_check(const std::vector<double>& x) {
+  double sum = 0, sq = 0;
+  int beyond = 0;
+  for (double v : x) {
+    sum += v;
+    sq += v * v;
+    beyond += std::abs(v) > 2.0 ? 1 : 0;
+  }
+  const double n = static_cast<double>(x.size());
+  const double mean = sum / n;
+  return {mean, std::sqrt(sq / n - mean * mean), beyond / n};
+}
+// A standard normal within the sampling error of 181 000 values (the standard error of
+// the mean 0.0024, of the share beyond 2 sigma 0.0005; bounds at about 4 of them).
+bool standard_normal(const NormalCheck& c) {
+  return std::abs(c.mean) < 0.01 && std::abs(c.sd - 1.0) < 0.01 && std::abs(c.beyond_2 - 0.0455) < 0.002;
+}
+
+TEST(Lms, BeamNoiseIsStandardNormalIndependentAndAFunctionOfKeyScanAndBeam) {
+  const std::uint64_t key = 0x243f6a8885a308d3ULL;
+  std::vector<double> all;
+  double pair = 0, next_scan = 0, next_beam = 0;  // products for the correlations
+  for (std::uint64_t scan = 1; scan <= 1000; ++scan) {
+    for (int beam = 0; beam < 181; ++beam) {
+      const double v = laser_beam_noise(key, scan, beam);
+      all.push_back(v);
+      if (beam % 2 == 0) pair += v * laser_beam_noise(key, scan, beam + 1);  // the pair's sine
+      next_scan += v * laser_beam_noise(key, scan + 1, beam);
+      next_beam += v * laser_beam_noise(key, scan, beam + 2);
+      ASSERT_EQ(v, laser_beam_noise(key, scan, beam));  // a function: the same again
+    }
+  }
+  const NormalCheck c = normal_check(all);
+  std::printf("mean %.4f, sd %.4f, beyond 2 sd %.4f\n", c.mean, c.sd, c.beyond_2);
+  EXPECT_TRUE(standard_normal(c));
+  const double n = static_cast<double>(all.size());
+  EXPECT_LT(std::abs(pair / (n / 2)), 0.015);  // 4.5 standard errors of 90 500 products
+  EXPECT_LT(std::abs(next_scan / n), 0.01);
+  EXPECT_LT(std::abs(next_beam / n), 0.01);
+  // Another key (another run's seed) gives other noise; so does another scan.
+  int same_other_key = 0;
+  int same_other_scan = 0;
+  for (int beam = 0; beam < 181; ++beam) {
+    same_other_key += laser_beam_noise(key, 7, beam) == laser_beam_noise(key + 1, 7, beam) ? 1 : 0;
+    same_other_scan += laser_beam_noise(key, 7, beam) == laser_beam_noise(key, 8, beam) ? 1 : 0;
+  }
+  EXPECT_EQ(same_other_key, 0);
+  EXPECT_EQ(same_other_scan, 0);
+}
+
+TEST(Lms, TheNormalCheckRejectsAUniformSeriesOfTheSameSpread) {
+  // The failing side of the check above: a uniform series scaled to mean 0 and standard
+  // deviation 1 (sqrt 3 times [-1, 1]) has no values beyond 2 sigma (1.73 at most).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-std::sqrt(3.0), std::sqrt(3.0));
+  std::vector<double> x(181000);
+  for (double& v : x) v = u(rng);
+  const NormalCheck c = normal_check(x);
+  EXPECT_LT(std::abs(c.sd - 1.0), 0.01);
+  EXPECT_FALSE(standard_normal(c));
+}
 
 TEST(Lms, FirstScanCompletesHalfATurnIn) {
   LmsScanner s{LaserConfig{}};
