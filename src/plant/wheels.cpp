@@ -39,6 +39,11 @@ void floor_ray_test(const btCollisionObject& floor, const btVector3& from, const
   }
 }
 
+double smooth_sign(double x) {
+  const double e = std::exp(-2.0 * std::abs(x));
+  return std::copysign((1.0 - e) / (1.0 + e), x);
+}
+
 WheelSets::WheelSets(btRigidBody* chassis, const btCollisionObject* floor,
                      const VehicleParams& vehicle, const WorldDescription& world,
                      std::vector<RoughGround> rough)
@@ -160,8 +165,9 @@ void WheelSets::apply_forces(double dt) {
     const double vp = static_cast<double>(vel.dot(p));
     // Stiff region of the regularised Coulomb law: F = -k s with k = mu N / slip_ref.
     const double k = limit / wp.slip_ref_m_s;
-    // Rolling resistance opposes the wheel's turning (smoothly through zero).
-    const double rr = rolling_resistance * fn * r * std::tanh(w.rate_rad_s / 0.5);
+    // Rolling resistance opposes the wheel's turning (smoothly through zero: tanh of
+    // rate / 0.5 rad/s).
+    const double rr = rolling_resistance * fn * r * smooth_sign(w.rate_rad_s / 0.5);
     const double tau = w.drive_torque_nm - rr;
     // Implicit: J w' = J w + dt (tau - r c F), F = k (c r w' - vu).
     double rate = (inertia * w.rate_rad_s + dt * tau + dt * r * cu * k * vu) /

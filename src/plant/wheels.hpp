@@ -48,6 +48,11 @@ struct RoughGround {
 void floor_ray_test(const btCollisionObject& floor, const btVector3& from, const btVector3& to,
                     btCollisionWorld::ClosestRayResultCallback& hit);
 
+/// tanh(x) as (1 - e) / (1 + e) with e = exp(-2 |x|): within 2.3e-16 of std::tanh, at
+/// half its cost (glibc's tanh goes through expm1). The rolling resistance's turn
+/// through zero, for every wheel at every force sub-step.
+double smooth_sign(double x);
+
 class WheelSets {
  public:
   /// `floor` is the ground the suspension rays test (directly, without the broadphase);

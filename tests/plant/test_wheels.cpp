@@ -10,6 +10,7 @@
 
 #include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -173,6 +174,34 @@ namespace {
 // few below the floor) down at up to 20 degrees of tilt, every hit, fraction, point and
 // normal equal to the bit. The same rays computed in double precision (the analytic rays
 // reverted once, docs/plant.md) differ in the last bits: the comparison sees them.
+// The largest difference of f from std::tanh on a seeded sweep of the rolling
+// resistance's arguments: wheel rates up to 20 rad/s over 0.5 rad/s, and near zero.
+double worst_against_tanh(double (*f)(double)) {
+  std::mt19937_64 rng(43);
+  std::uniform_real_distribution<double> x(-40.0, 40.0);
+  double worst = 0.0;
+  for (int i = 0; i < 200000; ++i) {
+    const double v = i % 2 == 0 ? x(rng) : x(rng) * 1e-4;
+    worst = std::max(worst, std::abs(f(v) - std::tanh(v)));
+  }
+  return worst;
+}
+
+TEST(WheelForces, SmoothSignIsTanhWithinTheStatedBound) {
+  const double worst = worst_against_tanh(smooth_sign);
+  std::printf("smooth_sign: at most %.3g from std::tanh\n", worst);
+  EXPECT_LE(worst, 2.3e-16);
+  EXPECT_EQ(smooth_sign(0.0), 0.0);
+  EXPECT_EQ(smooth_sign(-50.0), -1.0);
+  EXPECT_EQ(smooth_sign(50.0), 1.0);
+}
+
+TEST(WheelForces, TheBoundSeesTanhStretchedByFourUlp) {
+  // The failing side: tanh scaled by (1 + 4 ulp) is outside the bound.
+  const double worst = worst_against_tanh([](double v) { return std::tanh(v) * (1.0 + 8.9e-16); });
+  EXPECT_GT(worst, 2.3e-16);
+}
+
 TEST(WheelRays, FloorRayIsBulletsRayTestToTheBit) {
   btStaticPlaneShape plane(btVector3(0, 0, 1), 0);
   btCollisionObject floor;
