@@ -164,13 +164,20 @@ const LaserScan& Plant::laser_scan() const {
   const double reach = laser_->max_range_m() + std::max(0.01, 4 * config_.laser.noise_m);
   const double noise_m = config_.laser.noise_m;
   const int stride = laser_->interleave();
+  int pair = -1;  // the beam pair whose two normals are in `noise`
+  std::array<double, 2> noise{};
   for (const LaserBeamPose& p : laser_->latest_poses()) {
     // The obstacles within reach of this pose, each with the wedge it fills.
     world_->begin_fan(p.origin_m, reach);
     for (int beam = p.first_beam; beam <= p.last_beam; beam += stride) {
       double d = world_->fan_distance_m(p.rotation * laser_->beam_direction(beam));
-      if (d >= 0 && noise_m > 0)
-        d = std::max(0.0, d + noise_m * laser_beam_noise(laser_noise_key_, mirror.scan_count, beam));
+      if (d >= 0 && noise_m > 0) {
+        if (beam >> 1 != pair) {
+          pair = beam >> 1;
+          noise = laser_beam_noise_pair(laser_noise_key_, mirror.scan_count, pair);
+        }
+        d = std::max(0.0, d + noise_m * noise[static_cast<std::size_t>(beam & 1)]);
+      }
       laser_measured_.values[static_cast<std::size_t>(beam)] = laser_->encode(d);
     }
   }

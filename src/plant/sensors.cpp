@@ -104,18 +104,22 @@ void LmsScanner::record_beams(std::int64_t t0, std::int64_t t1, const Eigen::Vec
       });
 }
 
-double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam) {
+std::array<double, 2> laser_beam_noise_pair(std::uint64_t key, std::uint64_t scan, int pair) {
   auto mix = [](std::uint64_t z) {  // SplitMix64's finaliser, a bijection of 64 bits
     z += 0x9e3779b97f4a7c15ULL;
     z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
     return z ^ (z >> 31);
   };
-  const std::uint64_t h = mix(key ^ mix((scan << 16) ^ static_cast<std::uint64_t>(beam >> 1)));
+  const std::uint64_t h = mix(key ^ mix((scan << 16) ^ static_cast<std::uint64_t>(pair)));
   const double u1 = (static_cast<double>(h >> 32) + 0.5) * 0x1p-32;    // (0, 1)
   const double u2 = static_cast<double>(h & 0xffffffffULL) * 0x1p-32;  // [0, 1)
   const double r = std::sqrt(-2.0 * std::log(u1));
-  return (beam & 1) ? r * std::sin(2 * kPi * u2) : r * std::cos(2 * kPi * u2);
+  return {r * std::cos(2 * kPi * u2), r * std::sin(2 * kPi * u2)};
+}
+
+double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam) {
+  return laser_beam_noise_pair(key, scan, beam >> 1)[static_cast<std::size_t>(beam & 1)];
 }
 
 // ---- Ultrasonic ---------------------------------------------------------------------

@@ -92,6 +92,9 @@ struct LaserBeamPose {
 /// uniforms, Box-Muller two normals: the pair's even beam takes the cosine, the odd one
 /// the sine.
 double laser_beam_noise(std::uint64_t key, std::uint64_t scan, int beam);
+/// Both normals of beam pair `pair` (beams 2 pair and 2 pair + 1) at once: what
+/// laser_beam_noise gives for each, from one hash and one logarithm.
+std::array<double, 2> laser_beam_noise_pair(std::uint64_t key, std::uint64_t scan, int pair);
 
 /// The mirror and its beams. Beam i is at scanner angle start + i * step (0 deg = right,
 /// 90 deg = straight ahead); in one mirror turn every (step/1 deg)-th beam fires, at the

@@ -229,6 +229,7 @@ TEST(Lms, BeamNoiseIsStandardNormalIndependentAndAFunctionOfKeyScanAndBeam) {
       next_scan += v * laser_beam_noise(key, scan + 1, beam);
       next_beam += v * laser_beam_noise(key, scan, beam + 2);
       ASSERT_EQ(v, laser_beam_noise(key, scan, beam));  // a function: the same again
+      ASSERT_EQ(v, laser_beam_noise_pair(key, scan, beam / 2)[static_cast<std::size_t>(beam % 2)]);  // the pair's
     }
   }
   const NormalCheck c = normal_check(all);
