@@ -85,13 +85,13 @@ void LmsScanner::record_beams(std::int64_t t0, std::int64_t t1, const Eigen::Vec
   pose_of_this_step_ = false;
   sweep(
       t0, t1,
-      [&](int beam) {
-        // One pose per step and turn: a beam continues the last pose when that is this
-        // step's and the beam follows its last one in the same turn.
-        if (pose_of_this_step_ && building_poses_.back().last_beam + interleave_ == beam) {
-          building_poses_.back().last_beam = beam;
+      [&](int first, int last) {
+        // One pose per step and turn: a run continues the last pose when that is this
+        // step's and the run follows its last beam in the same turn.
+        if (pose_of_this_step_ && building_poses_.back().last_beam + interleave_ == first) {
+          building_poses_.back().last_beam = last;
         } else {
-          building_poses_.push_back(LaserBeamPose{beam, beam, origin_m, rotation});  // within the reserve
+          building_poses_.push_back(LaserBeamPose{first, last, origin_m, rotation});  // within the reserve
           pose_of_this_step_ = true;
         }
       },

@@ -141,10 +141,11 @@ class LmsScanner {
   const std::vector<LaserBeamPose>& latest_poses() const { return latest_poses_; }
 
  private:
-  // Calls fire(beam) for every beam whose time is in (t0, t1], in firing order, and
-  // complete(at_ns) right after the last beam of a scan.
-  template <class Fire, class Complete>
-  void sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&& complete);
+  // For the beams whose time is in (t0, t1], in firing order: fire_run(first, last) for
+  // each turn's run of them (beams first, first + interleave, ..., last), and
+  // complete(at_ns) right after the run that ends a scan.
+  template <class FireRun, class Complete>
+  void sweep(std::int64_t t0, std::int64_t t1, FireRun&& fire_run, Complete&& complete);
   void record_beams(std::int64_t t0_ns, std::int64_t t1_ns, const Eigen::Vector3d& origin_m,
                     const Eigen::Matrix3d& rotation);
   void complete(std::int64_t at_ns);
@@ -176,8 +177,8 @@ inline std::int64_t LmsScanner::beam_time_ns(std::int64_t turn_start, int beam) 
   return turn_start + beam_offset_ns_[static_cast<std::size_t>(beam)];
 }
 
-template <class Fire, class Complete>
-void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&& complete) {
+template <class FireRun, class Complete>
+void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, FireRun&& fire_run, Complete&& complete) {
   if (t1 <= t0 || t1 < next_beam_ns_) return;
   const double period_ns = 1e9 / c_.mirror_hz;
   std::int64_t next = INT64_MAX;  // the first beam after t1
@@ -200,15 +201,30 @@ void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&&
       const int last_fired = std::min(beams_, static_cast<int>(passed_beams)) - 1;
       if (last_fired > sub) first = sub + (last_fired - sub) / interleave_ * interleave_;
     }
-    for (int beam = first; beam < beams_; beam += interleave_) {
-      const std::int64_t at = beam_time_ns(start, beam);
-      if (at <= t0) continue;
-      if (at > t1) {
-        next = std::min(next, at);
-        break;
+    while (first < beams_ && beam_time_ns(start, first) <= t0) first += interleave_;
+    if (first >= beams_) continue;
+    if (beam_time_ns(start, first) > t1) {
+      next = std::min(next, beam_time_ns(start, first));
+      continue;
+    }
+    // The run's last beam, the turn's last at or before t1: a beam's time grows with its
+    // index, so bisect on k (beam sub + k interleave), time(k = lo) <= t1 throughout.
+    int lo = (first - sub) / interleave_;
+    int hi = (beams_ - 1 - sub) / interleave_;
+    while (lo < hi) {
+      const int mid = lo + (hi - lo + 1) / 2;
+      if (beam_time_ns(start, sub + mid * interleave_) <= t1) {
+        lo = mid;
+      } else {
+        hi = mid - 1;
       }
-      fire(beam);
-      if (sub == interleave_ - 1 && beam + interleave_ >= beams_) complete(at);
+    }
+    const int last = sub + lo * interleave_;
+    fire_run(first, last);
+    if (last + interleave_ < beams_) {
+      next = std::min(next, beam_time_ns(start, last + interleave_));
+    } else if (sub == interleave_ - 1) {
+      complete(beam_time_ns(start, last));
     }
   }
   next_beam_ns_ = next;
@@ -217,7 +233,11 @@ void LmsScanner::sweep(std::int64_t t0, std::int64_t t1, Fire&& fire, Complete&&
 template <class Range>
 void LmsScanner::advance_with(std::int64_t t0, std::int64_t t1, Range&& range) {
   sweep(
-      t0, t1, [&](int beam) { building_.values[static_cast<std::size_t>(beam)] = encode(range(beam)); },
+      t0, t1,
+      [&](int first, int last) {
+        for (int beam = first; beam <= last; beam += interleave_)
+          building_.values[static_cast<std::size_t>(beam)] = encode(range(beam));
+      },
       [this](std::int64_t at) { complete(at); });
 }
 
