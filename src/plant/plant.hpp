@@ -57,7 +57,8 @@ class Plant {
   void set_motor_powered(int wheel, bool powered);
 
   /// Advances by dt_s (e.g. 1e-3): motors, wheels and chassis, encoders, battery, and
-  /// every laser beam whose mirror angle comes up inside the step; in equal sub-steps of
+  /// the pose of every laser beam whose mirror angle comes up inside the step (measured
+  /// when its scan is read, laser_scan); in equal sub-steps of
   /// at most config.vehicle.steps.force_step_ns, Bullet's chassis step every
   /// chassis_step_ns (docs/plant.md, "Two rates").
   void step(double dt_s);
