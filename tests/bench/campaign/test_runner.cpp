@@ -1077,16 +1077,21 @@ ScenarioRun paper_scenario_at_seed(const std::string& name, std::uint64_t seed, 
   return run_scenario(c, i, catalogue(), RunOptions{});
 }
 
-TEST(Runner, PaperLowBatteryAtSeed5KeepsRoughFloorOffThroughTheCourseChange) {
-  const ScenarioRun run = paper_scenario_at_seed("low-battery", 5);
-  for (const char* k : {"goal_reached", "rf_guidance", "rough_floor_only_on_rough"}) expect(run.result, k, true);
-  EXPECT_TRUE(run.result.wheel_switches.empty());
+// Seed 5 is where the false rise was found; with the laser measured when read (another
+// noise sequence, docs/plant.md) seed 1 shows it, at the same course change.
+TEST(Runner, PaperLowBatteryAtSeeds1And5KeepsRoughFloorOffThroughTheCourseChange) {
+  for (std::uint64_t seed : {1, 5}) {
+    SCOPED_TRACE(seed);
+    const ScenarioRun run = paper_scenario_at_seed("low-battery", seed);
+    for (const char* k : {"goal_reached", "rf_guidance", "rough_floor_only_on_rough"}) expect(run.result, k, true);
+    EXPECT_TRUE(run.result.wheel_switches.empty());
+  }
 }
 
-TEST(Runner, PaperLowBatteryAtSeed5WithoutTheCommandRestartSetsRoughFloorOnSmoothFloor) {
+TEST(Runner, PaperLowBatteryAtSeed1WithoutTheCommandRestartSetsRoughFloorOnSmoothFloor) {
   InertialRules rules;
   rules.steady_restart_on_commands = false;  // node 5's earlier rule: the encoders alone
-  const ScenarioRun run = paper_scenario_at_seed("low-battery", 5, rules);
+  const ScenarioRun run = paper_scenario_at_seed("low-battery", 1, rules);
   expect(run.result, "rough_floor_only_on_rough", false);
   const CriterionResult* r = find(run.result, "rough_floor_only_on_rough");
   ASSERT_TRUE(r != nullptr);
