@@ -11,6 +11,8 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <fstream>
+#include <limits>
 #include <string>
 
 #include "can/unique_fd.hpp"
@@ -85,6 +87,18 @@ TEST(MappedRange, AFileThatKeepsItsLengthHasNotShrunk) {
   EXPECT_TRUE(r.shrunk(fd.get()));
 }
 
+// /proc/self/status's VmLck is above 0 kB: the kernel holds locked pages of this process.
+bool status_says_memory_locked() {
+  std::ifstream in("/proc/self/status");
+  std::string key;
+  long kib = 0;
+  while (in >> key) {
+    if (key == "VmLck:") return (in >> kib) && kib > 0;
+    in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  return false;
+}
+
 // A process with locked memory (mlockall, as the real-time bench runs) is not given a
 // mapping: it would be read in and locked whole, its pages never given back. Before the
 // lock the same file is mapped. In a child process, which the lock does not outlive.
@@ -99,12 +113,15 @@ TEST(MappedRange, AProcessWithLockedMemoryReadsInsteadOfMapping) {
     if (!fd.valid()) std::_Exit(3);
     if (!MappedRange::map(fd.get(), 0, 8 * 4096).valid()) std::_Exit(4);  // unlocked: mapped
     if (::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) std::_Exit(5);
+    // AddressSanitizer's mlockall returns 0 and locks nothing: what counts is VmLck.
+    if (!status_says_memory_locked()) std::_Exit(7);
     std::_Exit(MappedRange::map(fd.get(), 0, 8 * 4096).valid() ? 6 : 0);
   }
   int status = 0;
   ASSERT_EQ(::waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFEXITED(status));
   if (WEXITSTATUS(status) == 5) GTEST_SKIP() << "mlockall is not permitted here";
+  if (WEXITSTATUS(status) == 7) GTEST_SKIP() << "mlockall returned 0 and locked nothing (a sanitizer build)";
   EXPECT_EQ(WEXITSTATUS(status), 0) << "3: open failed, 4: not mapped unlocked, 6: mapped while locked";
 }
 
@@ -115,6 +132,17 @@ TEST(MappedRangeDeathTest, ASigbusOutsideEveryRangeStillEndsTheProcess) {
   test::TempDir dir;
   const std::string path = dir.file("bytes");
   test::write_text(path, numbered_bytes(4 * 4096));
+#if defined(__SANITIZE_ADDRESS__)
+  // What was there before is AddressSanitizer's handler: it reports the BUS and ends the
+  // process (abort_on_error: SIGABRT, else exit code 1).
+  const auto ended_as_before = [](int status) {
+    return (WIFSIGNALED(status) && WTERMSIG(status) == SIGABRT) || (WIFEXITED(status) && WEXITSTATUS(status) == 1);
+  };
+  const char* const report = "AddressSanitizer: BUS";
+#else
+  const auto ended_as_before = ::testing::KilledBySignal(SIGBUS);
+  const char* const report = "";
+#endif
   EXPECT_EXIT(
       {
         const UniqueFd fd = open_read(path);
@@ -125,7 +153,7 @@ TEST(MappedRangeDeathTest, ASigbusOutsideEveryRangeStillEndsTheProcess) {
         (void)*outside;
         std::_Exit(live.valid() ? 0 : 4);
       },
-      ::testing::KilledBySignal(SIGBUS), "");
+      ended_as_before, report);
 }
 
 }  // namespace
