@@ -119,19 +119,8 @@ int Scheduler::front_slow(int from) {
     Slot& s = slot_of(entry_of(from).id);
     pop(from);
     release(s);
-    from = -2;
-    Entry best = kNoEntry;
-    if (!heap_.empty()) {
-      best = heap_.front();
-      from = -1;
-    }
-    for (int k = 0; k < lanes_used_; ++k) {
-      if (earlier(heads_[k], best)) {
-        best = heads_[k];
-        from = k;
-      }
-    }
-    if (from == -2 || slot_of(best.id).state != State::cancelled) return from;
+    from = earliest();
+    if (from == -2 || slot_of(entry_of(from).id).state != State::cancelled) return from;
   }
 }
 

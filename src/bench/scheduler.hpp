@@ -189,6 +189,13 @@ class Scheduler {
   /// The earliest entry not cancelled (cancelled ones in front are dropped on the way):
   /// -1 the heap's top, k lane k's head, -2 none.
   int front() {
+    const int from = earliest();
+    if (from == -2 || slot_of(entry_of(from).id).state != State::cancelled) return from;
+    return front_slow(from);
+  }
+  /// The least (time, id) of the heap's top and the lanes' heads, cancelled or not:
+  /// -1 the heap's top, k lane k's head, -2 none.
+  int earliest() const {
     int from = -2;
     Entry best = kNoEntry;
     if (!heap_.empty()) {
@@ -201,8 +208,7 @@ class Scheduler {
         from = k;
       }
     }
-    if (from == -2 || slot_of(best.id).state != State::cancelled) return from;
-    return front_slow(from);
+    return from;
   }
   /// front() whose earliest entry `from` was cancelled.
   int front_slow(int from);
