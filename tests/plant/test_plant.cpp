@@ -429,19 +429,33 @@ WorldDescription laser_world() {
   return w;
 }
 
+// The noise-free laser comparisons' set-up: the plant in laser_world() and a World of the
+// same description to cast reference beams through.
+struct NoiseFreeLaserRig {
+  static PlantConfig noise_free() {
+    PlantConfig c;
+    c.laser.noise_m = 0.0;
+    return c;
+  }
+  WorldDescription world = laser_world();
+  std::mt19937_64 rng{23};
+  PlantConfig config = noise_free();
+  Plant plant{world, config, rng};
+  std::mt19937_64 other{24};  // the reference world's bumps (which no beam sees)
+  World scene{world, config.vehicle, other};
+};
+
 TEST(Plant, LaserMeasuredWhenReadIsTheScanMeasuredAsItsBeamsFired) {
   // Noise-free, every scan read once (at the step it completes) equals, to the unit, the
   // scan measured beam by beam as the mirror passed each one, from the pose of the step
   // it fired in: LmsScanner::advance stepped beside the plant, each step's beams cast
   // from the plant's pose after that step through a World of the same description (its
   // fan of that pose), as the plant measured them before it deferred the beams.
-  const WorldDescription w = laser_world();
-  std::mt19937_64 rng(23);
-  PlantConfig config;
-  config.laser.noise_m = 0.0;
-  Plant plant(w, config, rng);
-  std::mt19937_64 other(24);  // the reference world's bumps (which no beam sees)
-  World scene(w, config.vehicle, other);
+  NoiseFreeLaserRig rig;
+  const WorldDescription& w = rig.world;
+  const PlantConfig& config = rig.config;
+  Plant& plant = rig.plant;
+  World& scene = rig.scene;
   LmsScanner reference(config.laser);
   const double reach = reference.max_range_m() + 0.01;  // the plant's reach without noise
   std::uint64_t compared = 0;
@@ -482,13 +496,10 @@ TEST(Plant, LaserMeasuredFromTheLatestPoseInsteadWouldDiffer) {
   // The failing side: the same comparison with every beam of a scan cast from the pose
   // of the step it completed in (the scan measured at once when read, not from the
   // poses its beams fired at) differs in most scans while the vehicle moves.
-  const WorldDescription w = laser_world();
-  std::mt19937_64 rng(23);
-  PlantConfig config;
-  config.laser.noise_m = 0.0;
-  Plant plant(w, config, rng);
-  std::mt19937_64 other(24);
-  World scene(w, config.vehicle, other);
+  NoiseFreeLaserRig rig;
+  const PlantConfig& config = rig.config;
+  Plant& plant = rig.plant;
+  World& scene = rig.scene;
   LmsScanner laser(config.laser);
   const double reach = laser.max_range_m() + 0.01;
   int scans = 0;

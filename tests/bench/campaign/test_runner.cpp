@@ -933,6 +933,14 @@ void expect(const ScenarioResult& r, const std::string& criterion, bool passed) 
   EXPECT_EQ(c->passed(), passed) << criterion << ": " << c->measured << " / " << c->limit << ", " << c->evidence;
 }
 
+/// `criterion` failed, at its verdict's moment `at_s` (within 50 ms).
+void expect_failed_at(const ScenarioResult& r, const std::string& criterion, double at_s) {
+  expect(r, criterion, false);
+  const CriterionResult* c = find(r, criterion);
+  ASSERT_NE(c, nullptr) << criterion;
+  EXPECT_NEAR(c->at_s, at_s, 0.05) << criterion;
+}
+
 }  // namespace
 
 // Every scenario of the paper campaign without injected bus errors: with the careful
@@ -1091,11 +1099,7 @@ TEST(Runner, PaperLowBatteryAtSeeds1And5KeepsRoughFloorOffThroughTheCourseChange
 TEST(Runner, PaperLowBatteryAtSeed1WithoutTheCommandRestartSetsRoughFloorOnSmoothFloor) {
   InertialRules rules;
   rules.steady_restart_on_commands = false;  // node 5's earlier rule: the encoders alone
-  const ScenarioRun run = paper_scenario_at_seed("low-battery", 1, rules);
-  expect(run.result, "rough_floor_only_on_rough", false);
-  const CriterionResult* r = find(run.result, "rough_floor_only_on_rough");
-  ASSERT_TRUE(r != nullptr);
-  EXPECT_NEAR(r->at_s, 42.66, 0.05);
+  expect_failed_at(paper_scenario_at_seed("low-battery", 1, rules).result, "rough_floor_only_on_rough", 42.66);
 }
 
 // At seeds 1-4 node 5's odometry on the normal wheels (the Mecanum kinematics, and the
@@ -1121,11 +1125,7 @@ TEST(Runner, PaperRoughFloorAtSeed3TheCommandRestartKeepsRoughFloorOffAfterTheSw
   rules.wheel_set_odometry = false;
   expect(paper_scenario_at_seed("rough-floor", 3, rules).result, "rough_floor_only_on_rough", true);
   rules.steady_restart_on_commands = false;
-  const ScenarioRun run = paper_scenario_at_seed("rough-floor", 3, rules);
-  expect(run.result, "rough_floor_only_on_rough", false);
-  const CriterionResult* r = find(run.result, "rough_floor_only_on_rough");
-  ASSERT_TRUE(r != nullptr);
-  EXPECT_NEAR(r->at_s, 22.88, 0.05);
+  expect_failed_at(paper_scenario_at_seed("rough-floor", 3, rules).result, "rough_floor_only_on_rough", 22.88);
 }
 
 TEST(Runner, PaperRoughFloorAtSeed2WithTheMecanumOdometryOnTheNormalWheelsMissesTheGoal) {
