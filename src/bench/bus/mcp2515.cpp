@@ -46,7 +46,7 @@ void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns)
   s.arb_key = arbitration_key(frame);
   s.serial = next_serial_++;
   s.rec().queued_ns = queued_ns;
-  s.bits = can::frame_bits_exact(frame);
+  s.bits = s.length.bits(frame);
   s.txp = txp;
   s.attempts = 0;
   s.pending = true;
@@ -211,15 +211,16 @@ void Mcp2515::release_reads(TimeNs t) {
 }
 
 void Mcp2515::receive(const can::Frame& frame, TimeNs eof_ns) {
+  // RXB0: its filters (or any frame with RXM=11); RXB1's only when RXB0's do not match.
+  const int hit0 = rx_config_.accept_all[0] ? -1 : matching_filter(frame, 0, 1, 0);
+  const int hit1 = hit0 != -2 ? -2 : rx_config_.accept_all[1] ? -1 : matching_filter(frame, 2, 5, 1);
+  receive_filtered(frame, eof_ns, hit0, hit1);
+}
+
+void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0, int hit1) {
   if (rx_[0].reading || rx_[1].reading) release_reads(eof_ns);
-  // RXB0: its filters (or any frame with RXM=11).
   int target = -1;
-  int hit = -2;
-  if (rx_config_.accept_all[0]) {
-    hit = -1;
-  } else {
-    hit = matching_filter(frame, 0, 1, 0);
-  }
+  int hit = hit0;
   if (hit != -2) {
     if (!rx_[0].full) {
       target = 0;
@@ -238,7 +239,7 @@ void Mcp2515::receive(const can::Frame& frame, TimeNs eof_ns) {
       return;
     }
   } else {
-    hit = rx_config_.accept_all[1] ? -1 : matching_filter(frame, 2, 5, 1);
+    hit = hit1;
     if (hit == -2) return;  // rejected by every filter
     if (rx_[1].full) {
       eflg_ovr_ |= kEflgRx1ovr;

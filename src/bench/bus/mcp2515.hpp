@@ -21,6 +21,7 @@
 #include <string>
 
 #include "bench/bus/can_port.hpp"
+#include "can/exact_bits_memo.hpp"
 
 namespace hil::bench {
 
@@ -102,6 +103,7 @@ class Mcp2515 final : public CanPort {
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
     int bits = 0;               // exact stuffed length incl. intermission
+    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
     int txp = 0;
     int attempts = 0;           // attempts that ended in an error
     bool pending = false;
@@ -124,6 +126,10 @@ class Mcp2515 final : public CanPort {
   void finish_slot(int slot, TxOutcome outcome, TimeNs time_ns);
   /// Acceptance filtering and buffer placement at end of frame.
   void receive(const can::Frame& frame, TimeNs eof_ns);
+  /// receive() with the filtering done: `hit0` is RXB0's matching filter (0..1, -1 for
+  /// RXM=11, -2 none), `hit1` RXB1's (2..5, -1, -2), as matching_filter() gives them; the
+  /// bus keeps them per standard identifier (VirtualBus::takers()).
+  void receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0, int hit1);
   void release_reads(TimeNs t);
   void deliver_isr(int rx_buffer, std::uint64_t order);
   int matching_filter(const can::Frame& frame, int first, int last, int mask) const;

@@ -123,6 +123,8 @@ VirtualBus::VirtualBus(Scheduler& scheduler, std::mt19937_64& rng, BusConfig con
   bit_ns_ = (1000000000LL + config_.bitrate_bps / 2) / config_.bitrate_bps;
   segments_.emplace_back();
   segments_[0].losers.reserve(64);
+  takers_.resize(can::kMaxStandardId + 1);
+  takers_gen_.assign(can::kMaxStandardId + 1, 0);
 }
 
 VirtualBus::~VirtualBus() {
@@ -140,11 +142,7 @@ Mcp2515& VirtualBus::add_controller(ControllerConfig config) {
   hot_.emplace_back();
   tree_.resize(size());
   sync_hot(*controllers_.back());
-  if ((controllers_.size() + 63) / 64 != accept_words_) {
-    rebuild_accept_table();
-  } else {
-    set_accept_bits(*controllers_.back());
-  }
+  ++accept_gen_;
   segments_[0].losers.reserve(controllers_.size());
   return *controllers_.back();
 }
@@ -576,14 +574,11 @@ void VirtualBus::finish(int seg) {
       return;
     }
     // Standard frames: only the controllers whose filters take this identifier.
-    const std::uint64_t* row = &accept_[slot.rec().frame.id * accept_words_];
-    for (std::size_t w = 0; w < accept_words_; ++w) {
-      for (std::uint64_t bits = row[w]; bits != 0; bits &= bits - 1) {
-        const int id = static_cast<int>(w * 64) + __builtin_ctzll(bits);
-        const Hot& h = hot(id);
-        if (id == tx.index_ || h.bus_off || h.seg != seg) continue;
-        controller(id).receive(slot.rec().frame, now);
-      }
+    const can::Frame& frame = slot.rec().frame;
+    for (const Taker& t : takers(frame.id)) {
+      const Hot& h = hot(t.node);
+      if (t.node == tx.index_ || h.bus_off || h.seg != seg) continue;
+      t.c->receive_filtered(frame, now, t.hit0, t.hit1);
     }
   };
 
@@ -713,24 +708,17 @@ void VirtualBus::sync_hot(const Mcp2515& c) {
   place(c.index_);
 }
 
-void VirtualBus::set_accept_bits(const Mcp2515& c) {
-  const Hot& h = hot(c.index_);
-  const std::size_t w = static_cast<std::size_t>(c.index_) / 64;
-  const std::uint64_t bit = 1ULL << (static_cast<unsigned>(c.index_) % 64);
-  for (std::uint32_t id = 0; id <= can::kMaxStandardId; ++id) {
-    std::uint64_t& word = accept_[id * accept_words_ + w];
-    if (h.may_accept(can::Frame::make_data(id, {}))) {
-      word |= bit;
-    } else {
-      word &= ~bit;
-    }
+void VirtualBus::build_takers(std::uint32_t id) {
+  std::vector<Taker>& list = takers_[id];
+  list.clear();
+  for (const auto& c : controllers_) {
+    const Hot& h = hot(c->index_);
+    const int hit0 = h.std_hit(0, id);
+    const int hit1 = hit0 != -2 ? -2 : h.std_hit(1, id);
+    if (hit0 == -2 && hit1 == -2) continue;
+    list.push_back(Taker{c.get(), c->index_, static_cast<std::int8_t>(hit0), static_cast<std::int8_t>(hit1)});
   }
-}
-
-void VirtualBus::rebuild_accept_table() {
-  accept_words_ = (controllers_.size() + 63) / 64;
-  accept_.assign((can::kMaxStandardId + 1) * accept_words_, 0);
-  for (const auto& c : controllers_) set_accept_bits(*c);
+  takers_gen_[id] = accept_gen_;
 }
 
 void VirtualBus::compile_rx(const Mcp2515& c) {
@@ -745,7 +733,7 @@ void VirtualBus::compile_rx(const Mcp2515& c) {
     h.filters[f] = rx.filters[static_cast<std::size_t>(f)].id;
     if (!rx.filters[static_cast<std::size_t>(f)].extended) h.std_filters |= static_cast<std::uint8_t>(1U << f);
   }
-  set_accept_bits(c);
+  ++accept_gen_;  // every list is built again when next used
 }
 
 void VirtualBus::disconnect(int node) { move_to_segment(controller(node), node + 1); }

@@ -178,6 +178,16 @@ class VirtualBus {
     std::uint8_t std_filters = 0;  // bit f: RXFf is a standard-frame filter
     std::uint32_t masks[2] = {0, 0};
     std::uint32_t filters[kRxFilterCount] = {};
+    /// The filter of RX buffer `b` that takes standard identifier `id`, as
+    /// Mcp2515::matching_filter() finds it: -1 with RXM=11, -2 none.
+    int std_hit(int b, std::uint32_t id) const {
+      if (accept_all[b]) return -1;
+      const std::uint32_t key = id << 18;
+      for (int f = b == 0 ? 0 : 2; f < (b == 0 ? 2 : kRxFilterCount); ++f) {
+        if (((std_filters >> f) & 1U) && ((key ^ filters[f]) & masks[b] & 0x1FFC0000U) == 0) return f;
+      }
+      return -2;
+    }
     /// False only if the controller's filters certainly reject `frame`.
     bool may_accept(const can::Frame& frame) const {
       if (accept_all[0] || accept_all[1] || frame.extended) return true;
@@ -212,12 +222,24 @@ class VirtualBus {
   void compile_rx(const Mcp2515& c);
   Hot& hot(int node) { return hot_[static_cast<std::size_t>(node)]; }
   const Hot& hot(int node) const { return hot_[static_cast<std::size_t>(node)]; }
-  // For standard identifiers: which nodes' filters accept each one, a bit per node
-  // (accept_words_ words per identifier), so delivery visits only the takers.
-  void rebuild_accept_table();
-  void set_accept_bits(const Mcp2515& c);
-  std::vector<std::uint64_t> accept_;  // [id * accept_words_ + w]
-  std::size_t accept_words_ = 0;
+  // For standard identifiers: the controllers whose filters take each one, in index order,
+  // with the filter that matched in each RX buffer (Mcp2515::receive_filtered), so delivery
+  // visits only the takers and filters nothing again. A list is built when its identifier
+  // is first delivered after filters or controllers changed (accept_gen_ counts changes).
+  struct Taker {
+    Mcp2515* c;
+    std::int32_t node;
+    std::int8_t hit0;  // RXB0's filter, -1 RXM=11, -2 none
+    std::int8_t hit1;  // RXB1's (looked at only when RXB0's is -2)
+  };
+  const std::vector<Taker>& takers(std::uint32_t id) {
+    if (takers_gen_[id] != accept_gen_) build_takers(id);
+    return takers_[id];
+  }
+  void build_takers(std::uint32_t id);
+  std::vector<std::vector<Taker>> takers_;  // [standard identifier]
+  std::vector<std::uint64_t> takers_gen_;   // accept_gen_ when each list was built
+  std::uint64_t accept_gen_ = 1;
   int rec_nonzero_nodes_ = 0;  // controllers with REC > 0 (they count successes down)
 
   struct Rule {
