@@ -65,7 +65,7 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
     if (!accept_all) c.configure_rx(rx);
   }
   // The frame each buffer sends next, kept by its "firmware" as the bench's nodes keep
-  // their messages: the reload timer refers to it (a timer capturing a whole 76-byte
+  // their messages and updated in place (its last bytes a counter): the reload timer refers to it (a timer capturing a whole 76-byte
   // can::Frame does not fit the scheduler's in-place storage and costs an allocation).
   std::vector<can::Frame> next(static_cast<std::size_t>(nodes) * bench::kTxBufferCount);
   for (int n = 0; n < nodes; ++n) {
@@ -74,14 +74,16 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
       // Distinct identifiers: node-major, buffer-minor.
       const auto id = id_of(n, b);
       std::uint8_t payload[8] = {static_cast<std::uint8_t>(n), static_cast<std::uint8_t>(b)};
-      c.submit(b, can::Frame::make_data(id, payload), b);
+      can::Frame& f = next[static_cast<std::size_t>(n * bench::kTxBufferCount + b)];
+      f = can::Frame::make_data(id, payload);
+      c.submit(b, f, b);
     }
     const std::int64_t period_ns = static_cast<std::int64_t>(3.0 * nodes * kFrameTimeNs / 0.95);
     c.on_tx([&c, &sched, &sent, &next, n, traffic, period_ns](const bench::TxResult& done) {
       ++sent[static_cast<std::size_t>(n)];
       const int buffer = done.buffer;
+      // The buffer's message, as sent (done.frame is a copy of it): its counter moves on.
       can::Frame& f = next[static_cast<std::size_t>(n * bench::kTxBufferCount + buffer)];
-      f = done.frame;
       ++f.data[7];  // new contents, new stuffing
       if (f.data[7] == 0) ++f.data[6];
       if (traffic == Traffic::greedy) {

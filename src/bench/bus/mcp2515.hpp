@@ -95,18 +95,18 @@ class Mcp2515 final : public CanPort {
     // on store forwarding.) outcome and time_ns are set when the request ends. Two
     // records: while on_tx holds done[pinned], a frame loaded by the callback goes into
     // the other; a report nested in that callback is passed as a copy.
-    TxResult done[2];
-    int cur = 0;      // the request's record
-    int pinned = -1;  // the record on_tx is reading, or -1
-    TxResult& rec() { return done[cur]; }
-    const TxResult& rec() const { return done[cur]; }
+    // (Whether a request is pending and its TXP are kept in Mcp2515::tx_pending_ and
+    // tx_txp_, where choosing the offer reads all four slots' at once.)
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
     int bits = 0;               // exact stuffed length incl. intermission
-    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
-    int txp = 0;
     int attempts = 0;           // attempts that ended in an error
-    bool pending = false;
+    int cur = 0;      // the request's record
+    int pinned = -1;  // the record on_tx is reading, or -1
+    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
+    TxResult done[2];
+    TxResult& rec() { return done[cur]; }
+    const TxResult& rec() const { return done[cur]; }
   };
   struct RxSlot {
     bool full = false;           // RXnIF
@@ -134,7 +134,9 @@ class Mcp2515 final : public CanPort {
   void deliver_isr(int rx_buffer, std::uint64_t order);
   int matching_filter(const can::Frame& frame, int first, int last, int mask) const;
 
-  // Hot fields, read at every arbitration and every reception: kept together.
+  // The fields are grouped by who reads them, most used first, so that a frame touches
+  // few cache lines of the sender and of each receiver (64 controllers do not fit in L1).
+  // Arbitration and the bus's bookkeeping of every frame:
   can::ControllerState state_ = can::ControllerState::error_active;  // maintained by the bus
   int segment_ = 0;             // 0 = the bus; >0 = a private segment (disconnected)
   int offered_ = -1;            // slot offered to arbitration, or -1
@@ -144,19 +146,30 @@ class Mcp2515 final : public CanPort {
   TimeNs earliest_sof_ns_ = 0;  // suspend transmission of an error-passive transmitter
   std::uint64_t offer_key_ = 0;     // arbitration key of the offered slot
   std::uint64_t offer_serial_ = 0;  // its request serial
-  RxConfig rx_config_{};
-  std::array<RxSlot, kRxBufferCount> rx_{};
-
   VirtualBus& bus_;
-  ControllerConfig config_;
-  std::array<TxSlot, kTxBufferCount + 1> tx_{};
   std::uint64_t next_serial_ = 1;
-  std::uint64_t rx_order_ = 0;
   bool one_shot_ = false;
   bool silent_ = false;
   std::uint8_t intf_ = 0;
   std::uint8_t eflg_ovr_ = 0;  // RX0OVR / RX1OVR latched until cleared
   std::uint8_t tx_flags_[kTxBufferCount]{};  // ABTF/MLOA/TXERR per buffer
+  bool tx_pending_[kTxBufferCount + 1] = {};       // per TX slot: a request waits (TXREQ)
+  std::uint8_t tx_txp_[kTxBufferCount + 1] = {};   // its TXP
+  std::uint64_t rx_order_ = 0;
+  std::uint64_t frames_sent_ = 0;
+  std::uint64_t frames_received_ = 0;
+
+  // The firmware's callbacks, read at every confirmation and reception.
+  std::function<void(const TxResult&)> on_tx_;
+  std::function<void()> on_rx_irq_;
+  std::function<void(const RxMessage&)> on_rx_;
+
+  // Reception: the buffers, then the configuration (host read latency).
+  std::array<RxSlot, kRxBufferCount> rx_{};
+  ControllerConfig config_;
+  RxConfig rx_config_{};
+
+  std::array<TxSlot, kTxBufferCount + 1> tx_{};
 
   // Fault confinement, maintained by the bus.
   int next_segment_ = -1;       // a move asked for while on the wire
@@ -166,12 +179,6 @@ class Mcp2515 final : public CanPort {
   TimeNs recovery_at_ns_ = 0;
 
   std::uint64_t rx_overflows_ = 0;
-  std::uint64_t frames_sent_ = 0;
-  std::uint64_t frames_received_ = 0;
-
-  std::function<void(const TxResult&)> on_tx_;
-  std::function<void()> on_rx_irq_;
-  std::function<void(const RxMessage&)> on_rx_;
   std::function<void(const ErrorStatus&)> on_state_;
 };
 
