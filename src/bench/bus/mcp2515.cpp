@@ -47,9 +47,9 @@ void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns)
   s.serial = next_serial_++;
   s.rec().queued_ns = queued_ns;
   s.bits = s.length.bits(frame);
-  tx_txp_[slot] = static_cast<std::uint8_t>(txp);
+  s.txp = txp;
   s.attempts = 0;
-  tx_pending_[slot] = true;
+  s.pending = true;
   bus_.hot(index_).slot_serial[slot] = s.serial;
   bus_.hot(index_).slot_lost[slot] = 0;
 }
@@ -64,7 +64,7 @@ bool Mcp2515::submit_queued(int buffer, const can::Frame& frame, int txp, TimeNs
   if (!can::id_in_range(frame.id, frame.extended) || frame.dlc > can::kMaxDlc) {
     throw std::invalid_argument("frame identifier or DLC out of range");
   }
-  if (silent_ || state_ == can::ControllerState::bus_off || tx_pending_[buffer]) return false;
+  if (silent_ || state_ == can::ControllerState::bus_off || tx_[buffer].pending) return false;
   load(buffer, frame, txp, queued_ns);
   tx_flags_[buffer] = 0;
   update_offer();
@@ -73,21 +73,21 @@ bool Mcp2515::submit_queued(int buffer, const can::Frame& frame, int txp, TimeNs
 
 int Mcp2515::submit_any(const can::Frame& frame, int txp) {
   for (int b = 0; b < kTxBufferCount; ++b) {
-    if (!tx_pending_[b]) return submit(b, frame, txp) ? b : -1;
+    if (!tx_[b].pending) return submit(b, frame, txp) ? b : -1;
   }
   return -1;
 }
 
-bool Mcp2515::tx_pending(int buffer) const { return tx_pending_[check_tx(buffer)]; }
+bool Mcp2515::tx_pending(int buffer) const { return tx_[check_tx(buffer)].pending; }
 
 bool Mcp2515::pick_offer() {
   int best = -1;
-  if (tx_pending_[kBabbleSlot]) {
+  if (tx_[kBabbleSlot].pending) {
     best = kBabbleSlot;
   } else {
     // Highest TXP first; at equal TXP the highest buffer number (datasheet 3.2).
     for (int b = kTxBufferCount - 1; b >= 0; --b) {
-      if (tx_pending_[b] && (best < 0 || tx_txp_[b] > tx_txp_[best])) best = b;
+      if (tx_[b].pending && (best < 0 || tx_[b].txp > tx_[best].txp)) best = b;
     }
   }
   if (best == offered_ && best < 0) return false;
@@ -108,10 +108,10 @@ void Mcp2515::update_offer() {
 
 void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
-  if (!tx_pending_[slot]) return;
+  if (!s.pending) return;
   if (slot == kBabbleSlot && outcome == TxOutcome::sent) return;  // babbles on
   bus_.request_gone(*this, slot);
-  tx_pending_[slot] = false;
+  s.pending = false;
   bus_.hot(index_).slot_serial[slot] = 0;
   if (slot < kTxBufferCount) {
     if (outcome == TxOutcome::sent) {
@@ -143,14 +143,14 @@ void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
 
 void Mcp2515::abort(int buffer) {
   check_tx(buffer);
-  if (!tx_pending_[buffer] || bus_.on_wire(*this, buffer)) return;
+  if (!tx_[buffer].pending || bus_.on_wire(*this, buffer)) return;
   finish_slot(buffer, TxOutcome::aborted, bus_.now());
   update_offer();
 }
 
 void Mcp2515::abort_all() {
   for (int b = 0; b < kTxBufferCount; ++b) {
-    if (tx_pending_[b] && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
+    if (tx_[b].pending && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
   }
   update_offer();
 }
@@ -167,7 +167,7 @@ void Mcp2515::set_firmware_silent(bool silent) {
     // The crash takes the pending requests with it (no callbacks: nobody listens).
     silent_ = true;
     for (int b = 0; b < kTxBufferCount; ++b) {
-      if (tx_pending_[b] && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
+      if (tx_[b].pending && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
     }
     update_offer();
   }

@@ -95,18 +95,18 @@ class Mcp2515 final : public CanPort {
     // on store forwarding.) outcome and time_ns are set when the request ends. Two
     // records: while on_tx holds done[pinned], a frame loaded by the callback goes into
     // the other; a report nested in that callback is passed as a copy.
-    // (Whether a request is pending and its TXP are kept in Mcp2515::tx_pending_ and
-    // tx_txp_, where choosing the offer reads all four slots' at once.)
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
     int bits = 0;               // exact stuffed length incl. intermission
+    int txp = 0;
     int attempts = 0;           // attempts that ended in an error
+    bool pending = false;
     int cur = 0;      // the request's record
     int pinned = -1;  // the record on_tx is reading, or -1
-    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
     TxResult done[2];
     TxResult& rec() { return done[cur]; }
     const TxResult& rec() const { return done[cur]; }
+    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
   };
   struct RxSlot {
     bool full = false;           // RXnIF
@@ -153,8 +153,6 @@ class Mcp2515 final : public CanPort {
   std::uint8_t intf_ = 0;
   std::uint8_t eflg_ovr_ = 0;  // RX0OVR / RX1OVR latched until cleared
   std::uint8_t tx_flags_[kTxBufferCount]{};  // ABTF/MLOA/TXERR per buffer
-  bool tx_pending_[kTxBufferCount + 1] = {};       // per TX slot: a request waits (TXREQ)
-  std::uint8_t tx_txp_[kTxBufferCount + 1] = {};   // its TXP
   std::uint64_t rx_order_ = 0;
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_received_ = 0;

@@ -123,7 +123,8 @@ VirtualBus::VirtualBus(Scheduler& scheduler, std::mt19937_64& rng, BusConfig con
   bit_ns_ = (1000000000LL + config_.bitrate_bps / 2) / config_.bitrate_bps;
   segments_.emplace_back();
   segments_[0].losers.reserve(64);
-  taker_rows_.resize(can::kMaxStandardId + 1);
+  takers_.resize(can::kMaxStandardId + 1);
+  takers_gen_.assign(can::kMaxStandardId + 1, 0);
 }
 
 VirtualBus::~VirtualBus() {
@@ -134,7 +135,6 @@ VirtualBus::~VirtualBus() {
 
 Mcp2515& VirtualBus::add_controller(ControllerConfig config) {
   const int index = size();
-  if (index > UINT16_MAX) throw std::length_error("more than 65536 controllers on one bus");
   controllers_.push_back(std::make_unique<Mcp2515>(*this, index, std::move(config)));
   segments_.emplace_back();  // the node's own wire, used while disconnected
   segments_[0].members.push_back(controllers_.back().get());
@@ -578,11 +578,9 @@ void VirtualBus::finish(int seg) {
     // own wire (seg > 0) has no other controller on it.
     if (seg != 0) return;
     const can::Frame& frame = slot.rec().frame;
-    const TakerRow& row = takers(frame.id);
-    const Taker* t = taker_pool_.data() + row.begin;
-    for (const Taker* end = t + row.count; t != end; ++t) {
-      if (t->node == tx.index_ || !listening_[t->node]) continue;
-      controllers_[t->node]->receive_filtered(frame, now, t->hit0, t->hit1);
+    for (const Taker& t : takers(frame.id)) {
+      if (t.node == tx.index_ || !listening_[static_cast<std::size_t>(t.node)]) continue;
+      t.c->receive_filtered(frame, now, t.hit0, t.hit1);
     }
   };
 
@@ -714,22 +712,16 @@ void VirtualBus::sync_hot(const Mcp2515& c) {
 }
 
 void VirtualBus::build_takers(std::uint32_t id) {
-  if (pool_gen_ != accept_gen_) {
-    taker_pool_.clear();  // the lists of older generations are never read again
-    pool_gen_ = accept_gen_;
-  }
-  TakerRow& row = taker_rows_[id];
-  row.begin = static_cast<std::uint32_t>(taker_pool_.size());
+  std::vector<Taker>& list = takers_[id];
+  list.clear();
   for (const auto& c : controllers_) {
     const Hot& h = hot(c->index_);
     const int hit0 = h.std_hit(0, id);
     const int hit1 = hit0 != -2 ? -2 : h.std_hit(1, id);
     if (hit0 == -2 && hit1 == -2) continue;
-    taker_pool_.push_back(Taker{static_cast<std::uint16_t>(c->index_), static_cast<std::int8_t>(hit0),
-                                static_cast<std::int8_t>(hit1)});
+    list.push_back(Taker{c.get(), c->index_, static_cast<std::int8_t>(hit0), static_cast<std::int8_t>(hit1)});
   }
-  row.count = static_cast<std::uint32_t>(taker_pool_.size()) - row.begin;
-  row.gen = accept_gen_;
+  takers_gen_[id] = accept_gen_;
 }
 
 void VirtualBus::compile_rx(const Mcp2515& c) {
@@ -764,7 +756,7 @@ void VirtualBus::set_babbling(int node, const can::Frame& frame) {
 void VirtualBus::stop_babbling(int node) {
   Mcp2515& c = controller(node);
   request_gone(c, Mcp2515::kBabbleSlot);
-  c.tx_pending_[Mcp2515::kBabbleSlot] = false;
+  c.tx_[Mcp2515::kBabbleSlot].pending = false;
   hot(node).slot_serial[Mcp2515::kBabbleSlot] = 0;
   c.update_offer();
 }

@@ -227,24 +227,19 @@ class VirtualBus {
   // visits only the takers and filters nothing again. A list is built when its identifier
   // is first delivered after filters or controllers changed (accept_gen_ counts changes).
   struct Taker {
-    std::uint16_t node;
+    Mcp2515* c;
+    std::int32_t node;
     std::int8_t hit0;  // RXB0's filter, -1 RXM=11, -2 none
     std::int8_t hit1;  // RXB1's (looked at only when RXB0's is -2)
   };
-  struct TakerRow {
-    std::uint64_t gen = 0;    // accept_gen_ when the list was built
-    std::uint32_t begin = 0;  // in taker_pool_
-    std::uint32_t count = 0;
-  };
-  const TakerRow& takers(std::uint32_t id) {
-    if (taker_rows_[id].gen != accept_gen_) build_takers(id);
-    return taker_rows_[id];
+  const std::vector<Taker>& takers(std::uint32_t id) {
+    if (takers_gen_[id] != accept_gen_) build_takers(id);
+    return takers_[id];
   }
   void build_takers(std::uint32_t id);
-  std::vector<TakerRow> taker_rows_;  // [standard identifier]
-  std::vector<Taker> taker_pool_;     // the lists of this generation, one after another
+  std::vector<std::vector<Taker>> takers_;  // [standard identifier]
+  std::vector<std::uint64_t> takers_gen_;   // accept_gen_ when each list was built
   std::uint64_t accept_gen_ = 1;
-  std::uint64_t pool_gen_ = 0;        // the generation taker_pool_ holds lists of
   int rec_nonzero_nodes_ = 0;  // controllers with REC > 0 (they count successes down)
 
   struct Rule {
