@@ -15,6 +15,7 @@
 
 #include <array>
 #include <climits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -318,6 +319,123 @@ TEST(BusArbitration, WinnerAndLostRoundsMatchAPlainScanOnRandomQueuesAndAborts) 
     EXPECT_EQ(ref.one_shot_failures, ref.checked_failures) << "seed " << seed;
     EXPECT_GT(ref.checked_failures, 100) << "seed " << seed;
   }
+}
+
+// ---- delivery ----
+
+// The MCP2515's acceptance as the datasheet states it, from the RxConfig alone: RXB0's
+// filters RXF0-1 under RXM0 first, then RXB1's RXF2-5 under RXM1; a filter applies to
+// the frame format its EXIDE names. Returns (rx buffer, FILHIT) or nullopt.
+std::optional<std::pair<int, int>> plain_acceptance(const RxConfig& rx, const can::Frame& f) {
+  const std::uint32_t id = f.extended ? f.id : f.id << 18;
+  for (int b = 0; b < kRxBufferCount; ++b) {
+    if (rx.accept_all[static_cast<std::size_t>(b)]) return std::pair{b, -1};
+    const std::uint32_t mask = f.extended ? rx.masks[static_cast<std::size_t>(b)]
+                                          : rx.masks[static_cast<std::size_t>(b)] & 0x1FFC0000U;
+    for (int k = b == 0 ? 0 : 2; k < (b == 0 ? 2 : kRxFilterCount); ++k) {
+      const RxFilter& flt = rx.filters[static_cast<std::size_t>(k)];
+      if (flt.extended == f.extended && ((id ^ flt.id) & mask) == 0) return std::pair{b, k};
+    }
+  }
+  return std::nullopt;
+}
+
+RxConfig random_rx(std::mt19937_64& rng) {
+  RxConfig rx;
+  for (int b = 0; b < kRxBufferCount; ++b) {
+    rx.accept_all[static_cast<std::size_t>(b)] = rng() % 4 == 0;
+    static constexpr std::uint32_t kMasks[] = {0x7FF, 0x7F0, 0x7FC, 0x700, 0x000};
+    rx.masks[static_cast<std::size_t>(b)] = rng() % 6 == 0 ? static_cast<std::uint32_t>(rng()) & 0x1FFFFFFFU
+                                                            : std_mask(kMasks[rng() % 5]);
+  }
+  for (auto& flt : rx.filters) {
+    flt = rng() % 5 == 0 ? ext_filter(static_cast<std::uint32_t>(rng()) & 0x1FFFFFFFU)
+                         : std_filter(0x100 + static_cast<std::uint32_t>(rng() % 16));
+  }
+  return rx;
+}
+
+struct Delivery {
+  int node;
+  int rx_buffer;
+  int filter_hit;
+  bool operator==(const Delivery&) const = default;
+};
+
+TEST(BusDelivery, AFrameReachesExactlyTheControllersWhoseFiltersMatchInIndexOrder) {
+  constexpr int kNodes = 9;
+  Bench b(kNodes);
+  std::mt19937_64 rng(20261215);
+  std::vector<RxConfig> config(kNodes);
+  std::vector<Delivery> got;
+  for (int i = 0; i < kNodes; ++i) {
+    b.bus.controller(i).on_rx([&got, i](const RxMessage& m) { got.push_back({i, m.rx_buffer, m.filter_hit}); });
+    config[static_cast<std::size_t>(i)] = random_rx(rng);
+    b.bus.controller(i).configure_rx(config[static_cast<std::size_t>(i)]);
+  }
+  std::vector<bool> connected(kNodes, true);
+  int delivered = 0;
+  int refused = 0;
+  for (int step = 0; step < 4000; ++step) {
+    // Filters change between frames, and a node leaves the bus or comes back now and then.
+    if (rng() % 8 == 0) {
+      const int n = static_cast<int>(rng() % kNodes);
+      config[static_cast<std::size_t>(n)] = random_rx(rng);
+      b.bus.controller(n).configure_rx(config[static_cast<std::size_t>(n)]);
+    }
+    if (rng() % 40 == 0) {
+      const int n = 1 + static_cast<int>(rng() % (kNodes - 1));  // node 0 stays to send
+      connected[static_cast<std::size_t>(n)] = !connected[static_cast<std::size_t>(n)];
+      if (connected[static_cast<std::size_t>(n)]) b.bus.reconnect(n); else b.bus.disconnect(n);
+    }
+    int sender = static_cast<int>(rng() % kNodes);
+    if (!connected[static_cast<std::size_t>(sender)]) sender = 0;
+    const bool ext = rng() % 6 == 0;
+    const std::uint32_t id = ext ? static_cast<std::uint32_t>(rng()) & can::kMaxExtendedId
+                                 : rng() % 8 == 0 ? static_cast<std::uint32_t>(rng() % 0x800)
+                                                  : 0x100 + static_cast<std::uint32_t>(rng() % 16);
+    const can::Frame f = rng() % 5 == 0 ? can::Frame::make_remote(id, 2, ext) : data(id, {0x5A, 0x0F}, ext);
+    std::vector<Delivery> want;
+    for (int n = 0; n < kNodes; ++n) {
+      if (n == sender || !connected[static_cast<std::size_t>(n)]) continue;
+      if (const auto a = plain_acceptance(config[static_cast<std::size_t>(n)], f)) want.push_back({n, a->first, a->second});
+    }
+    got.clear();
+    ASSERT_TRUE(b.bus.controller(sender).submit(0, f));
+    b.sched.run_until(b.sched.now() + 2'000'000);
+    ASSERT_FALSE(b.bus.controller(sender).tx_pending(0)) << "step " << step;
+    ASSERT_EQ(got, want) << "step " << step << " id 0x" << std::hex << id << (ext ? " extended" : "");
+    delivered += static_cast<int>(want.size());
+    refused += kNodes - 1 - static_cast<int>(want.size());
+  }
+  // Both sides were exercised: frames taken and frames refused by filters.
+  EXPECT_GT(delivered, 4000);
+  EXPECT_GT(refused, 4000);
+}
+
+TEST(BusDelivery, ReconfiguredFiltersTakeEffectAtTheNextFrame) {
+  Bench b(2);
+  std::vector<std::uint32_t> got;
+  b.bus.controller(1).on_rx([&got](const RxMessage& m) { got.push_back(m.frame.id); });
+  RxConfig rx;
+  rx.accept_all = {false, false};
+  rx.masks = {std_mask(0x7FF), std_mask(0x7FF)};
+  for (auto& flt : rx.filters) flt = std_filter(0x100);
+  b.bus.controller(1).configure_rx(rx);
+  auto send = [&](std::uint32_t id) {
+    ASSERT_TRUE(b.bus.controller(0).submit(0, data(id)));
+    b.sched.run_until(b.sched.now() + 2'000'000);
+  };
+  send(0x100);
+  send(0x200);
+  EXPECT_EQ(got, (std::vector<std::uint32_t>{0x100}));
+  // Now 0x200 only: 0x100, taken a frame ago, must not come through a list kept from then.
+  for (auto& flt : rx.filters) flt = std_filter(0x200);
+  b.bus.controller(1).configure_rx(rx);
+  got.clear();
+  send(0x100);
+  send(0x200);
+  EXPECT_EQ(got, (std::vector<std::uint32_t>{0x200}));
 }
 
 }  // namespace
