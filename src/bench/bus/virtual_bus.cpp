@@ -488,6 +488,12 @@ void VirtualBus::recover(int node) {
 }
 
 void VirtualBus::update_state(Mcp2515& c, TimeNs t) {
+  // Every frame calls this for its sender: error-active with both counters below the
+  // warning level stays so (can::state_for_counters) without the call.
+  if (c.state_ == can::ControllerState::error_active && c.tec_ < CAN_ERROR_WARNING_THRESHOLD &&
+      c.rec_ < CAN_ERROR_WARNING_THRESHOLD) {
+    return;
+  }
   const can::ControllerState next = can::state_for_counters(c.tec_, c.rec_);
   if (next == c.state_) return;
   const can::ControllerState prev = c.state_;
