@@ -14,6 +14,11 @@ the bench's) luck.
   seed_sweep_test.py HILBENCH SOURCE_DIR --only NAME:SEED
                                                     runs that one case and reports it (the
                                                     failing side: rough-floor:5 fails)
+  seed_sweep_test.py HILBENCH SOURCE_DIR --campaign NAME:FIRST-LAST OUT.yaml
+                                                    writes a campaign of scenario NAME (or
+                                                    every scenario, NAME "all") at seeds
+                                                    FIRST..LAST, for a sweep by hand:
+                                                    hilbench run OUT.yaml -j 2
 Exit 0 when every scenario run passed, 1 otherwise.
 """
 import json
@@ -99,6 +104,16 @@ if args[:1] == ["--write"]:
     with open(fixture_path, "w", encoding="utf-8") as f:
         f.write(campaign_text(sweep_cases()))
     print(f"wrote {fixture_path}")
+    sys.exit(0)
+
+if args[:1] == ["--campaign"] and len(args) == 3:
+    name, seeds = args[1].split(":")
+    first, last = (int(k) for k in seeds.split("-"))
+    _, named = scenario_blocks(open(paper_path, encoding="utf-8").read())
+    names = [n for n, _ in named] if name == "all" else [name]
+    with open(args[2], "w", encoding="utf-8") as f:
+        f.write(campaign_text([(n, seed) for seed in range(first, last + 1) for n in names]))
+    print(f"wrote {args[2]}")
     sys.exit(0)
 
 if args[:1] == ["--only"]:
