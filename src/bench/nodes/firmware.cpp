@@ -141,6 +141,13 @@ class WheelNode final : public NodeFirmware {
 /// (no Mecanum gains); the bumps the wheels are down for shake the accelerometer, so a
 /// slip flag there does not hand the pose to the inertial velocity (the chassis' tilt on
 /// the bumps puts g sin(tilt) into it: 0.1 m/s too fast within a second in rough-floor).
+/// On the normal wheels the turns skid sideways where no encoder sees it, so the position
+/// is also corrected from the laser against the map (InertialRules::laser_map_fix): each
+/// LASER_OBSTACLES sector minimum is predicted from the pose of the scan's time by casting
+/// the scanner's beams at the map's obstacles. A range that both show moves the position
+/// along the prediction's gradient; an obstacle seen where the map puts none in that
+/// sector, or missing where it puts one (the vehicle is past an obstacle's edge, or not
+/// yet), moves it along the heading by the nearest shift that agrees.
 class InertialNode final : public NodeFirmware {
  public:
   InertialNode(NodeConfig c, Scheduler& s, NodePort& p, const Catalogue& cat, ImuHw hw)
@@ -173,6 +180,10 @@ class InertialNode final : public NodeFirmware {
       const int w = n[5] - '1';
       if (w < 0 || w > 3 || !cfg_.inertial.steady_restart_on_commands) return;
       rough_.commanded(t, static_cast<std::size_t>(w), d.get(agv_names::kTargetSpeed) * cfg_.vehicle.wheel_radius_m);
+    } else if (n == "LASER_OBSTACLES") {
+      if (!cfg_.inertial.laser_map_fix || !normal_wheels_ || !calibrated_ || d.get("LaserValid") < 0.5) return;
+      laser_fix({d.get("Sector1Distance"), d.get("Sector2Distance"), d.get("Sector3Distance"),
+                 d.get("Sector4Distance"), d.get("Sector5Distance")});
     }
   }
   bool local_io_ok() const override { return imu_ok_; }
@@ -255,6 +266,91 @@ class InertialNode final : public NodeFirmware {
     const double c = std::cos(pose_.yaw_rad), s = std::sin(pose_.yaw_rad);
     pose_.x_m += (c * vx_ - s * vy_) * dt;
     pose_.y_m += (s * vx_ + c * vy_) * dt;
+    pose_hist_[pose_n_++ % kPoseHist] = pose_;
+  }
+
+  /// The laser's sector minimum of sector `s` (36 degrees each, from the right) as the map
+  /// predicts it from pose `p`: the scanner's 1-degree beams against the obstacles;
+  /// kLaserReachM when none is within reach.
+  double predicted_sector_m(const Pose2& p, int s) const {
+    const double c = std::cos(p.yaw_rad), sn = std::sin(p.yaw_rad);
+    const double ox = p.x_m + c * kLaserXM, oy = p.y_m + sn * kLaserXM;
+    double best = kLaserReachM;
+    const int last = s < 4 ? 36 * s + 35 : 180;
+    for (int b = 36 * s; b <= last; ++b) {
+      const double a = p.yaw_rad + (b - 90) * kPi / 180.0;
+      const double dir[2] = {std::cos(a), std::sin(a)};
+      for (const Rect& r : cfg_.world.obstacles) {
+        // Slab test: where the beam enters the rectangle.
+        const double lo[2] = {r.x_m - ox, r.y_m - oy}, hi[2] = {r.x_m + r.w_m - ox, r.y_m + r.h_m - oy};
+        double t0 = 0, t1 = best;
+        bool hit = true;
+        for (int k = 0; k < 2 && hit; ++k) {
+          if (std::abs(dir[k]) < 1e-12) {
+            hit = lo[k] <= 0 && hi[k] >= 0;
+            continue;
+          }
+          double ta = lo[k] / dir[k], tb = hi[k] / dir[k];
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+          hit = t0 <= t1;
+        }
+        if (hit && t0 > 0) best = std::min(best, t0);
+      }
+    }
+    return best;
+  }
+
+  /// Corrects the position from the laser's sector minima against the map (class
+  /// comment). The sectors come from a scan about kLaserAgeNs old, so the prediction uses
+  /// the pose of then and the correction moves the pose of now.
+  void laser_fix(const std::array<double, 5>& measured) {
+    if (std::abs(yaw_rate_) > kLaserMaxYawRate) return;
+    const std::size_t back = static_cast<std::size_t>(kLaserAgeNs / kSampleNs);
+    if (pose_n_ < back + 1) return;
+    const Pose2 then = pose_hist_[(pose_n_ - 1 - back) % kPoseHist];
+    double dx = 0, dy = 0;
+    for (int s = 0; s < 5; ++s) {
+      const double m = std::min(measured[static_cast<std::size_t>(s)], kLaserReachM);
+      const double p = predicted_sector_m(then, s);
+      const bool echo = m < kLaserReachM, predicted = p < kLaserReachM;
+      if (echo && predicted) {
+        // A range: along the prediction's gradient, if the difference is the obstacle's.
+        if (std::abs(m - p) > kLaserGateM) continue;
+        constexpr double kStep = 0.01;
+        Pose2 qx = then, qy = then;
+        qx.x_m += kStep;
+        qy.y_m += kStep;
+        const double gx = (predicted_sector_m(qx, s) - p) / kStep, gy = (predicted_sector_m(qy, s) - p) / kStep;
+        const double g2 = gx * gx + gy * gy;
+        if (g2 < 0.25 || g2 > 4.0) continue;  // not observed, or the minimum jumps (an edge)
+        dx += (m - p) * gx / g2;
+        dy += (m - p) * gy / g2;
+      } else if (echo != predicted) {
+        // An edge: the obstacle seen where the map has none in the sector, or the other
+        // way round; the nearest shift along the heading (within the gate) that agrees.
+        const double c = std::cos(then.yaw_rad), sn = std::sin(then.yaw_rad);
+        for (double k = 0.02; k <= kLaserGateM + 1e-9; k += 0.02) {
+          bool found = false;
+          for (double sign : {-1.0, 1.0}) {
+            Pose2 q = then;
+            q.x_m += sign * k * c;
+            q.y_m += sign * k * sn;
+            const double pq = predicted_sector_m(q, s);
+            if ((pq < kLaserReachM) == echo && (!echo || std::abs(pq - m) <= kLaserGateM)) {
+              dx += sign * k * c;
+              dy += sign * k * sn;
+              found = true;
+              break;
+            }
+          }
+          if (found) break;
+        }
+      }
+    }
+    pose_.x_m += kLaserGain * dx;
+    pose_.y_m += kLaserGain * dy;
   }
 
   /// The two slip indicators (class comment), every sample; true while either is above
@@ -356,6 +452,19 @@ class InertialNode final : public NodeFirmware {
   static constexpr double kGyroRowWeight = 10.0;  // gyro rate against wheel rates [rad/s per rad/s]
   static constexpr std::size_t kRing = 80;      // 400 ms of samples
   static constexpr std::size_t kEnd = 10;       // 50 ms averaged at each end
+  // The laser's map fix (laser_fix): the scanner's place on the body (the plant's
+  // default), the reach within which the map is compared, the largest difference taken
+  // for the map's obstacle (and the largest shift an edge is searched over), the share
+  // of the summed differences taken per LASER_OBSTACLES (every 50 ms), the yaw rate
+  // above which it waits, and the scan's age when its sectors arrive (a telegram of 181
+  // values at 38400 Bd takes 97 ms, then up to 50 ms to the next message).
+  static constexpr double kLaserXM = 0.42;
+  static constexpr double kLaserReachM = 8.0;
+  static constexpr double kLaserGateM = 0.4;
+  static constexpr double kLaserGain = 0.3;
+  static constexpr double kLaserMaxYawRate = 0.3;
+  static constexpr TimeNs kLaserAgeNs = 130 * kMs;
+  static constexpr std::size_t kPoseHist = 64;  // 320 ms of poses
   ImuHw hw_;
   EncoderCache motion_enc_, velocity_enc_, pose_enc_;
   WheelJacobian j_;
@@ -380,6 +489,8 @@ class InertialNode final : public NodeFirmware {
   double slip_speed_ = 0;
   TimeNs slip_until_ns_ = 0;
   std::uint8_t counter_ = 0, pose_counter_ = 0;
+  std::array<Pose2, kPoseHist> pose_hist_{};
+  std::size_t pose_n_ = 0;
 };
 
 // ------------------------------------------------------------------ laser node 6

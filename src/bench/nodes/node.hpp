@@ -126,6 +126,9 @@ struct InertialRules {
   /// and the encoders as the velocity even while slip is flagged. Off: the Mecanum
   /// kinematics whatever the set, and the inertial velocity while slip is flagged.
   bool wheel_set_odometry = true;
+  /// On the normal wheels: the position corrected from LASER_OBSTACLES' sector minima
+  /// against the map's obstacles (the encoders do not see the skid of the turns).
+  bool laser_map_fix = true;
 };
 
 /// What every node knows at start-up (its configuration).
