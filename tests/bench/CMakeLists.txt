@@ -64,7 +64,7 @@ set_tests_properties(bench.slurm_campaign PROPERTIES TIMEOUT 480 SKIP_RETURN_COD
 
 # The paper campaign across seeds (fixtures/campaigns/paper-seeds.yaml, generated from
 # paper.yaml by the script): every verdict must PASS, and the fixture must be what
-# paper.yaml gives. Its failing side: rough-floor at seed 5, which still misses its goal
+# paper.yaml gives. Its failing side: rough-floor at seed 35, which still misses its goal
 # (docs/bench.md, "The paper campaign across seeds"; when it no longer does, the sweep's
 # rough-floor seeds grow and this case moves to the next failing seed).
 add_test(NAME bench.seed_sweep
@@ -72,6 +72,6 @@ add_test(NAME bench.seed_sweep
 set_tests_properties(bench.seed_sweep PROPERTIES TIMEOUT 300)
 add_test(NAME bench.seed_sweep_sees_a_failing_seed
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/seed_sweep_test.py $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR}
-                 --only rough-floor:5)
+                 --only rough-floor:35)
 set_tests_properties(bench.seed_sweep_sees_a_failing_seed PROPERTIES
-                     PASS_REGULAR_EXPRESSION "rough-floor-s5: FAIL goal_reached")
+                     PASS_REGULAR_EXPRESSION "rough-floor-s35: FAIL goal_reached")
