@@ -1135,6 +1135,28 @@ TEST(Runner, PaperRoughFloorAtSeed2WithTheMecanumOdometryOnTheNormalWheelsMisses
   expect(run.result, "goal_reached", false);
 }
 
+// At seeds 5 and 6 the crossing's turns on the normal wheels skid the chassis sideways
+// where no encoder sees it (MAP_POSE 0.31 and 0.15 m off the truth when the last leg
+// begins, 0.33 and 0.44 m at the end): node 5 corrects its position from the laser's
+// sector minima against the map's box (its near face, and its edge as the scanner passes
+// it), and the vehicle stops within 0.3 m of the goal.
+TEST(Runner, PaperRoughFloorAtSeeds5And6TheLaserAgainstTheMapReachesTheGoal) {
+  for (std::uint64_t seed : {5, 6}) {
+    SCOPED_TRACE(seed);
+    const ScenarioRun run = paper_scenario_at_seed("rough-floor", seed);
+    for (const char* k : {"goal_reached", "rough_switch", "no_lateral_on_normal_wheels", "switch_back_on_smooth",
+                          "normal_wheels_on_rough", "rough_floor_only_on_rough"})
+      expect(run.result, k, true);
+  }
+}
+
+TEST(Runner, PaperRoughFloorAtSeed5WithoutTheLaserAgainstTheMapMissesTheGoal) {
+  InertialRules rules;
+  rules.laser_map_fix = false;  // node 5's earlier rule: the encoders alone on the normal wheels
+  const ScenarioRun run = paper_scenario_at_seed("rough-floor", 5, rules);
+  expect(run.result, "goal_reached", false);
+}
+
 TEST(Runner, PaperRoughFloorThatFeelsSmoothFailsTheRoughCriteria) {
   Campaign c = load_campaign(AGV_FIXTURES_DIR "/campaigns/paper.yaml");
   const int i = index_of(c, "rough-floor");
