@@ -129,9 +129,6 @@ TEST(MappedRange, AProcessWithLockedMemoryReadsInsteadOfMapping) {
 // process: the handler passes it on to the default disposition.
 TEST(MappedRangeDeathTest, ASigbusOutsideEveryRangeStillEndsTheProcess) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  test::TempDir dir;
-  const std::string path = dir.file("bytes");
-  test::write_text(path, numbered_bytes(4 * 4096));
 #if defined(__SANITIZE_ADDRESS__)
   // What was there before is AddressSanitizer's handler: it reports the BUS and ends the
   // process (abort_on_error: SIGABRT, else exit code 1).
@@ -143,12 +140,23 @@ TEST(MappedRangeDeathTest, ASigbusOutsideEveryRangeStillEndsTheProcess) {
   const auto ended_as_before = ::testing::KilledBySignal(SIGBUS);
   const char* const report = "";
 #endif
+  // The threadsafe style runs this body again in a child that dies before any destructor
+  // runs, so the child makes its file, opens it and removes it (and its folder) before the
+  // fault: the descriptors keep the file alive and nothing is left behind.
   EXPECT_EXIT(
       {
-        const UniqueFd fd = open_read(path);
+        UniqueFd fd;
+        UniqueFd writable;
+        {
+          test::TempDir dir;
+          const std::string path = dir.file("bytes");
+          test::write_text(path, numbered_bytes(4 * 4096));
+          fd = open_read(path);
+          writable = UniqueFd(::open(path.c_str(), O_RDWR | O_CLOEXEC));
+        }
         const MappedRange live = MappedRange::map(fd.get(), 0, 4 * 4096);  // installs the handler
         void* p = ::mmap(nullptr, 4 * 4096, PROT_READ, MAP_PRIVATE, fd.get(), 0);
-        if (p == MAP_FAILED || ::truncate(path.c_str(), 100) != 0) std::_Exit(3);
+        if (!writable.valid() || p == MAP_FAILED || ::ftruncate(writable.get(), 100) != 0) std::_Exit(3);
         volatile const char* outside = static_cast<const char*>(p) + 3 * 4096;
         (void)*outside;
         std::_Exit(live.valid() ? 0 : 4);

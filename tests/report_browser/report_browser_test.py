@@ -29,6 +29,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 
 try:
     from selenium import webdriver
@@ -54,19 +55,28 @@ def run(cmd, ok_codes):
     return p.stdout
 
 
-def browser(script=True):
+def browser(scratch, script=True):
+    """A headless chromium whose profile and temporary files (its singleton socket and
+    cookie) live in SCRATCH, which the caller removes; without it chromium leaves an
+    org.chromium.Chromium.* folder in /tmp behind on every run."""
     for path in (CHROMIUM, DRIVER):
         if not os.path.exists(path):
             fail(f"{path} is missing: install chromium and chromium-driver (scripts/setup does)")
+    os.makedirs(scratch, exist_ok=True)
     o = Options()
     o.binary_location = CHROMIUM
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-              "--window-size=1300,1800", "--disable-extensions", "--no-first-run"):
+              "--window-size=1300,1800", "--disable-extensions", "--no-first-run",
+              "--user-data-dir=" + os.path.join(scratch, "profile")):
         o.add_argument(a)
     o.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     if not script:
         o.add_experimental_option("prefs", {"profile.managed_default_content_settings.javascript": 2})
-    return webdriver.Chrome(service=Service(DRIVER), options=o)
+    d = webdriver.Chrome(service=Service(DRIVER, env=dict(os.environ, TMPDIR=scratch)), options=o)
+    if not os.path.isdir(os.path.join(scratch, "profile")):
+        d.quit()
+        fail(f"chromium did not take its profile in {scratch}")
+    return d
 
 
 def check_page(d, path, name, work, failing, want_plots=()):
@@ -239,19 +249,20 @@ def main():
             run([tool, "run", os.path.join(src, "fixtures/campaigns", campaign), "--out", out, "-j", "2", "--quiet"],
                 codes)
             reports.append((name, os.path.join(out, "report.html"), failing, ("s0-signals-",)))
-    d = browser()
-    counts = {}
-    try:
-        for name, path, failing, want in reports:
-            counts[name] = check_page(d, path, name, work, failing, want)
-    finally:
-        d.quit()
-    d = browser(script=False)
-    try:
-        for name, path, _, _ in reports:
-            check_without_script(d, path, name, counts[name])
-    finally:
-        d.quit()
+    with tempfile.TemporaryDirectory(prefix="agv-chromium-") as scratch:
+        d = browser(os.path.join(scratch, "with-script"))
+        counts = {}
+        try:
+            for name, path, failing, want in reports:
+                counts[name] = check_page(d, path, name, work, failing, want)
+        finally:
+            d.quit()
+        d = browser(os.path.join(scratch, "without-script"), script=False)
+        try:
+            for name, path, _, _ in reports:
+                check_without_script(d, path, name, counts[name])
+        finally:
+            d.quit()
     print("report_browser_test: every check passed")
 
 
