@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -19,10 +20,11 @@ std::uint64_t low_mask(unsigned length) {
 unsigned motorola_msb(const Signal& s) { return (s.start_bit / 8U) * 8U + (7U - s.start_bit % 8U); }
 
 void check_fits(const Signal& s, std::size_t payload_size) {
-  if (static_cast<std::size_t>(s.bytes_needed()) > payload_size)
+  const int needed = s.bytes_needed();
+  if (static_cast<std::size_t>(needed) > payload_size)
     throw std::invalid_argument(fmt::format("signal '{}' needs {} payload bytes, the frame has {}",
-                                            s.name, s.bytes_needed(), payload_size));
-  if (s.bytes_needed() > 8)
+                                            s.name, needed, payload_size));
+  if (needed > 8)
     throw std::invalid_argument(fmt::format("signal '{}' lies beyond the first 8 bytes: the codec decodes classical payloads only",
                                             s.name));
 }
@@ -69,13 +71,23 @@ const Signal* top_multiplexor(const Message& m) {
 
 }  // namespace
 
+std::uint64_t payload_word(std::span<const std::uint8_t> payload) {
+  std::uint64_t v = 0;
+  std::memcpy(&v, payload.data(), std::min<std::size_t>(payload.size(), 8));
+  if constexpr (std::endian::native == std::endian::big) v = __builtin_bswap64(v);
+  return v;
+}
+
+std::uint64_t bits_of_word(const Signal& signal, std::uint64_t word) {
+  const std::uint64_t mask = low_mask(signal.length);
+  if (signal.byte_order == ByteOrder::intel) return (word >> signal.start_bit) & mask;
+  const unsigned shift = 64U - motorola_msb(signal) - signal.length;
+  return (__builtin_bswap64(word) >> shift) & mask;
+}
+
 std::uint64_t read_bits(const Signal& signal, std::span<const std::uint8_t> payload) {
   check_fits(signal, payload.size());
-  const auto buf = padded(payload);
-  const std::uint64_t mask = low_mask(signal.length);
-  if (signal.byte_order == ByteOrder::intel) return (load_le(buf) >> signal.start_bit) & mask;
-  const unsigned shift = 64U - motorola_msb(signal) - signal.length;
-  return (load_be(buf) >> shift) & mask;
+  return bits_of_word(signal, payload_word(payload));
 }
 
 void write_bits(const Signal& signal, std::uint64_t bits, std::span<std::uint8_t> payload) {

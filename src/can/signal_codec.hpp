@@ -56,6 +56,13 @@ struct SignalValue {
 /// The signal's bits from `payload`; throws std::invalid_argument if the payload is too
 /// short to hold the signal.
 std::uint64_t read_bits(const Signal& signal, std::span<const std::uint8_t> payload);
+/// The first min(8, size) bytes of `payload` as one little-endian word (byte 0 lowest;
+/// missing bytes 0): what bits_of_word reads a payload's signals from.
+std::uint64_t payload_word(std::span<const std::uint8_t> payload);
+/// The signal's bits from payload_word(payload), without read_bits' check: the caller
+/// knows the signal lies within the payload's first 8 bytes (check it with read_bits or
+/// decode_message once per frame, then read any signal of the frame this way).
+std::uint64_t bits_of_word(const Signal& signal, std::uint64_t word);
 /// Writes the low `signal.length` bits of `bits` into `payload`, leaving other bits alone;
 /// throws std::invalid_argument if the payload is too short.
 void write_bits(const Signal& signal, std::uint64_t bits, std::span<std::uint8_t> payload);

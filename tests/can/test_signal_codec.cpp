@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 #include <random>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -188,6 +189,64 @@ TEST(SignalCodec, ShortPayloadIsRejected) {
   const std::array<std::uint8_t, 2> two{1, 2};
   EXPECT_THROW((void)read_bits(s, two), std::invalid_argument);
   EXPECT_EQ(read_bits(s, std::array<std::uint8_t, 3>{0, 0x34, 0x12}), 0x1234U);
+}
+
+// The bits of a signal read one at a time in the DBC's numbering: Intel from start_bit
+// upwards (LSB first), Motorola from start_bit (the MSB) down each byte, then on to bit 7
+// of the next byte.
+std::uint64_t reference_bits(const Signal& s, std::span<const std::uint8_t> payload) {
+  auto bit = [&](unsigned k) -> std::uint64_t {
+    const std::size_t byte = k / 8U;
+    return byte < payload.size() ? (payload[byte] >> (k % 8U)) & 1U : 0U;
+  };
+  std::uint64_t v = 0;
+  if (s.byte_order == ByteOrder::intel) {
+    for (unsigned i = 0; i < s.length; ++i) v |= bit(s.start_bit + i) << i;
+    return v;
+  }
+  unsigned k = s.start_bit;
+  for (unsigned i = 0; i < s.length; ++i) {
+    v = (v << 1U) | bit(k);
+    k = k % 8U == 0 ? k + 15U : k - 1U;
+  }
+  return v;
+}
+
+TEST(SignalCodec, BitsFromThePayloadWordAreTheBitsReadOneAtATime) {
+  std::mt19937_64 rng(20261215);
+  int checked = 0;
+  for (const ByteOrder order : {ByteOrder::intel, ByteOrder::motorola}) {
+    for (std::uint16_t start = 0; start < 64; ++start) {
+      for (std::uint16_t length = 1; length <= 64; ++length) {
+        const Signal s = sig(start, length, order);
+        const int bytes = s.bytes_needed();
+        if (bytes > 8) continue;
+        if (order == ByteOrder::intel && start + length > 64) continue;
+        for (int i = 0; i < 4; ++i) {
+          Bytes b{};
+          for (auto& x : b) x = static_cast<std::uint8_t>(rng());
+          const std::span<const std::uint8_t> payload(b.data(), static_cast<std::size_t>(bytes));
+          const std::uint64_t want = reference_bits(s, payload);
+          ASSERT_EQ(read_bits(s, payload), want) << start << "|" << length << (order == ByteOrder::intel ? "@1" : "@0");
+          ASSERT_EQ(bits_of_word(s, payload_word(payload)), want) << start << "|" << length;
+          ASSERT_EQ(bits_of_word(s, payload_word(b)), want) << start << "|" << length;  // bytes beyond: not read
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(checked, 4 * (2080 + 2080));  // 2080 layouts within 8 bytes in each order
+}
+
+TEST(SignalCodec, TheReferenceReadingSeesAByteOrderTakenForTheOther) {
+  // The failing side of the comparison above: read in the other order, the same bits differ.
+  const Signal intel = sig(4, 12, ByteOrder::intel);
+  Signal motorola = intel;
+  motorola.byte_order = ByteOrder::motorola;
+  const Bytes b{0x5a, 0xc3, 0x0f, 0, 0, 0, 0, 0};
+  EXPECT_EQ(bits_of_word(intel, payload_word(b)), reference_bits(intel, b));
+  EXPECT_NE(bits_of_word(motorola, payload_word(b)), reference_bits(intel, b));
+  EXPECT_EQ(bits_of_word(motorola, payload_word(b)), reference_bits(motorola, b));
 }
 
 // ---------------------------------------------------------------------------------------

@@ -395,7 +395,8 @@ std::string scenario_section(const ScenarioResult& s, double top) {
 
 }  // namespace
 
-void write_report_html(const CampaignResult& r, const TextSink& out) {
+ReportHtmlWriter::ReportHtmlWriter(const CampaignResult& r, TextSink sink) : out_(std::move(sink)) {
+  const TextSink& out = out_;
   std::string h = html::page_open(r.campaign + " - hilbench report",
                                   "div.evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
   int passed = 0;
@@ -417,14 +418,21 @@ void write_report_html(const CampaignResult& r, const TextSink& out) {
     for (const auto& c : s.criteria)
       if (c.name == "bus_load_max" && std::isfinite(c.limit)) top = std::max(top, c.limit);
   }
-  top = std::min(100.0, std::ceil(top / 10.0) * 10.0);
+  top_ = std::min(100.0, std::ceil(top / 10.0) * 10.0);
+}
 
+void ReportHtmlWriter::scenario(const ScenarioResult& full) { out_(scenario_section(full, top_)); }
+
+void ReportHtmlWriter::finish() { out_(html::page_close()); }
+
+void write_report_html(const CampaignResult& r, const TextSink& out) {
+  ReportHtmlWriter w(r, out);
   // Each scenario's section with its details, read back (DetailStore) only while it is written.
   for (const auto& stored : r.scenarios) {
     ScenarioResult storage;
-    out(scenario_section(with_details(stored, storage), top));
+    w.scenario(with_details(stored, storage));
   }
-  out(html::page_close());
+  w.finish();
 }
 
 }  // namespace hil::bench

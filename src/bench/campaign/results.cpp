@@ -472,15 +472,18 @@ namespace {
 
 // `text` (a value's dump(1)) as it is written nested `depth` levels deep: every line after
 // the first indented by `depth` more spaces (dump never puts a raw newline in a string).
+// Built in one piece and written once.
 void write_nested(const TextSink& out, const std::string& text, std::size_t depth) {
-  const std::string step = "\n" + std::string(depth, ' ');
+  std::string nested;
+  nested.reserve(text.size() + text.size() / 8 * depth + depth);
   std::size_t at = 0;
   for (std::size_t nl = text.find('\n'); nl != std::string::npos; nl = text.find('\n', at)) {
-    out(std::string_view(text).substr(at, nl - at));
-    out(step);
+    nested.append(text, at, nl + 1 - at);
+    nested.append(depth, ' ');
     at = nl + 1;
   }
-  out(std::string_view(text).substr(at));
+  nested.append(text, at, std::string::npos);
+  out(nested);
 }
 
 std::string collect(const std::function<void(const TextSink&)>& write) {
@@ -491,28 +494,53 @@ std::string collect(const std::function<void(const TextSink&)>& write) {
 
 }  // namespace
 
-void write_summary_json(const CampaignResult& r, const TextSink& out) {
-  // to_json(r).dump(1), written a member at a time and the scenarios one by one, each
-  // built (its details read back) only while it is written.
+// to_json(r).dump(1), written a member at a time and the scenarios one by one, each
+// built only while it is written. The head's members are in key order (nlohmann's
+// objects are sorted), "scenarios" among them: the constructor writes those before it.
+SummaryJsonWriter::SummaryJsonWriter(const CampaignResult& r, TextSink out)
+    : out_(std::move(out)), count_(r.scenarios.size()) {
   const json head = summary_head(r);
-  out("{\n");
+  out_("{\n");
+  bool after = false;  // the members after "scenarios" go to tail_
   std::size_t left = head.size();
   for (const auto& [key, value] : head.items()) {
-    out(" " + json(key).dump() + ": ");
-    if (key == "scenarios" && !r.scenarios.empty()) {
-      out("[\n");
-      for (std::size_t i = 0; i < r.scenarios.size(); ++i) {
-        out("  ");
-        write_nested(out, scenario_json(r.scenarios[i]).dump(1), 2);
-        out(i + 1 < r.scenarios.size() ? ",\n" : "\n");
-      }
-      out(" ]");
-    } else {
-      write_nested(out, value.dump(1), 1);
+    --left;
+    if (key == "scenarios") {
+      out_(" " + json(key).dump() + ": ");
+      if (count_ > 0) out_("[\n");
+      tail_ = count_ > 0 ? " ]" : "[]";
+      tail_ += left > 0 ? ",\n" : "\n";
+      after = true;
+      continue;
     }
-    out(--left > 0 ? ",\n" : "\n");
+    const TextSink to_tail = [&](std::string_view piece) { tail_.append(piece); };
+    const TextSink& sink = after ? to_tail : out_;
+    sink(" " + json(key).dump() + ": ");
+    write_nested(sink, value.dump(1), 1);
+    sink(left > 0 ? ",\n" : "\n");
   }
-  out("}\n");
+  tail_ += "}\n";
+}
+
+void SummaryJsonWriter::scenario(const ScenarioResult& full) {
+  if (done_ >= count_) throw std::logic_error("SummaryJsonWriter: more scenarios than the campaign has");
+  out_("  ");
+  write_nested(out_, scenario_json(full).dump(1), 2);
+  out_(++done_ < count_ ? ",\n" : "\n");
+}
+
+void SummaryJsonWriter::finish() {
+  if (done_ != count_) throw std::logic_error("SummaryJsonWriter: finished before every scenario was written");
+  out_(tail_);
+}
+
+void write_summary_json(const CampaignResult& r, const TextSink& out) {
+  SummaryJsonWriter w(r, out);
+  for (const auto& s : r.scenarios) {
+    ScenarioResult storage;
+    w.scenario(with_details(s, storage));
+  }
+  w.finish();
 }
 
 std::string summary_json_text(const CampaignResult& r) {

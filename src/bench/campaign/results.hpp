@@ -255,6 +255,36 @@ void write_summary_json(const CampaignResult& r, const TextSink& out);
 void write_junit_xml(const CampaignResult& r, const TextSink& out);
 /// report.html: bench/campaign/report_page.cpp, drawn through analyzer/html_plot.hpp.
 void write_report_html(const CampaignResult& r, const TextSink& out);
+
+/// The two reports that show each scenario's details, written side by side (runner.cpp):
+/// construction writes what comes before the scenarios, scenario() the next scenario's
+/// part (given with its details: with_details), finish() the rest. write_summary_json and
+/// write_report_html are these with each scenario's details read back; writing both side
+/// by side reads each scenario's details once for the two.
+class SummaryJsonWriter {
+ public:
+  SummaryJsonWriter(const CampaignResult& r, TextSink out);
+  /// The next scenario of r.scenarios, with its details.
+  void scenario(const ScenarioResult& full);
+  void finish();
+
+ private:
+  TextSink out_;
+  std::string tail_;  // what follows the scenarios' array
+  std::size_t count_ = 0;  // of r.scenarios
+  std::size_t done_ = 0;
+};
+class ReportHtmlWriter {
+ public:
+  ReportHtmlWriter(const CampaignResult& r, TextSink out);
+  /// The next scenario of r.scenarios, with its details: its section.
+  void scenario(const ScenarioResult& full);
+  void finish();
+
+ private:
+  TextSink out_;
+  double top_ = 10;  // the top of every load plot
+};
 /// The same texts whole (tests): summary_json_text is to_json(r).dump(1) and a newline.
 std::string summary_json_text(const CampaignResult& r);
 std::string junit_xml_text(const CampaignResult& r);

@@ -343,10 +343,21 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     can::AtomicFile& log = set.add((out / "trace.log").string());
     can::AtomicFile& pcap = set.add((out / "trace.pcapng").string());
     can::AtomicFile& lcm_member = set.add((out / "telemetry.lcmlog").string());
-    // Each written piece by piece, a scenario at a time (its details read back then).
-    write_summary_json(result, [&](std::string_view piece) { summary.write(piece); });
+    // Each written piece by piece, a scenario at a time; summary.json and report.html side
+    // by side, so each scenario's details are read back once for both.
+    {
+      SummaryJsonWriter summary_writer(result, [&](std::string_view piece) { summary.write(piece); });
+      ReportHtmlWriter html_writer(result, [&](std::string_view piece) { html.write(piece); });
+      for (const auto& stored : result.scenarios) {
+        ScenarioResult storage;
+        const ScenarioResult& full = with_details(stored, storage);
+        summary_writer.scenario(full);
+        html_writer.scenario(full);
+      }
+      summary_writer.finish();
+      html_writer.finish();
+    }
     write_junit_xml(result, [&](std::string_view piece) { junit.write(piece); });
-    write_report_html(result, [&](std::string_view piece) { html.write(piece); });
     for (const auto& [name, content] : extra) set.add((out / name).string()).write(content);
     // A file of an earlier run's set this one lacks (certificate.json of a certify run)
     // goes with the commit.

@@ -26,11 +26,13 @@ double Decoded::get(std::string_view signal) const {
       const can::Signal& s = all[i];
       if (s.name != signal) continue;
       next_ = i + 1;
+      // Catalogue::decode checked that every signal the frame selects lies within its
+      // payload (the multiplexor too), so the bits come from the payload's word unchecked.
       if (s.multiplexer_value) {  // present only when the multiplexor selects its group
         const can::Signal* mux = top_multiplexor(*message);
-        if (mux == nullptr || can::read_bits(*mux, payload()) != *s.multiplexer_value) continue;
+        if (mux == nullptr || can::bits_of_word(*mux, word_) != *s.multiplexer_value) continue;
       }
-      return can::decode_signal(s, payload()).physical;
+      return can::bits_to_physical(s, can::bits_of_word(s, word_));
     }
   }
   throw std::out_of_range(fmt::format("message {} has no signal {}",
@@ -127,6 +129,7 @@ bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
   out.next_ = 0;
   out.size_ = static_cast<std::uint8_t>(std::min<std::size_t>(payload.size(), out.payload_.size()));
   std::copy_n(payload.begin(), out.size_, out.payload_.begin());
+  out.word_ = can::payload_word(out.payload());
   return true;
 }
 

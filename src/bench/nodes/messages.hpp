@@ -38,6 +38,7 @@ class Decoded {
   friend class Catalogue;
   std::array<std::uint8_t, 8> payload_{};
   std::uint8_t size_ = 0;
+  std::uint64_t word_ = 0;  // can::payload_word of the payload, read by every get()
   // Readers ask for a message's signals mostly in its order: with names unique in the
   // message (as the DBC reader ensures), the search for a name starts after the last one
   // found. Otherwise (a Database built by hand) the first match from the start counts.

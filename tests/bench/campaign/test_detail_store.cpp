@@ -13,9 +13,11 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -23,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench/campaign/certificate.hpp"
+#include "bench/campaign/runner.hpp"
 
 namespace hil::bench {
 namespace {
@@ -196,6 +199,65 @@ TEST(DetailStore, DetailsReadBackBitForBitSoTheReportsAreThoseOfTheCampaignInMem
   const nlohmann::json cert = certificate_json(in, stored);
   EXPECT_EQ(cert.at("scenarios").dump(), certificate_json(in, in_memory).at("scenarios").dump());
   EXPECT_NE(cert.at("scenarios").dump().find("MSG23"), std::string::npos);
+}
+
+// A pread that counts the records read back (each read whole here).
+int g_records_read = 0;
+ssize_t counting_pread(int fd, void* buf, std::size_t n, off_t at) {
+  ++g_records_read;
+  return ::pread(fd, buf, n, at);
+}
+
+std::string file_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(DetailStore, TheCampaignsReportsReadEachScenarioBackOnceForSummaryAndPage) {
+  Folder dir("agv_details_once");
+  const CampaignResult in_memory = campaign_of(3, 5);
+  CampaignResult stored = in_memory;
+  DetailStore::Calls calls;
+  calls.pread = &counting_pread;
+  const auto store = DetailStore::open(dir.path.string(), calls);
+  for (auto& s : stored.scenarios) store->keep(s);
+  g_records_read = 0;
+  write_campaign_outputs(stored, (dir.path / "out").string());
+  EXPECT_EQ(g_records_read, 3);  // summary.json and report.html side by side
+  EXPECT_EQ(file_text(dir.path / "out" / "summary.json"), summary_json_text(in_memory));
+  EXPECT_EQ(file_text(dir.path / "out" / "report.html"), report_html_text(in_memory));
+  EXPECT_EQ(file_text(dir.path / "out" / "junit.xml"), junit_xml_text(in_memory));
+}
+
+TEST(DetailStore, TheReportsWrittenOneAfterTheOtherReadEachScenarioBackTwice) {
+  // The failing side of the count above: each writer alone reads every scenario again.
+  Folder dir("agv_details_twice");
+  CampaignResult stored = campaign_of(3, 5);
+  DetailStore::Calls calls;
+  calls.pread = &counting_pread;
+  const auto store = DetailStore::open(dir.path.string(), calls);
+  for (auto& s : stored.scenarios) store->keep(s);
+  g_records_read = 0;
+  (void)summary_json_text(stored);
+  (void)report_html_text(stored);
+  EXPECT_EQ(g_records_read, 6);
+}
+
+TEST(SummaryJsonWriter, WritesTheSummaryOfACampaignWithoutScenariosAndRefusesAMiscount) {
+  CampaignResult none;
+  none.campaign = "empty";
+  std::string text;
+  SummaryJsonWriter w(none, [&](std::string_view piece) { text.append(piece); });
+  w.finish();
+  EXPECT_EQ(text, summary_json_text(none));
+  EXPECT_NE(text.find("\"scenarios\": []"), std::string::npos);
+  const CampaignResult two = campaign_of(2, 1);
+  SummaryJsonWriter short_one(two, [](std::string_view) {});
+  short_one.scenario(two.scenarios[0]);
+  EXPECT_THROW(short_one.finish(), std::logic_error);
+  short_one.scenario(two.scenarios[1]);
+  EXPECT_THROW(short_one.scenario(two.scenarios[1]), std::logic_error);
+  EXPECT_NO_THROW(short_one.finish());
 }
 
 TEST(DetailStore, TheFileHasNoNameInTheFolder) {
