@@ -52,7 +52,7 @@ std::uint64_t DetailStore::size() const {
 
 void DetailStore::keep(ScenarioResult& s) {
   if (s.stored) return;  // already here
-  const std::vector<std::uint8_t> record = nlohmann::json::to_cbor(scenario_json(s));
+  const std::vector<std::uint8_t> record = nlohmann::json::to_cbor(scenario_record_json(s));
   std::uint64_t at = 0;
   {
     // Each record is written whole at its own offset; the offset is taken under the lock,

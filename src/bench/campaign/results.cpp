@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -137,26 +138,57 @@ json bins_json(const MessageFigures::Bins& b) { return {{"low_ms", b.low_ms}, {"
 MessageFigures::Bins bins_from(const json& j) {
   return {j.at("low_ms").get<double>(), j.at("width_ms").get<double>(), j.at("counts").get<std::vector<std::uint64_t>>()};
 }
-json points_json(const std::vector<std::pair<double, double>>& pts) {
+// A DetailStore's record (scenario_record_json) holds each series of numbers (points,
+// path, bus load) as one byte string of the doubles as they are in memory, read back by
+// the same process: one value where summary.json has an array per sample, bit for bit.
+json packed(const std::vector<double>& values) {
+  json::binary_t bytes(std::vector<std::uint8_t>(values.size() * sizeof(double)));
+  if (!values.empty()) std::memcpy(bytes.data(), values.data(), bytes.size());
+  return json::binary(std::move(bytes));
+}
+// The doubles of a packed series, `width` per sample; throws std::runtime_error if the
+// bytes are not whole samples.
+std::vector<double> unpacked(const json& j, std::size_t width) {
+  const json::binary_t& bytes = j.get_binary();
+  if (bytes.size() % (width * sizeof(double)) != 0) throw std::runtime_error("a packed series of partial samples");
+  std::vector<double> values(bytes.size() / sizeof(double));
+  if (!values.empty()) std::memcpy(values.data(), bytes.data(), bytes.size());
+  return values;
+}
+
+json points_json(const std::vector<std::pair<double, double>>& pts, bool pack) {
+  if (pack) {
+    std::vector<double> v;
+    v.reserve(2 * pts.size());
+    for (const auto& [x, y] : pts) v.insert(v.end(), {x, y});
+    return packed(v);
+  }
   json a = json::array();
   for (const auto& [x, y] : pts) a.push_back({x, y});
   return a;
 }
 std::vector<std::pair<double, double>> points_from(const json& j) {
   std::vector<std::pair<double, double>> out;
+  if (j.is_binary()) {
+    const std::vector<double> v = unpacked(j, 2);
+    out.reserve(v.size() / 2);
+    for (std::size_t i = 0; i < v.size(); i += 2) out.emplace_back(v[i], v[i + 1]);
+    return out;
+  }
+  out.reserve(j.size());
   for (const auto& p : j) out.emplace_back(p.at(0).get<double>(), p.at(1).get<double>());
   return out;
 }
 
 // What report.html shows beyond the verdicts (per-message timing, signals), kept so that
 // `hilbench merge` draws the page a one-process run draws.
-json message_json(const MessageFigures& m) {
+json message_json(const MessageFigures& m, bool pack) {
   json j = message_timing_json(m);  // the fields certificate.json has too
   j["response_max_ms"] = m.response_max_ms;
   j["longest_gap_at_s"] = m.longest_gap_at_s;
   j["periods"] = bins_json(m.periods);
   j["latencies"] = bins_json(m.latencies);
-  j["period_series"] = points_json(m.period_series);
+  j["period_series"] = points_json(m.period_series, pack);
   return j;
 }
 MessageFigures message_from(const json& j) {
@@ -179,7 +211,9 @@ MessageFigures message_from(const json& j) {
 
 }  // namespace
 
-json scenario_json(const ScenarioResult& stored_or_not) {
+namespace {
+// scenario_json, or with `pack` the record of a DetailStore (its series packed).
+json scenario_json_of(const ScenarioResult& stored_or_not, bool pack) {
   ScenarioResult storage;
   const ScenarioResult& s = with_details(stored_or_not, storage);
   json crit = json::array();
@@ -194,15 +228,25 @@ json scenario_json(const ScenarioResult& stored_or_not) {
   json events = json::array();
   for (const Event& e : s.events) events.push_back({{"t_s", e.t_s}, {"kind", to_string(e.kind)}, {"what", e.what}});
   json messages = json::array();
-  for (const MessageFigures& m : s.messages) messages.push_back(message_json(m));
+  for (const MessageFigures& m : s.messages) messages.push_back(message_json(m, pack));
   json signals = json::array();
   for (const SignalTrace& t : s.signals)
     signals.push_back({{"message", t.message}, {"signal", t.signal}, {"unit", t.unit}, {"step", t.step},
-                       {"points", points_json(t.points)}});
+                       {"points", points_json(t.points, pack)}});
   json path = json::array();
-  for (const auto& p : s.path) path.push_back({p.t_s, p.x_m, p.y_m, p.yaw_rad});
   json load = json::array();
-  for (const auto& l : s.bus_load) load.push_back({l.t_s, l.load_pct});
+  if (pack) {
+    std::vector<double> v;
+    v.reserve(4 * s.path.size());
+    for (const auto& p : s.path) v.insert(v.end(), {p.t_s, p.x_m, p.y_m, p.yaw_rad});
+    path = packed(v);
+    v.clear();
+    for (const auto& l : s.bus_load) v.insert(v.end(), {l.t_s, l.load_pct});
+    load = packed(v);
+  } else {
+    for (const auto& p : s.path) path.push_back({p.t_s, p.x_m, p.y_m, p.yaw_rad});
+    for (const auto& l : s.bus_load) load.push_back({l.t_s, l.load_pct});
+  }
   json world = {{"width_m", s.world.width_m},
                 {"length_m", s.world.length_m},
                 {"obstacles", json::array()},
@@ -257,6 +301,7 @@ json scenario_json(const ScenarioResult& stored_or_not) {
                                   : json(nullptr)},
           {"host_timing", host_timing_json(s.host)}};
 }
+}  // namespace
 
 ScenarioResult scenario_from_json(const json& j) {
   ScenarioResult s;
@@ -354,13 +399,28 @@ ScenarioResult scenario_from_json(const json& j) {
     }
   }
   for (const auto& p : j.at("patches")) s.patches.push_back({rect_from(p), p.at("friction").get<double>()});
-  for (const auto& p : j.at("path")) {
-    s.path.push_back({p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(),
-                      p.at(3).get<double>()});
+  if (const json& path = j.at("path"); path.is_binary()) {
+    const std::vector<double> v = unpacked(path, 4);
+    s.path.reserve(v.size() / 4);
+    for (std::size_t i = 0; i < v.size(); i += 4) s.path.push_back({v[i], v[i + 1], v[i + 2], v[i + 3]});
+  } else {
+    for (const auto& p : path) {
+      s.path.push_back({p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>(),
+                        p.at(3).get<double>()});
+    }
   }
-  for (const auto& l : j.at("bus_load")) s.bus_load.push_back({l.at(0).get<double>(), l.at(1).get<double>()});
+  if (const json& load = j.at("bus_load"); load.is_binary()) {
+    const std::vector<double> v = unpacked(load, 2);
+    s.bus_load.reserve(v.size() / 2);
+    for (std::size_t i = 0; i < v.size(); i += 2) s.bus_load.push_back({v[i], v[i + 1]});
+  } else {
+    for (const auto& l : load) s.bus_load.push_back({l.at(0).get<double>(), l.at(1).get<double>()});
+  }
   return s;
 }
+
+json scenario_json(const ScenarioResult& s) { return scenario_json_of(s, false); }
+json scenario_record_json(const ScenarioResult& s) { return scenario_json_of(s, true); }
 
 void move_details(ScenarioResult& from, ScenarioResult& to) {
   // Assigned from std::exchange: `from` is left with no storage at all, not merely empty.

@@ -240,7 +240,12 @@ struct CampaignResult {
 nlohmann::json to_json(const CampaignResult& r);
 /// A scenario's object in summary.json (with_details first, if its details are stored).
 nlohmann::json scenario_json(const ScenarioResult& s);
-/// Reads what scenario_json wrote; throws std::runtime_error or nlohmann::json::exception.
+/// The record a DetailStore keeps of a scenario: scenario_json with each series of numbers
+/// (signal points, message periods, path, bus load) as one binary value of the doubles as
+/// in memory (read back by the same process only), for CBOR. scenario_from_json reads both.
+nlohmann::json scenario_record_json(const ScenarioResult& s);
+/// Reads what scenario_json (or scenario_record_json) wrote; throws std::runtime_error or
+/// nlohmann::json::exception.
 ScenarioResult scenario_from_json(const nlohmann::json& j);
 /// Reads what to_json wrote; throws std::runtime_error naming `source` on bad content.
 CampaignResult campaign_from_json(const nlohmann::json& j, const std::string& source);

@@ -260,6 +260,27 @@ TEST(SummaryJsonWriter, WritesTheSummaryOfACampaignWithoutScenariosAndRefusesAMi
   EXPECT_NO_THROW(short_one.finish());
 }
 
+TEST(DetailStore, TheRecordHoldsEachSeriesAsOneByteStringAndReadsBackAsTheSummaryObject) {
+  const ScenarioResult s = long_scenario(0, 5);
+  const nlohmann::json record = scenario_record_json(s);
+  EXPECT_TRUE(record.at("path").is_binary());
+  EXPECT_EQ(record.at("path").get_binary().size(), s.path.size() * 4 * sizeof(double));
+  EXPECT_TRUE(record.at("bus_load").is_binary());
+  EXPECT_TRUE(record.at("signals").at(1).at("points").is_binary());
+  EXPECT_TRUE(record.at("messages").at(0).at("period_series").is_binary());
+  const ScenarioResult back = scenario_from_json(nlohmann::json::from_cbor(nlohmann::json::to_cbor(record)));
+  EXPECT_TRUE(std::isnan(back.signals[1].points[3].second));
+  EXPECT_EQ(scenario_json(back).dump(), scenario_json(s).dump());
+  // summary.json's object itself keeps arrays, and reads back the same way.
+  EXPECT_TRUE(scenario_json(s).at("path").is_array());
+}
+
+TEST(DetailStore, ARecordWithASeriesOfPartialSamplesDoesNotReadBack) {
+  nlohmann::json record = scenario_record_json(long_scenario(0, 1));
+  record["path"] = nlohmann::json::binary(std::vector<std::uint8_t>(3 * sizeof(double)));  // 3 of 4 numbers
+  EXPECT_THROW((void)scenario_from_json(record), std::runtime_error);
+}
+
 TEST(DetailStore, TheFileHasNoNameInTheFolder) {
   Folder dir("agv_details_nameless");
   const auto store = DetailStore::open(dir.path.string());
