@@ -137,19 +137,28 @@ std::string prefix_ids(const std::string& body, const std::string& prefix) {
 }
 
 std::string render(const ZoomData& d) {
-  nlohmann::json j;
-  j["labels"] = d.labels;
-  j["xlabel"] = d.x_label;
-  j["ylabel"] = d.y_label;
-  nlohmann::json rows = nlohmann::json::array();
-  for (const auto& r : d.rows) {
-    nlohmann::json row = nlohmann::json::array();
-    for (const double v : r) row.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));
-    rows.push_back(std::move(row));
+  // The text of the object {labels, rows, xlabel, ylabel} as nlohmann::json's dump() writes
+  // it (its members in key order), each number written by dump's own serializer as it is
+  // read, without a JSON value per row.
+  std::string text = "{\"labels\":" + nlohmann::json(d.labels).dump() + ",\"rows\":[";
+  {
+    nlohmann::detail::serializer<nlohmann::json> numbers(nlohmann::detail::output_adapter<char, std::string>(text), ' ');
+    for (std::size_t r = 0; r < d.rows.size(); ++r) {
+      text += r == 0 ? "[" : ",[";
+      for (std::size_t i = 0; i < d.rows[r].size(); ++i) {
+        if (i > 0) text += ',';
+        const double v = d.rows[r][i];
+        if (std::isfinite(v)) {
+          numbers.dump(nlohmann::json(v), false, false, 0);
+        } else {
+          text += "null";
+        }
+      }
+      text += ']';
+    }
   }
-  j["rows"] = std::move(rows);
+  text += "],\"xlabel\":" + nlohmann::json(d.x_label).dump() + ",\"ylabel\":" + nlohmann::json(d.y_label).dump() + "}";
   // "</" cannot end the script element: JSON allows "<\/".
-  std::string text = j.dump();
   for (std::size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at + 3)) text.replace(at, 2, "<\\/");
   return fmt::format("<script type=\"application/json\" class=\"zoom-data\" data-plot=\"{}\">{}</script>\n",
                      escape(d.plot_id), text);

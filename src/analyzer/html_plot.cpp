@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 namespace hil::analyzer::html {
@@ -224,8 +226,8 @@ std::string render(const LinePlot& p) {
     bool first = true;
     for (const auto& [x, y] : pts) {
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      if (!first && ser.step) path += fmt::format("{:.1f},{:.1f} ", f.px(x), f.py(prev_y));
-      path += fmt::format("{:.1f},{:.1f} ", f.px(x), f.py(y));
+      if (!first && ser.step) fmt::format_to(std::back_inserter(path), FMT_COMPILE("{:.1f},{:.1f} "), f.px(x), f.py(prev_y));
+      fmt::format_to(std::back_inserter(path), FMT_COMPILE("{:.1f},{:.1f} "), f.px(x), f.py(y));
       prev_y = y;
       first = false;
     }

@@ -7,6 +7,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace hil::analyzer::html {
 namespace {
@@ -80,6 +86,50 @@ TEST(HtmlPage, ZoomDataCannotEndItsScriptElement) {
   EXPECT_NE(s.find("<\\/script>"), std::string::npos);
   EXPECT_NE(s.find("[1.0,null]"), std::string::npos);
   EXPECT_NE(s.find("data-plot=\"plot\""), std::string::npos);
+}
+
+// The zoom data's JSON as a whole nlohmann::json value dumps it: what render writes
+// without a value per row.
+std::string dumped_whole(const ZoomData& d) {
+  nlohmann::json j;
+  j["labels"] = d.labels;
+  j["xlabel"] = d.x_label;
+  j["ylabel"] = d.y_label;
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& r : d.rows) {
+    nlohmann::json row = nlohmann::json::array();
+    for (const double v : r) row.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));
+    rows.push_back(std::move(row));
+  }
+  j["rows"] = std::move(rows);
+  return j.dump();
+}
+
+TEST(HtmlPage, ZoomDataIsTheJsonOfTheWholeValueNumberForNumber) {
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-320, 308);
+  const double specials[] = {0.0, -0.0, 1.0, 1e15, 1e16, 1e-5, 1e-4, 123456789012345678.0, 5e-324,
+                             std::numeric_limits<double>::max(), std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(), std::nan("")};
+  for (int k = 0; k < 20; ++k) {
+    ZoomData z{"p" + std::to_string(k), {"time [s]", "a \"b\" \u00e9"}, {}, "x [s]", "y \\ z"};
+    for (int r = 0; r < k * 7; ++r) {
+      std::vector<double> row;
+      for (int i = 0; i < 1 + k % 4; ++i) {
+        const int pick = static_cast<int>(rng() % 20);
+        row.push_back(pick < 13 ? specials[pick] : std::ldexp(unit(rng), exponent(rng) / 4));
+      }
+      z.rows.push_back(std::move(row));
+    }
+    const std::string page = render(z);
+    const std::string json_text = dumped_whole(z);
+    EXPECT_NE(page.find(">" + json_text + "</script>"), std::string::npos) << json_text.substr(0, 200);
+  }
+  // An infinity is null, as a NaN is: not a number the JSON cannot hold.
+  const std::string inf = render(ZoomData{"q", {"t", "v"}, {{1.0, std::numeric_limits<double>::infinity()}}, "x", "y"});
+  EXPECT_NE(inf.find("[[1.0,null]]"), std::string::npos);
+  EXPECT_EQ(inf.find("inf"), std::string::npos);
 }
 
 TEST(HtmlPage, PrefixedIdsStayUniqueAndLinked) {
