@@ -108,11 +108,16 @@ void write_bits(const Signal& signal, std::uint64_t bits, std::span<std::uint8_t
   std::copy_n(buf.begin(), std::min<std::size_t>(payload.size(), 8), payload.begin());
 }
 
+namespace {
+// 2^n, as std::ldexp(1.0, n) gives it: the shift is exact for 0 <= n < 64.
+double pow2(int n) { return n >= 0 && n < 64 ? static_cast<double>(std::uint64_t{1} << n) : std::ldexp(1.0, n); }
+}  // namespace
+
 double raw_min(const Signal& s) {
-  return s.is_signed ? -std::ldexp(1.0, s.length - 1) : 0.0;
+  return s.is_signed ? -pow2(s.length - 1) : 0.0;
 }
 double raw_max(const Signal& s) {
-  return s.is_signed ? std::ldexp(1.0, s.length - 1) - 1.0 : std::ldexp(1.0, s.length) - 1.0;
+  return s.is_signed ? pow2(s.length - 1) - 1.0 : pow2(s.length) - 1.0;
 }
 
 double bits_to_physical(const Signal& s, std::uint64_t bits) {
@@ -179,7 +184,7 @@ std::uint64_t physical_to_bits(const Signal& s, double physical, const EncodeOpt
   // Ties to even, as Python's round(): nearbyint in the default rounding mode.
   double r = std::nearbyint(scaled);
   const double lo = raw_min(s);
-  const double hi_excl = s.is_signed ? std::ldexp(1.0, s.length - 1) : std::ldexp(1.0, s.length);
+  const double hi_excl = s.is_signed ? pow2(s.length - 1) : pow2(s.length);
   if (r < lo || r >= hi_excl) {
     if (!clamp)
       throw EncodeError(fmt::format("signal '{}': raw value {} of {} does not fit {} {} bits", s.name,

@@ -238,6 +238,22 @@ TEST(SignalCodec, BitsFromThePayloadWordAreTheBitsReadOneAtATime) {
   EXPECT_EQ(checked, 4 * (2080 + 2080));  // 2080 layouts within 8 bytes in each order
 }
 
+TEST(SignalCodec, TheRawRangeOfEveryLengthIsThatOfThePowersOfTwo) {
+  for (std::uint16_t length = 1; length <= 64; ++length) {
+    for (const bool is_signed : {false, true}) {
+      const Signal s = sig(0, length, ByteOrder::intel, is_signed);
+      EXPECT_EQ(raw_min(s), is_signed ? -std::ldexp(1.0, length - 1) : 0.0) << length;
+      EXPECT_EQ(raw_max(s), is_signed ? std::ldexp(1.0, length - 1) - 1.0 : std::ldexp(1.0, length) - 1.0) << length;
+      // The first raw value past the top does not fit; the top does (in error mode).
+      const double top = raw_max(s);
+      if (top < 0x1p53) {
+        EXPECT_NO_THROW((void)physical_to_bits(s, top)) << length;
+        EXPECT_THROW((void)physical_to_bits(s, top + 1), EncodeError) << length;
+      }
+    }
+  }
+}
+
 TEST(SignalCodec, TheReferenceReadingSeesAByteOrderTakenForTheOther) {
   // The failing side of the comparison above: read in the other order, the same bits differ.
   const Signal intel = sig(4, 12, ByteOrder::intel);

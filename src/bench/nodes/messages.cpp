@@ -77,7 +77,7 @@ can::EncodeOptions catalogue_options() {
 // The values of a call, by position, without an allocation for any message of up to 64 signals.
 template <typename F>
 can::Frame with_values(Catalogue::Values values, F&& encode) {
-  std::array<double, 64> small{};
+  std::array<double, 64> small;  // the first values.size() are written before they are read
   std::vector<double> large;
   std::span<double> out(small.data(), values.size());
   if (values.size() > small.size()) {
