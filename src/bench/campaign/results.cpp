@@ -584,9 +584,12 @@ SummaryJsonWriter::SummaryJsonWriter(const CampaignResult& r, TextSink out)
 
 void SummaryJsonWriter::scenario(const ScenarioResult& full) {
   if (done_ >= count_) throw std::logic_error("SummaryJsonWriter: more scenarios than the campaign has");
-  out_("  ");
-  write_nested(out_, scenario_json(full).dump(1), 2);
-  out_(++done_ < count_ ? ",\n" : "\n");
+  // dump(1) nested two levels deep: nlohmann's serializer starts the value at that indent.
+  std::string text = "  ";
+  nlohmann::detail::serializer<json> serializer(nlohmann::detail::output_adapter<char, std::string>(text), ' ');
+  serializer.dump(scenario_json(full), true, false, 1, 2);
+  text += ++done_ < count_ ? ",\n" : "\n";
+  out_(text);
 }
 
 void SummaryJsonWriter::finish() {
