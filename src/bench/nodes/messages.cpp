@@ -26,11 +26,13 @@ double Decoded::get(std::string_view signal) const {
       const can::Signal& s = all[i];
       if (s.name != signal) continue;
       next_ = i + 1;
+      // Catalogue::decode checked that every signal the frame selects lies within its
+      // payload (the multiplexor too), so the bits come from the payload's word unchecked.
       if (s.multiplexer_value) {  // present only when the multiplexor selects its group
         const can::Signal* mux = top_multiplexor(*message);
-        if (mux == nullptr || can::read_bits(*mux, payload()) != *s.multiplexer_value) continue;
+        if (mux == nullptr || can::bits_of_word(*mux, word_) != *s.multiplexer_value) continue;
       }
-      return can::decode_signal(s, payload()).physical;
+      return can::bits_to_physical(s, can::bits_of_word(s, word_));
     }
   }
   throw std::out_of_range(fmt::format("message {} has no signal {}",
@@ -75,7 +77,7 @@ can::EncodeOptions catalogue_options() {
 // The values of a call, by position, without an allocation for any message of up to 64 signals.
 template <typename F>
 can::Frame with_values(Catalogue::Values values, F&& encode) {
-  std::array<double, 64> small{};
+  std::array<double, 64> small;  // the first values.size() are written before they are read
   std::vector<double> large;
   std::span<double> out(small.data(), values.size());
   if (values.size() > small.size()) {
@@ -127,6 +129,7 @@ bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
   out.next_ = 0;
   out.size_ = static_cast<std::uint8_t>(std::min<std::size_t>(payload.size(), out.payload_.size()));
   std::copy_n(payload.begin(), out.size_, out.payload_.begin());
+  out.word_ = can::payload_word(out.payload());
   return true;
 }
 
