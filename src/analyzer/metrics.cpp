@@ -84,6 +84,10 @@ struct MetricsEngine::IdState {
   double sum_d_f = 0, sum_d2_f = 0;
   TimeNs cycle = 0;              // 0: unknown
   TimeNs offset_min = 0, offset_max = 0;
+  // The schedule index k of the last instance and k x cycle, for the cycle `sched_cycle`
+  // (0: none yet): the next k is this one or the one after unless instances were missed,
+  // so that most frames need no division.
+  TimeNs sched_k = 0, sched_base = 0, sched_cycle = 0;
   TimeNs prev_busy_end = kNoTime;
   std::uint64_t last_payload = 0;  // the last frame's bytes, shape and exact length
   std::uint32_t last_shape = 0;
@@ -311,6 +315,19 @@ struct MetricsEngine::WindowAcc {
   }
 };
 
+[[gnu::always_inline]] inline TimeNs MetricsEngine::duration_ns(std::int64_t bits) const {
+  if (bit_ns_ > 0) return bits * bit_ns_;  // the usual bitrates divide 1 s exactly
+  return (bits * 1'000'000'000LL + config_.bitrate_bps / 2) / config_.bitrate_bps;
+}
+
+[[gnu::always_inline]] inline TimeNs MetricsEngine::duration_ns(const can::PhaseBits& bits) const {
+  if (bits.data == 0) return duration_ns(bits.nominal);
+  const TimeNs data = data_bit_ns_ > 0
+                          ? bits.data * data_bit_ns_
+                          : (bits.data * 1'000'000'000LL + config_.data_bitrate_bps / 2) / config_.data_bitrate_bps;
+  return duration_ns(bits.nominal) + data;
+}
+
 MetricsEngine::MetricsEngine(MetricsConfig config) : config_(std::move(config)) {
   if (config_.bitrate_bps <= 0) throw std::invalid_argument("bitrate must be positive");
   if (1'000'000'000LL % config_.bitrate_bps == 0) bit_ns_ = 1'000'000'000LL / config_.bitrate_bps;
@@ -344,19 +361,6 @@ MetricsEngine::MetricsEngine(MetricsConfig config) : config_(std::move(config)) 
 
 MetricsEngine::~MetricsEngine() = default;
 
-TimeNs MetricsEngine::duration_ns(std::int64_t bits) const {
-  if (bit_ns_ > 0) return bits * bit_ns_;  // the usual bitrates divide 1 s exactly
-  return (bits * 1'000'000'000LL + config_.bitrate_bps / 2) / config_.bitrate_bps;
-}
-
-TimeNs MetricsEngine::duration_ns(const can::PhaseBits& bits) const {
-  if (bits.data == 0) return duration_ns(bits.nominal);
-  const TimeNs data = data_bit_ns_ > 0
-                          ? bits.data * data_bit_ns_
-                          : (bits.data * 1'000'000'000LL + config_.data_bitrate_bps / 2) / config_.data_bitrate_bps;
-  return duration_ns(bits.nominal) + data;
-}
-
 void MetricsEngine::set_cycle_time(std::uint32_t id, bool extended, TimeNs cycle_ns) {
   const std::int32_t index = extended ? (extended_index_.count(id) ? extended_index_[id] : 0)
                                       : (id <= can::kMaxStandardId ? standard_index_[id] : 0);
@@ -367,23 +371,26 @@ void MetricsEngine::set_cycle_time(std::uint32_t id, bool extended, TimeNs cycle
   }
 }
 
-MetricsEngine::IdState& MetricsEngine::id_state(std::uint32_t id, bool extended) {
+// Inline in add(): the lookup of every frame; an identifier's first frame calls new_id().
+[[gnu::always_inline]] inline MetricsEngine::IdState& MetricsEngine::id_state(std::uint32_t id, bool extended) {
   std::int32_t* slot;
   if (!extended) {
     slot = &standard_index_[id];
   } else {
     slot = &extended_index_[id];
   }
-  if (*slot == 0) {
-    auto s = std::make_unique<IdState>();
-    s->m.id = id;
-    s->m.extended = extended;
-    auto& pending = extended ? pending_cycles_ext_ : pending_cycles_;
-    if (auto it = pending.find(id); it != pending.end()) s->cycle = it->second;
-    ids_.push_back(std::move(s));
-    *slot = static_cast<std::int32_t>(ids_.size());
-  }
+  if (*slot == 0) [[unlikely]] new_id(slot, id, extended);
   return *ids_[static_cast<std::size_t>(*slot - 1)];
+}
+
+void MetricsEngine::new_id(std::int32_t* slot, std::uint32_t id, bool extended) {
+  auto s = std::make_unique<IdState>();
+  s->m.id = id;
+  s->m.extended = extended;
+  auto& pending = extended ? pending_cycles_ext_ : pending_cycles_;
+  if (auto it = pending.find(id); it != pending.end()) s->cycle = it->second;
+  ids_.push_back(std::move(s));
+  *slot = static_cast<std::int32_t>(ids_.size());
 }
 
 MetricsEngine::NodeState& MetricsEngine::node_state(int node) {
@@ -488,7 +495,9 @@ void MetricsEngine::add(const Record& record) {
   can::PhaseBits exact, worst, plain;
   if (f.is_fd()) {
     // CAN FD: per phase, no reuse (the payload is up to 64 bytes; the fast path is cheap).
-    exact = can::fd_frame_bits_exact(f, config_.fd_format);
+    // Inline for a data frame; a remote frame marked FD is refused as before (it throws).
+    exact = f.is_data() ? can::fd_data_frame_bits_exact(f, config_.fd_format)
+                        : can::fd_frame_bits_exact(f, config_.fd_format);
     const auto& fixed = fd_fixed_[(f.extended ? 32U : 0U) | (f.brs ? 16U : 0U) | (f.dlc & 15U)];
     worst = fixed[0];
     plain = fixed[1];
@@ -593,8 +602,21 @@ void MetricsEngine::add(const Record& record) {
         } else if (static_cast<double>(p) > static_cast<double>(t) * (1.0 + config_.late_tolerance)) {
           ++m.late;
         }
-        const TimeNs since = end - m.first_ns;
-        const TimeNs k = (since + t / 2) / t;
+        const TimeNs since = end - m.first_ns;  // >= every earlier instance's
+        // k = (since + t / 2) / t, from the k before: since + t / 2 - k x t was in [0, t)
+        // for the instance before and has grown by at most this period since.
+        TimeNs k;
+        const TimeNs u = since + t / 2 - s.sched_base;
+        if (s.sched_cycle == t && u < t) {
+          k = s.sched_k;
+        } else if (s.sched_cycle == t && u < 2 * t) {
+          k = s.sched_k + 1;
+        } else {
+          k = (since + t / 2) / t;
+        }
+        s.sched_k = k;
+        s.sched_base = k * t;
+        s.sched_cycle = t;
         const TimeNs offset = since - k * t;
         s.offset_min = std::min(s.offset_min, offset);
         s.offset_max = std::max(s.offset_max, offset);
@@ -875,6 +897,7 @@ bool MetricsEngine::merge(MetricsEngine& b) {
     IdState& s = *mine;
     IdMetrics& m = s.m;
     const IdMetrics& n = o.m;
+    s.sched_cycle = 0;  // the next k from a division
     if (n.count > 0) {
       const TimeNs p = n.first_ns - m.last_ns;  // >= 0: b's records are not earlier than ours
       // The period across the cut, then b's periods (rebased on our first period).

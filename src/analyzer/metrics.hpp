@@ -272,6 +272,7 @@ class MetricsEngine {
   struct NodeHistory;
 
   IdState& id_state(std::uint32_t id, bool extended);
+  void new_id(std::int32_t* slot, std::uint32_t id, bool extended);
   NodeState& node_state(int node);
   void add_error(const Record& record, TimeNs end_ns);
   void set_node_state(NodeState& n, can::ControllerState to, TimeNs t, int tec, int rec);

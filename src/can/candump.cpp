@@ -276,36 +276,6 @@ bool CandumpReader::fill() {
   }
 }
 
-bool CandumpReader::next(TimedFrame& out) {
-  while (true) {
-    if (pos_ >= complete_) {
-      if (!fill()) return false;
-      continue;
-    }
-    const char* base = data_;
-    const char* begin = base + pos_;
-    __builtin_prefetch(begin + 1024);  // a mapped file is read from memory the kernel did not copy into cache
-    const char* limit = base + complete_ - 1;  // a '\n'
-    ++line_;
-    // canplayer reads on until a line whose first character is '(' (canplayer.c).
-    if (*begin != '(') {
-      const auto* nl = static_cast<const char*>(
-          std::memchr(begin, '\n', static_cast<std::size_t>(limit - begin) + 1));
-      if (nl == nullptr) [[unlikely]] fail_shrank(line_);  // zeros where a mapped line was
-      pos_ = static_cast<std::size_t>(nl - base) + 1;
-      ++skipped_;
-      continue;
-    }
-    const char* next_line = nullptr;
-    const bool frame = parse_line(begin, limit, out, next_line);
-    pos_ = static_cast<std::size_t>(next_line - base);
-    if (frame) {
-      ++frames_;
-      return true;
-    }
-  }
-}
-
 void CandumpReader::fail(const char* line_begin, const char* at, const std::string& message) const {
   if (shrank()) fail_shrank(line_);  // the bytes were zeros where the file ended, not the file's
   throw TraceParseError(path_, line_, static_cast<std::uint64_t>(at - line_begin) + 1, message);
@@ -321,8 +291,9 @@ std::size_t CandumpReader::intern(std::string_view name) {
   return last_name_index_ = interfaces_.size() - 1;
 }
 
-bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame& out,
-                               const char*& next) {
+// Inline in next(), its one caller.
+[[gnu::always_inline]] inline const char* CandumpReader::parse_line(const char* begin, const char* limit,
+                                                                    TimedFrame& out, bool& frame) {
   // Every loop below stops at the '\n' that ends the line; `end` only bounds the
   // look-ahead of the fast paths. Reading past the line end stays inside the buffer.
   const char* const end = limit;
@@ -376,9 +347,16 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   if (p == end || !is_blank(*p)) fail(begin, p, "expected a blank after the timestamp");
   while (p < end && is_blank(*p)) ++p;
   std::size_t interface_index;
+  // The name of the line before, up to 8 characters compared as one word.
+  const auto same_as_last = [this, end](const char* at, std::size_t k) {
+    if (k <= 8 && end - at >= 8) {
+      const std::uint64_t mask = k == 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * k)) - 1;
+      return ((load8(at) ^ load8(last_name_)) & mask) == 0;
+    }
+    return same_name(std::string_view(at, k));
+  };
   if (const std::size_t k = last_name_size_;
-      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) &&
-      same_name(std::string_view(p, k))) {
+      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) && same_as_last(p, k)) {
     p += k;  // the interface of the line before, as most lines have it
     interface_index = last_name_index_;
   } else {
@@ -404,8 +382,8 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
     const auto* nl =
         static_cast<const char*>(std::memchr(frame_begin, '\n', static_cast<std::size_t>(limit - frame_begin) + 1));
     if (nl == nullptr) [[unlikely]] fail_shrank(line_);  // zeros where a mapped line was
-    next = nl + 1;
-    return false;
+    frame = false;
+    return nl + 1;
   }
 
   // Optional direction (candump -x, asc2log), then only blanks.
@@ -418,12 +396,42 @@ bool CandumpReader::parse_line(const char* begin, const char* limit, TimedFrame&
   }
   if (*p != '\n') fail(begin, p, "unexpected text after the frame (expected 'R', 'T' or the end of the line)");
 
-  next = p + 1;
   out.time_ns = ns;
   interface_index_ = interface_index;
   direction_ = direction;
   decimals_ = static_cast<int>(decimals);
-  return true;
+  frame = true;
+  return p + 1;
+}
+
+bool CandumpReader::next(TimedFrame& out) {
+  while (true) {
+    if (pos_ >= complete_) {
+      if (!fill()) return false;
+      continue;
+    }
+    const char* base = data_;
+    const char* begin = base + pos_;
+    __builtin_prefetch(begin + 1024);  // a mapped file is read from memory the kernel did not copy into cache
+    const char* limit = base + complete_ - 1;  // a '\n'
+    ++line_;
+    // canplayer reads on until a line whose first character is '(' (canplayer.c).
+    if (*begin != '(') {
+      const auto* nl = static_cast<const char*>(
+          std::memchr(begin, '\n', static_cast<std::size_t>(limit - begin) + 1));
+      if (nl == nullptr) [[unlikely]] fail_shrank(line_);  // zeros where a mapped line was
+      pos_ = static_cast<std::size_t>(nl - base) + 1;
+      ++skipped_;
+      continue;
+    }
+    bool frame = false;
+    const char* next_line = parse_line(begin, limit, out, frame);
+    pos_ = static_cast<std::size_t>(next_line - base);
+    if (frame) {
+      ++frames_;
+      return true;
+    }
+  }
 }
 
 // ----------------------------------------------------------------------------- writer

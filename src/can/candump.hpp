@@ -99,9 +99,9 @@ class CandumpReader {
   bool shrank() const;
   [[noreturn]] void fail_shrank(std::uint64_t line) const;
   [[noreturn]] void fail(const char* line_begin, const char* at, const std::string& message) const;
-  // Parses the line at `begin`; `limit` is a '\n' at or after its end. Sets `next` to the
-  // start of the following line. False if the line was skipped (CAN FD with skip_fd).
-  bool parse_line(const char* begin, const char* limit, TimedFrame& out, const char*& next);
+  // Parses the line at `begin`; `limit` is a '\n' at or after its end. Returns the start of
+  // the following line; `frame` false if the line was skipped (CAN FD with skip_fd).
+  const char* parse_line(const char* begin, const char* limit, TimedFrame& out, bool& frame);
   std::size_t intern(std::string_view name);
   static const std::string& no_interface();
   // True if `name` is the interface of the previous frame (the common case), inline.

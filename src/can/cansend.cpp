@@ -65,11 +65,13 @@ inline bool decode_eight_hex(std::uint64_t v, std::uint8_t* bytes) {
   return true;
 }
 
-// Sixteen hex digits at once: true if every character is 0-9, A-F or a-f; then `bytes`
-// receives the eight decoded bytes in text order. The 64-byte payloads of CAN FD lines are
-// 128 digits, eight of these. SSE2 (every x86-64) where the compiler has it, else two of
-// the eight-digit decoder above.
-inline bool decode_sixteen_hex(const char* text, std::uint8_t* bytes) {
+// The hex digits at the start of sixteen characters: returns how many lead (0..16) and
+// writes eight bytes to `bytes`, the pairs of those digits in text order and zeros after
+// them. The 64-byte payloads of CAN FD lines are 128 digits, eight of these, and a
+// payload's last chunk is decoded with the blank after it instead of being tried as 16,
+// then 8 digits and again. SSE2 (every x86-64) where the compiler has it, else the
+// eight-digit decoder above.
+inline unsigned hex_run_sixteen(const char* text, std::uint8_t* bytes) {
 #if defined(__SSE2__)
   const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(text));
   // Signed byte compares against a range moved to the bottom of the signed bytes.
@@ -78,24 +80,42 @@ inline bool decode_sixteen_hex(const char* text, std::uint8_t* bytes) {
   const __m128i alpha = _mm_sub_epi8(_mm_or_si128(v, _mm_set1_epi8(0x20)), _mm_set1_epi8('a'));  // 0..5
   const __m128i is_digit = _mm_cmplt_epi8(_mm_xor_si128(digit, bias), _mm_set1_epi8(static_cast<char>(0x80 + 10)));
   const __m128i is_alpha = _mm_cmplt_epi8(_mm_xor_si128(alpha, bias), _mm_set1_epi8(static_cast<char>(0x80 + 6)));
-  if (_mm_movemask_epi8(_mm_or_si128(is_digit, is_alpha)) != 0xFFFF) return false;
+  const auto valid = static_cast<unsigned>(_mm_movemask_epi8(_mm_or_si128(is_digit, is_alpha)));
+  const auto run = static_cast<unsigned>(std::countr_zero(~valid | 0x10000U));
   const __m128i nib = _mm_or_si128(_mm_and_si128(digit, is_digit),
                                    _mm_and_si128(_mm_add_epi8(alpha, _mm_set1_epi8(10)), is_alpha));
   // Per 16-bit lane (little endian: the byte's first digit low): first << 4 | second.
   const __m128i pairs = _mm_and_si128(_mm_or_si128(_mm_slli_epi16(nib, 4), _mm_srli_epi16(nib, 8)),
                                       _mm_set1_epi16(0x00FF));
-  _mm_storel_epi64(reinterpret_cast<__m128i*>(bytes), _mm_packus_epi16(pairs, pairs));
-  return true;
+  auto word = static_cast<std::uint64_t>(_mm_cvtsi128_si64(_mm_packus_epi16(pairs, pairs)));
 #else
   std::uint64_t a;
   std::uint64_t b;
   std::memcpy(&a, text, 8);
   std::memcpy(&b, text + 8, 8);
-  std::uint8_t out[8];
-  if (!decode_eight_hex(a, out) || !decode_eight_hex(b, out + 4)) return false;
-  std::memcpy(bytes, out, 8);
-  return true;
+  std::uint8_t out[8] = {};
+  unsigned run = 0;
+  if (decode_eight_hex(a, out)) {
+    run = 8;
+    if (decode_eight_hex(b, out + 4)) run = 16;
+  }
+  while (run < 16 && hex_value(text[run]) >= 0) ++run;
+  for (unsigned i = (run / 8) * 4; i < run / 2; ++i) {
+    out[i] = static_cast<std::uint8_t>((hex_value(text[2 * i]) << 4) | hex_value(text[2 * i + 1]));
+  }
+  std::uint64_t word;
+  std::memcpy(&word, out, 8);
 #endif
+  const unsigned pairs_n = run / 2;
+  if (pairs_n < 8) word &= (std::uint64_t{1} << (8 * pairs_n)) - 1;
+  std::memcpy(bytes, &word, 8);
+  return run;
+}
+
+inline std::uint64_t load8(const char* p) {
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  return v;
 }
 
 // A frame ends at a blank or at the end of the line.
@@ -114,11 +134,26 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
   // by the position of the '#'.
   const char* p = begin;
   std::uint32_t raw_id = 0;
-  while (p < end) {
-    const int v = hex_value(*p);
-    if (v < 0) break;
-    raw_id = (raw_id << 4) | static_cast<std::uint32_t>(v);  // only kept if 3 or 8 digits
-    ++p;
+  // Fast paths for the two widths the syntax has, then the digits one by one as lib.c
+  // reads them (which finds the same identifier where a fast path does).
+  if (end - begin > 3 && begin[3] == '#' &&
+      (hex_value(begin[0]) | hex_value(begin[1]) | hex_value(begin[2])) >= 0) {
+    raw_id = static_cast<std::uint32_t>((hex_value(begin[0]) << 8) | (hex_value(begin[1]) << 4) | hex_value(begin[2]));
+    p = begin + 3;
+  } else {
+    std::uint8_t id_bytes[4];
+    if (end - begin > 8 && begin[8] == '#' && decode_eight_hex(load8(begin), id_bytes)) {
+      raw_id = (std::uint32_t{id_bytes[0]} << 24) | (std::uint32_t{id_bytes[1]} << 16) |
+               (std::uint32_t{id_bytes[2]} << 8) | id_bytes[3];
+      p = begin + 8;
+    } else {
+      while (p < end) {
+        const int v = hex_value(*p);
+        if (v < 0) break;
+        raw_id = (raw_id << 4) | static_cast<std::uint32_t>(v);  // only kept if 3 or 8 digits
+        ++p;
+      }
+    }
   }
   const auto id_digits = p - begin;
   if (p == end || *p != '#') {
@@ -193,16 +228,21 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
     if (flags < 0) return fail(error, begin, q, end, "expected the CAN FD flags digit after '##'");
     ++q;
     std::size_t n = 0;
-    while (n + 8 <= kMaxFdData && end - q >= 16 && decode_sixteen_hex(q, out.data.data() + n)) {
-      n += 8;
-      q += 16;
-    }
-    while (n + 4 <= kMaxFdData && end - q >= 8) {
-      std::uint64_t v;
-      std::memcpy(&v, q, 8);
-      if (!decode_eight_hex(v, out.data.data() + n)) break;
-      n += 4;
-      q += 8;
+    // Sixteen digits at a time; a chunk whose digits end at a blank ends the data. Anything
+    // else ('.' separators, bad digits, the end of the buffer) is left to the loop below,
+    // which reads the bytes from q again: what a chunk wrote there is what it writes.
+    while (n + 8 <= kMaxFdData && end - q >= 16) {
+      const unsigned run = hex_run_sixteen(q, out.data.data() + n);
+      if (run == 16) {
+        n += 8;
+        q += 16;
+        continue;
+      }
+      if (run % 2 == 0 && is_blank(q[run])) {
+        n += run / 2;
+        q += run;
+      }
+      break;
     }
     while (q != end && !is_blank(*q)) {
       if (*q == '.') {
@@ -226,17 +266,14 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
   }
 
   std::uint8_t n = 0;
-  // Fast paths: 16 hex digits (8 bytes), runs of 8 (4 bytes), without separators.
-  if (end - q >= 16 && decode_sixteen_hex(q, out.data.data())) {
-    n = 8;
-    q += 16;
-  }
-  while (n <= kMaxDlc - 4 && end - q >= 8) {
-    std::uint64_t v;
-    std::memcpy(&v, q, 8);
-    if (!decode_eight_hex(v, out.data.data() + n)) break;
-    n = static_cast<std::uint8_t>(n + 4);
-    q += 8;
+  // Fast path: up to 16 hex digits (8 bytes) without separators, ended by a blank or the
+  // end of the line; anything else is read by the loop below from q.
+  if (end - q >= 16) {
+    const unsigned run = hex_run_sixteen(q, out.data.data());
+    if (run == 16 || (run % 2 == 0 && is_blank(q[run]))) {
+      n = static_cast<std::uint8_t>(run / 2);
+      q += run;
+    }
   }
   while (q != end) {
     int hi = hex_value(*q);

@@ -36,11 +36,19 @@ constexpr std::uint8_t fd_dlc_to_length(std::uint8_t dlc) {
 
 /// The smallest CAN FD DLC whose length holds `length` bytes (0..64): what the kernel does
 /// with a canfd_frame whose len is not one of the 16 lengths. 15 for more than 64.
+/// A table, not a search: the candump parser calls it for every CAN FD line, whose lengths
+/// vary from frame to frame, so that a loop's branches would be mispredicted.
 constexpr std::uint8_t fd_length_to_dlc(std::size_t length) {
-  if (length <= 8) return static_cast<std::uint8_t>(length);
-  std::uint8_t dlc = 9;
-  while (dlc < 15 && fd_dlc_to_length(dlc) < length) ++dlc;
-  return dlc;
+  constexpr auto kDlc = [] {
+    std::array<std::uint8_t, kMaxFdData + 1> t{};
+    for (std::size_t n = 0; n <= kMaxFdData; ++n) {
+      std::uint8_t dlc = n <= 8 ? static_cast<std::uint8_t>(n) : 9;
+      while (dlc < 15 && fd_dlc_to_length(dlc) < n) ++dlc;
+      t[n] = dlc;
+    }
+    return t;
+  }();
+  return length <= kMaxFdData ? kDlc[length] : kMaxDlcCode;
 }
 
 /// True if `length` is one of the 16 data lengths of CAN FD.
