@@ -169,6 +169,54 @@ TEST(Metrics, PeriodJitterMissedLate) {
   EXPECT_EQ(s->dlc, 2);
 }
 
+// Release jitter over a long series released up to 10 % of the cycle early or late, with
+// runs of missed instances and a cycle set anew halfway: the engine follows each
+// instance's schedule index k from the one before, and must give what the definition
+// gives, k_i = round((t_i - t_0) / T) (halves up) taken afresh for every instance.
+TEST(Metrics, ReleaseJitterOfStrayingPeriodsAndMissedRunsIsTheDefinitions) {
+  constexpr TimeNs kT = 10 * kMs;
+  std::vector<TimeNs> ends;
+  TimeNs k = 0;
+  for (int i = 0; i < 400; ++i) {
+    ends.push_back(5 * kMs + k * kT + ((i * 7919) % 21 - 10) * kT / 100);
+    k += i % 37 == 36 ? 3 + i % 4 : 1;  // every 37th period 3 to 6 cycles long (missed)
+  }
+  const auto reference = [&](TimeNs cycle_from_half) {
+    TimeNs lo = 0, hi = 0;
+    for (std::size_t i = 1; i < ends.size(); ++i) {
+      const TimeNs cycle = i >= ends.size() / 2 ? cycle_from_half : kT;
+      const TimeNs since = ends[i] - ends[0];
+      const TimeNs offset = since - ((since + cycle / 2) / cycle) * cycle;
+      lo = std::min(lo, offset);
+      hi = std::max(hi, offset);
+    }
+    return hi - lo;
+  };
+  for (const TimeNs second_cycle : {kT, 7 * kMs}) {
+    MetricsEngine engine;
+    engine.set_cycle_time(0x300, false, kT);
+    const can::Frame f = data_frame(0x300, {7});
+    for (std::size_t i = 0; i < ends.size(); ++i) {
+      if (i == ends.size() / 2) engine.set_cycle_time(0x300, false, second_cycle);
+      engine.add(at_end(f, ends[i]));
+    }
+    const IdMetrics* s = engine.finish().find(0x300);
+    ASSERT_NE(s, nullptr);
+    ASSERT_TRUE(s->release_jitter_ns.has_value());
+    EXPECT_EQ(*s->release_jitter_ns, reference(second_cycle)) << second_cycle;
+  }
+  // The failing side: an index that only ever steps by one instance, or that keeps the
+  // first cycle after it was set anew, would give other figures on this series.
+  TimeNs naive_lo = 0, naive_hi = 0;
+  for (std::size_t i = 1; i < ends.size(); ++i) {
+    const TimeNs offset = ends[i] - ends[0] - static_cast<TimeNs>(i) * kT;
+    naive_lo = std::min(naive_lo, offset);
+    naive_hi = std::max(naive_hi, offset);
+  }
+  EXPECT_NE(naive_hi - naive_lo, reference(kT));
+  EXPECT_NE(reference(kT), reference(7 * kMs));
+}
+
 // Exact latency where queue times are known: latency = SOF - queued, response = end - queued.
 //   #1 queued 0, SOF 100 us, end 1 ms: latency 100 us, response 1 ms.
 //   #2 queued 10 ms, SOF 10.3 ms, end 11.2 ms: latency 300 us, response 1.2 ms.

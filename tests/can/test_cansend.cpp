@@ -274,6 +274,70 @@ TEST(Cansend, CanFdPayloadEveryNonHexCharacterInEveryPositionIsReported) {
   }
 }
 
+// The parser reads a payload 16 hex digits at a time from a buffer that goes on after the
+// line (a candump log's next lines): a chunk whose digits end at a blank ends the payload
+// there, whatever follows. Every length of both formats, with every end of a frame the
+// syntax has, with and without the next line behind it; the bytes after the payload are
+// zero, and the frame ends where the blank is.
+TEST(Cansend, PayloadsOfEveryLengthEndAtTheBlankAfterThemWhateverFollows) {
+  const std::string after_line = "\n(0000000001.000000) can0 7FF##F" + std::string(128, 'A') + "\n";
+  for (const bool fd : {true, false}) {
+    for (std::size_t n = 0; n <= (fd ? 64U : 8U); ++n) {
+      std::array<std::uint8_t, 64> bytes{};
+      std::string hex;
+      for (std::size_t k = 0; k < n; ++k) {
+        bytes[k] = static_cast<std::uint8_t>((k * 53 + 7) & 0xFF);
+        hex += fmt::format("{:02x}", bytes[k]);
+      }
+      for (const std::string end : {"", " R", "\t", "\r"}) {
+        for (const bool more : {true, false}) {
+          const std::string text = (fd ? "123##1" : "123#") + hex + end + (more ? after_line : "\n");
+          Frame f;
+          detail::FrameSyntaxError error;
+          const char* stop = detail::parse_frame_text(text.data(), text.data() + text.size() - 1, f, error);
+          ASSERT_NE(stop, nullptr) << text;
+          EXPECT_EQ(static_cast<std::size_t>(stop - text.data()), (fd ? 6 : 4) + 2 * n) << text;
+          EXPECT_EQ(f.fdf, fd);
+          EXPECT_EQ(f.dlc, fd ? fd_length_to_dlc(n) : n) << text;
+          EXPECT_EQ(f.data, bytes) << text;  // the padding and the rest zero
+        }
+      }
+      // The failing side: one digit fewer, the last byte lacks its second digit.
+      if (n > 0) {
+        const std::string text = (fd ? "123##1" : "123#") + hex.substr(0, 2 * n - 1) + " " + after_line;
+        Frame f;
+        detail::FrameSyntaxError error;
+        EXPECT_EQ(detail::parse_frame_text(text.data(), text.data() + text.size() - 1, f, error), nullptr) << text;
+        EXPECT_EQ(error.offset, (fd ? 6 : 4) + 2 * n - 1) << text;
+        EXPECT_STREQ(error.message, "expected the second hex digit of a data byte") << text;
+      }
+    }
+  }
+}
+
+// Separators and identifiers of 3 and 8 digits in a buffer that goes on: read as the
+// short texts are.
+TEST(Cansend, SeparatorsAndBothIdentifierWidthsInALongBuffer) {
+  const std::string tail = " " + std::string(64, '0') + "\n";
+  for (const std::string frame : {"123##1DE.AD.BE.EF", "12345678##0.01.02.03.04.05.06.07.08.09.0A.0B.0C",
+                                   "7FF#11.22.33", "1FFFFFFF#.01.02.03.04.05.06.07.08", "20000080#0000000000000000"}) {
+    const std::string text = frame + tail;
+    Frame f;
+    detail::FrameSyntaxError error;
+    const char* stop = detail::parse_frame_text(text.data(), text.data() + text.size() - 1, f, error);
+    ASSERT_NE(stop, nullptr) << frame;
+    EXPECT_EQ(static_cast<std::size_t>(stop - text.data()), frame.size());
+    EXPECT_EQ(f, parse_cansend(frame)) << frame;
+  }
+  // The failing side: widths of 4 and 7 digits before '#'.
+  for (const std::string frame : {"1234#00", "1234567#00", "123#0G"}) {
+    const std::string text = frame + tail;
+    Frame f;
+    detail::FrameSyntaxError error;
+    EXPECT_EQ(detail::parse_frame_text(text.data(), text.data() + text.size() - 1, f, error), nullptr) << frame;
+  }
+}
+
 TEST(Cansend, CanFdFramesWithTheirFlagsDigit) {
   std::array<std::uint8_t, 12> twelve{};
   twelve[0] = 0xDE;

@@ -111,6 +111,25 @@ TEST(Frame, FdLengthsAreTheStandards) {
 #endif
 }
 
+// fd_length_to_dlc is a table: for every length it must be the smallest DLC whose length
+// holds it, found here by a search over the 16 DLCs, and 15 above 64.
+TEST(Frame, FdLengthToDlcIsTheSmallestDlcThatHoldsTheLength) {
+  for (std::size_t length = 0; length <= 80; ++length) {
+    std::uint8_t smallest = 15;
+    for (std::uint8_t dlc = 0; dlc < 16; ++dlc) {
+      if (fd_dlc_to_length(dlc) >= length) {
+        smallest = dlc;
+        break;
+      }
+    }
+    EXPECT_EQ(fd_length_to_dlc(length), smallest) << length;
+    // The failing side: a DLC one smaller does not hold the length.
+    if (length > 0 && length <= kMaxFdData) {
+      EXPECT_LT(fd_dlc_to_length(static_cast<std::uint8_t>(smallest - 1)), length);
+    }
+  }
+}
+
 TEST(Frame, MakeFdCarriesFlagsAndUpTo64Bytes) {
   std::array<std::uint8_t, 64> d{};
   for (std::size_t i = 0; i < d.size(); ++i) d[i] = static_cast<std::uint8_t>(i + 1);
