@@ -20,6 +20,10 @@ about 2.5 KB; the bound allows KEPT_KIB = 4 KiB per scenario. Hence:
     only then), the resident set never exceeds the warm-up peak plus KEPT_KIB per scenario
     plus REPORT_KIB for the report writing;
   - open descriptors never above 64 (each scenario's files are closed when it ends).
+The resident-set bounds are judged only on at least MIN_SAMPLES samples in warm-up and as
+many while running: a base taken from one sample caught while the first scenarios still
+fill their arenas (8.9 MB against the 22 MB that follow) makes a later sample look like
+growth; too few samples is a failure that says so, never a verdict on the growth.
 Under the sanitizers (AGV_SANITIZED) the resident-set bounds are not judged.
 Exit 0 when within the bounds, 1 with the reason otherwise.
 """
@@ -30,16 +34,16 @@ KEPT_KIB = 4
 SLACK_KIB = 4096
 REPORT_KIB = 8192
 MAX_FDS = 64
+MIN_SAMPLES = 3
 
 
 def judge(samples, n, sanitized=False):
     """The figures line and the list of bounds broken."""
     if not samples:
         return "no samples", ["no samples"]
-    warm = [kb for d, kb, _ in samples if 1 <= d < n // 4] or [
-        next((kb for d, kb, _ in samples if d >= 1), samples[-1][1])]
+    warm = [kb for d, kb, _ in samples if 1 <= d < n // 4]
     running = [kb for d, kb, _ in samples if n // 4 <= d < n]
-    base = max(warm)
+    base = max(warm or [samples[0][1]])
     top_running = max(running or [base])
     top = max(kb for _, kb, _ in samples)
     fds = max(f for _, _, f in samples)
@@ -51,7 +55,11 @@ def judge(samples, n, sanitized=False):
     broken = []
     if fds > MAX_FDS:
         broken.append(f"{fds} descriptors open")
-    if not sanitized:
+    if not sanitized and (len(warm) < MIN_SAMPLES or len(running) < MIN_SAMPLES):
+        broken.append(f"too few samples to judge the resident set: {len(warm)} in warm-up (scenarios 1 to "
+                      f"{n // 4 - 1} finished), {len(running)} while running, at least {MIN_SAMPLES} each wanted; "
+                      f"run more scenarios")
+    elif not sanitized:
         if top_running - base > growth_allowed:
             broken.append(f"resident set grew by {top_running - base} kB after warm-up, allowed {growth_allowed} kB")
         if top > peak_allowed:

@@ -38,6 +38,14 @@ CASES = [
     ("90 KB per scenario under the sanitizers (not judged)", series(1000, 88.0), 1000, True, True),
     ("70 descriptors under the sanitizers (judged)", series(40, fds=70), 40, True, False),
     ("no samples", [], 40, False, False),
+    # A clean clone's CI run of 40 scenarios in 0.95 s: one warm-up sample, caught at
+    # 8.9 MB on the way up, then 22 MB; judged as growth, it failed a bounded campaign.
+    ("one warm-up sample on the way up (too few to judge)",
+     [(0, 3000, 5), (3, 8944, 12), (14, 22380, 16), (25, 22380, 16), (37, 22400, 18), (40, 23528, 18)], 40, False,
+     False),
+    ("the same ramp sampled through the warm-up",
+     [(0, 3000, 5)] + [(d, 8944 + (22380 - 8944) * d // 40, 12) for d in range(1, 40)] +
+     [(d, 22380, 16) for d in range(40, 160)] + [(160, 23528, 18)], 160, False, True),
 ]
 
 failures = 0
