@@ -9,6 +9,7 @@
 // Exit status: 0 every scenario passed, 2 a scenario failed, 3 none failed but one is
 // inconclusive (a timing measurement whose uncertainty straddles its limit,
 // docs/verdicts.md), 1 bad usage or input.
+#include <malloc.h>
 #include <signal.h>
 
 #include <algorithm>
@@ -411,6 +412,15 @@ int cmd_certify(const std::string& firmware, int node, const std::string& campai
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Scenario after scenario allocates and frees the same large buffers (the bench trace's
+  // 1 MiB pieces, the candump text, the frames, the reports' texts). glibc would map each
+  // anew and give freed memory back at once, so every scenario faulted its pages in again
+  // (a paper campaign: 22,000 page faults; with the memory kept in the heap for reuse,
+  // 4,700). Only a speed setting: should glibc refuse it, the run goes on as before.
+  constexpr int kHeapKeepBytes = 64 << 20;
+  if (mallopt(M_MMAP_THRESHOLD, kHeapKeepBytes) != 1 || mallopt(M_TRIM_THRESHOLD, kHeapKeepBytes) != 1) {
+    std::fprintf(stderr, "hilbench: note: glibc refused the heap settings (mallopt); memory is mapped as by default\n");
+  }
   CLI::App app{"hilbench: HIL test bench for the Mecanum AGV's CAN nodes"};
   app.require_subcommand(1);
   std::string campaign, out, shard, dbc, lcm_url;
