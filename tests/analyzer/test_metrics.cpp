@@ -200,7 +200,8 @@ TEST(Metrics, ReleaseJitterOfStrayingPeriodsAndMissedRunsIsTheDefinitions) {
       if (i == ends.size() / 2) engine.set_cycle_time(0x300, false, second_cycle);
       engine.add(at_end(f, ends[i]));
     }
-    const IdMetrics* s = engine.finish().find(0x300);
+    const auto result = engine.finish();  // find() points into it: it must outlive s
+    const IdMetrics* s = result.find(0x300);
     ASSERT_NE(s, nullptr);
     ASSERT_TRUE(s->release_jitter_ns.has_value());
     EXPECT_EQ(*s->release_jitter_ns, reference(second_cycle)) << second_cycle;
