@@ -3,6 +3,7 @@
 #include <bit>
 #include <cstring>
 
+#include "can/classical_header.hpp"
 #include "can/crc15.hpp"
 #include "can/frame_length.hpp"
 #include "can/stuff_count.hpp"
@@ -54,31 +55,11 @@ int ExactBitsMemo::measure_all(const Frame& frame) {
   const bool remote = frame.kind == FrameKind::remote;
   const unsigned n = remote ? 0U : static_cast<unsigned>(classical_dlc_to_length(frame.dlc));
   const unsigned rtr = remote ? 1U : 0U;
-  // The header as frame_length.cpp's exact_bits lays it out: prefix bits that leave the
-  // counter in the state after the dominant SOF, then SOF..DLC, ending on a byte boundary.
   std::uint8_t buf[16];
-  unsigned header;
-  unsigned prefix_mask;
-  if (frame.extended) {
-    const std::uint32_t base = (frame.id >> 18) & 0x7FFU;
-    const std::uint32_t ext = frame.id & 0x3FFFFU;
-    buf[0] = static_cast<std::uint8_t>(0x80U | (base >> 5));  // 10 ID28..ID23
-    buf[1] = static_cast<std::uint8_t>(((base & 0x1FU) << 3) | (3U << 1) | (ext >> 17));
-    buf[2] = static_cast<std::uint8_t>(ext >> 9);
-    buf[3] = static_cast<std::uint8_t>(ext >> 1);
-    buf[4] = static_cast<std::uint8_t>(((ext & 1U) << 7) | (rtr << 6) | frame.dlc);
-    header = 5;
-    prefix_mask = 0x3FU;
-    unstuffed_ = 1 + 38 + 15;
-  } else {
-    const std::uint32_t id = frame.id & 0x7FFU;
-    buf[0] = static_cast<std::uint8_t>(0xA8U | (id >> 9));  // 101010 ID10..ID9
-    buf[1] = static_cast<std::uint8_t>(id >> 1);
-    buf[2] = static_cast<std::uint8_t>(((id & 1U) << 7) | (rtr << 6) | frame.dlc);
-    header = 3;
-    prefix_mask = 0x03U;
-    unstuffed_ = 1 + 18 + 15;
-  }
+  const detail::ClassicalHeader h = detail::classical_header(frame, rtr, buf);
+  const unsigned header = h.bytes;
+  const unsigned prefix_mask = h.prefix_mask;
+  unstuffed_ = h.unstuffed;
   std::memset(data_, 0, sizeof data_);
   std::memcpy(data_, frame.data.data(), n);
   std::memcpy(buf + header, data_, 8);

@@ -11,9 +11,9 @@
 //     part taken out and the new byte's put in, one table load per changed byte;
 //   * the stuff bits up to the first changed byte are the old count; the counter goes on
 //     from the state kept there over the remaining data bytes and the CRC.
-// Any other frame is measured in full, with the states kept for the next. The header and
-// CRC layout are those of frame_length.cpp's exact_bits (prefix bits, one pad bit after
-// the CRC); tests/can/test_exact_bits_memo.cpp holds every result equal to the bit-by-bit
+// Any other frame is measured in full, with the states kept for the next. The header is the
+// one frame_length.cpp's exact_bits lays out (classical_header.hpp), the CRC's layout is
+// its too (one pad bit after the CRC); tests/can/test_exact_bits_memo.cpp holds every result equal to the bit-by-bit
 // reference encode_frame() and to frame_bits_exact().
 //
 // Written by hand: no library keeps a CAN frame's stuffing state per byte.

@@ -1,10 +1,12 @@
 #include "can/frame_length.hpp"
 
+
 #include <array>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "can/classical_header.hpp"
 #include "can/crc15.hpp"
 #include "can/stuff_count.hpp"
 
@@ -38,29 +40,10 @@ int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t*
   if (n > kMaxDlc) throw std::invalid_argument("more than 8 data bytes in a classical frame");
 
   std::uint8_t buf[16];  // header (3 or 5 bytes) + 8 data bytes
-  unsigned header;       // bytes before the data
-  unsigned prefix_mask;  // the bits of buf[0] that the CRC covers
-  int unstuffed;         // bits SOF..CRC
-  if (frame.extended) {
-    const std::uint32_t base = (frame.id >> 18) & 0x7FFU;
-    const std::uint32_t ext = frame.id & 0x3FFFFU;
-    buf[0] = static_cast<std::uint8_t>(0x80U | (base >> 5));  // 10 ID28..ID23
-    buf[1] = static_cast<std::uint8_t>(((base & 0x1FU) << 3) | (3U << 1) | (ext >> 17));
-    buf[2] = static_cast<std::uint8_t>(ext >> 9);
-    buf[3] = static_cast<std::uint8_t>(ext >> 1);
-    buf[4] = static_cast<std::uint8_t>(((ext & 1U) << 7) | (rtr << 6) | frame.dlc);
-    header = 5;
-    prefix_mask = 0x3FU;
-    unstuffed = 1 + 38 + 15;
-  } else {
-    const std::uint32_t id = frame.id & 0x7FFU;
-    buf[0] = static_cast<std::uint8_t>(0xA8U | (id >> 9));  // 101010 ID10..ID9
-    buf[1] = static_cast<std::uint8_t>(id >> 1);
-    buf[2] = static_cast<std::uint8_t>(((id & 1U) << 7) | (rtr << 6) | frame.dlc);
-    header = 3;
-    prefix_mask = 0x03U;
-    unstuffed = 1 + 18 + 15;
-  }
+  const detail::ClassicalHeader h = detail::classical_header(frame, rtr, buf);
+  const unsigned header = h.bytes;
+  const unsigned prefix_mask = h.prefix_mask;
+  const int unstuffed = h.unstuffed;  // bits SOF..CRC without the data
   std::memcpy(buf + header, data, 8);  // bytes past n are unused
   const unsigned end = header + n;
 
