@@ -79,21 +79,23 @@ void format_bench_event(const BenchEvent& event, std::string& out) {
           end += format_cansend(e.frame, end);
           out.append(buf, static_cast<std::size_t>(end - buf));
         } else if constexpr (std::is_same_v<T, BenchErrorEvent>) {
-          fmt::format_to(o, "error {} {} {} {} {} {} {} {} {} {} {} ", e.end_ns, e.segment, e.node,
-                         e.buffer, e.sof_ns, e.flag_ns, e.kind, e.bit, to_string(e.field), e.tec,
-                         e.rec);
+          fmt::format_to(o, FMT_COMPILE("error {} {} {} {} {} {} {} {} {} {} {} "), e.end_ns, e.segment, e.node,
+                         e.buffer, e.sof_ns, e.flag_ns, e.kind, e.bit, to_string(e.field), e.tec, e.rec);
           format_candump_frame(e.error_frame, out);
         } else if constexpr (std::is_same_v<T, BenchStateEvent>) {
-          fmt::format_to(o, "state {} {} {} {} {} {} ", e.time_ns, e.node, to_string(e.from),
+          fmt::format_to(o, FMT_COMPILE("state {} {} {} {} {} {} "), e.time_ns, e.node, to_string(e.from),
                          to_string(e.to), e.tec, e.rec);
           format_candump_frame(e.error_frame, out);
         } else if constexpr (std::is_same_v<T, BenchDropEvent>) {
-          fmt::format_to(o, "drop {} {} {} {} {} ", e.time_ns, e.node, e.buffer, e.queued_ns,
+          fmt::format_to(o, FMT_COMPILE("drop {} {} {} {} {} "), e.time_ns, e.node, e.buffer, e.queued_ns,
                          e.outcome);
           format_candump_frame(e.frame, out);
         } else {
-          fmt::format_to(o, "overflow {} {} {} ", e.time_ns, e.node, e.rx_buffer);
-          format_candump_frame(e.frame, out);
+          // An RX overflow: about as many lines as frames when the nodes fall behind.
+          char buf[3 * 21 + 12 + kMaxCansendChars];
+          char* end = fmt::format_to(buf, FMT_COMPILE("overflow {} {} {} "), e.time_ns, e.node, e.rx_buffer);
+          end += format_cansend(e.frame, end);
+          out.append(buf, static_cast<std::size_t>(end - buf));
         }
       },
       event);

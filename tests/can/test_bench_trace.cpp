@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <sstream>
+
+#include <fmt/format.h>
 
 namespace hil::can {
 namespace {
@@ -42,6 +45,48 @@ TEST(BenchTrace, FormatsEveryEventTypeAsDocumented) {
   EXPECT_EQ(line_of(d), "drop 8000 1 0 0 aborted 7FF#R4");
   BenchOverflowEvent o{1184000, 3, 1, Frame::make_data(0x1ABCDEF0, {}, true)};
   EXPECT_EQ(line_of(o), "overflow 1184000 3 1 1ABCDEF0#");
+}
+
+// Each line is formatted in place (compiled formats into the line's own buffer): the widest
+// numbers and payloads give the same text as the format read at run time, appended after
+// what the text held before.
+TEST(BenchTrace, TheWidestLinesAreTheRuntimeFormatsTextAfterWhatWasThere) {
+  constexpr TimeNs kMax = std::numeric_limits<TimeNs>::max();
+  constexpr TimeNs kMin = std::numeric_limits<TimeNs>::min();
+  constexpr int kIntMin = std::numeric_limits<int>::min();
+  const Frame wide = Frame::make_data(0x1FFFFFFF, std::array<std::uint8_t, 8>{0xFF, 0, 0xA5, 1, 2, 3, 4, 0x5A}, true);
+  const std::string frame_text = "1FFFFFFF#FF00A5010203045A";
+  std::string text = "earlier\n";
+  format_bench_event(BenchOverflowEvent{kMin, kIntMin, kIntMin, wide}, text);
+  EXPECT_EQ(text, fmt::format("earlier\noverflow {} {} {} {}", kMin, kIntMin, kIntMin, frame_text));
+  text.clear();
+  format_bench_event(BenchDropEvent{kMax, kIntMin, kIntMin, kMin, "one-shot-failed", wide}, text);
+  EXPECT_EQ(text, fmt::format("drop {} {} {} {} one-shot-failed {}", kMax, kIntMin, kIntMin, kMin, frame_text));
+  text.clear();
+  format_bench_event(BenchStateEvent{kMin, kIntMin, ControllerState::bus_off, ControllerState::error_passive,
+                                     kIntMin, kIntMin, wide}, text);
+  EXPECT_EQ(text, fmt::format("state {} {} bus-off error-passive {} {} {}", kMin, kIntMin, kIntMin, kIntMin, frame_text));
+  BenchErrorEvent e;
+  e.end_ns = kMin;
+  e.segment = kIntMin;
+  e.node = kIntMin;
+  e.buffer = kIntMin;
+  e.sof_ns = kMax;
+  e.flag_ns = kMin;
+  e.kind = "stuff";
+  e.bit = kIntMin;
+  e.field = FrameField::intermission;
+  e.tec = kIntMin;
+  e.rec = kIntMin;
+  e.error_frame = wide;
+  text.clear();
+  format_bench_event(e, text);
+  EXPECT_EQ(text, fmt::format("error {} {} {} {} {} {} stuff {} intermission {} {} {}", kMin, kIntMin, kIntMin, kIntMin,
+                              kMax, kMin, kIntMin, kIntMin, kIntMin, frame_text));
+  text.clear();
+  format_bench_event(BenchFrameEvent{kMin, kIntMin, kIntMin, kMin, kMin, kIntMin, kIntMin, kIntMin, wide}, text);
+  EXPECT_EQ(text, fmt::format("frame {} {} {} {} {} {} {} {} {}", kMin, kIntMin, kIntMin, kMin, kMin, kIntMin, kIntMin,
+                              kIntMin, frame_text));
 }
 
 TEST(BenchTrace, ReadsBackWhatItWrites) {
