@@ -34,7 +34,18 @@ class WheelNode final : public NodeFirmware {
   WheelNode(NodeConfig c, Scheduler& s, NodePort& p, const Catalogue& cat, WheelHw hw)
       : NodeFirmware(std::move(c), s, p, cat), hw_(std::move(hw)),
         cmd_name_(fmt::format("WHEEL{}_CMD", cfg_.node)),
-        status_name_(fmt::format("WHEEL{}_STATUS", cfg_.node)) {}
+        status_name_(fmt::format("WHEEL{}_STATUS", cfg_.node)) {
+    // What received() does with each catalogue message, by name once, not per frame heard.
+    heard_.reserve(cat.db().messages.size());
+    for (const can::Message& m : cat.db().messages) {
+      Heard& h = heard_.emplace_back();
+      if (m.name == cmd_name_) {
+        h = {Heard::command, {cat.resolve(m, "TargetSpeed"), cat.resolve(m, "Enable"), cat.resolve(m, "AccelLimit")}};
+      } else if (m.name == "WHEEL_MODE_CMD") {
+        h = {Heard::wheel_mode, {cat.resolve(m, "RequestedWheelSet"), nullptr, nullptr}};
+      }
+    }
+  }
 
  protected:
   void start_tasks() override {
@@ -43,13 +54,14 @@ class WheelNode final : public NodeFirmware {
     every(25 * kMs, now() + 1 * kMs + cfg_.node * 200'000, [this] { status(); });
   }
   void received(const Decoded& d, TimeNs t) override {
-    if (d.message->name == cmd_name_) {
-      target_rad_s_ = d.get("TargetSpeed");
-      enabled_ = d.flag("Enable");
-      accel_limit_ = std::max(1.0, d.get("AccelLimit"));
+    const Heard& h = heard_[cat_.index_of(*d.message)];
+    if (h.kind == Heard::command) {
+      target_rad_s_ = d.get(h.signals[0], "TargetSpeed");
+      enabled_ = d.get(h.signals[1], "Enable") > 0.5;
+      accel_limit_ = std::max(1.0, d.get(h.signals[2], "AccelLimit"));
       last_cmd_ns_ = t;
-    } else if (d.message->name == "WHEEL_MODE_CMD") {
-      hw_.set_normal_wheel(d.get("RequestedWheelSet") > 0.5);
+    } else if (h.kind == Heard::wheel_mode) {
+      hw_.set_normal_wheel(d.get(h.signals[0], "RequestedWheelSet") > 0.5);
     }
   }
   void crashed_hook() override {
@@ -107,6 +119,13 @@ class WheelNode final : public NodeFirmware {
   static constexpr double kKp = 3.0;  // V per rad/s of error (the plant tests' loop)
   static constexpr double kKi = 30.0;  // V per rad of integrated error
   WheelHw hw_;
+  // Per catalogue message (Catalogue::index_of): this node's command, the wheel-set
+  // command, or neither; with the signals received() reads, resolved once.
+  struct Heard {
+    enum Kind : std::uint8_t { other, command, wheel_mode } kind = other;
+    std::array<const can::Signal*, 3> signals{};
+  };
+  std::vector<Heard> heard_;
   std::string cmd_name_, status_name_;
   EncoderCache status_enc_;
   double target_rad_s_ = 0, ramped_ = 0, accel_limit_ = 20, integral_ = 0;
@@ -155,6 +174,21 @@ class InertialNode final : public NodeFirmware {
         j_(mecanum_jacobian(cfg_.vehicle.half_wheelbase_m, cfg_.vehicle.half_track_m,
                             cfg_.vehicle.wheel_radius_m)) {
     pose_ = cfg_.home;
+    // What received() does with each catalogue message, by name once, not per frame heard.
+    heard_.reserve(cat.db().messages.size());
+    for (const can::Message& m : cat.db().messages) {
+      Heard& h = heard_.emplace_back();
+      const std::string& n = m.name;
+      if (n.size() == 13 && n.starts_with("WHEEL") && n.ends_with("_STATUS")) {
+        h = {Heard::status, n[5] - '1', {cat.resolve(m, "EncoderPulseRate"), cat.resolve(m, "WheelSetMode")}};
+      } else if (n.size() == 10 && n.starts_with("WHEEL") && n.ends_with("_CMD")) {
+        h = {Heard::command, n[5] - '1', {cat.resolve(m, agv_names::kTargetSpeed)}};
+      } else if (n == "LASER_OBSTACLES") {
+        h = {Heard::laser, 0, {cat.resolve(m, "LaserValid"), cat.resolve(m, "Sector1Distance"),
+                               cat.resolve(m, "Sector2Distance"), cat.resolve(m, "Sector3Distance"),
+                               cat.resolve(m, "Sector4Distance"), cat.resolve(m, "Sector5Distance")}};
+      }
+    }
   }
 
  protected:
@@ -166,29 +200,39 @@ class InertialNode final : public NodeFirmware {
     every(200 * kMs, now() + 12 * kMs, [this] { send_pose(); });
   }
   void received(const Decoded& d, TimeNs t) override {
-    const std::string& n = d.message->name;
-    if (n.size() == 13 && n.starts_with("WHEEL") && n.ends_with("_STATUS")) {
-      const int w = n[5] - '1';
+    const Heard& h = heard_[cat_.index_of(*d.message)];
+    const auto& sig = h.signals;
+    if (h.kind == Heard::status) {  // WHEELn_STATUS
+      const int w = h.wheel;
       if (w < 0 || w > 3) return;
       wheel_rate_[static_cast<std::size_t>(w)] =
-          d.get("EncoderPulseRate") / cfg_.vehicle.counts_per_wheel_rad();
+          d.get(sig[0], "EncoderPulseRate") / cfg_.vehicle.counts_per_wheel_rad();
       wheel_ns_[static_cast<std::size_t>(w)] = t;
-      wheel_mode_[static_cast<std::size_t>(w)] = static_cast<int>(std::lround(d.get("WheelSetMode")));
+      wheel_mode_[static_cast<std::size_t>(w)] = static_cast<int>(std::lround(d.get(sig[1], "WheelSetMode")));
       normal_wheels_ = cfg_.inertial.wheel_set_odometry &&
                        std::all_of(wheel_mode_.begin(), wheel_mode_.end(), [](int m) { return m == 1; });
-    } else if (n.size() == 10 && n.starts_with("WHEEL") && n.ends_with("_CMD")) {
-      const int w = n[5] - '1';
+    } else if (h.kind == Heard::command) {  // WHEELn_CMD
+      const int w = h.wheel;
       if (w < 0 || w > 3 || !cfg_.inertial.steady_restart_on_commands) return;
-      rough_.commanded(t, static_cast<std::size_t>(w), d.get(agv_names::kTargetSpeed) * cfg_.vehicle.wheel_radius_m);
-    } else if (n == "LASER_OBSTACLES") {
-      if (!cfg_.inertial.laser_map_fix || !normal_wheels_ || !calibrated_ || d.get("LaserValid") < 0.5) return;
-      laser_fix({d.get("Sector1Distance"), d.get("Sector2Distance"), d.get("Sector3Distance"),
-                 d.get("Sector4Distance"), d.get("Sector5Distance")});
+      rough_.commanded(t, static_cast<std::size_t>(w), d.get(sig[0], agv_names::kTargetSpeed) * cfg_.vehicle.wheel_radius_m);
+    } else if (h.kind == Heard::laser) {  // LASER_OBSTACLES
+      if (!cfg_.inertial.laser_map_fix || !normal_wheels_ || !calibrated_ || d.get(sig[0], "LaserValid") < 0.5) return;
+      laser_fix({d.get(sig[1], "Sector1Distance"), d.get(sig[2], "Sector2Distance"), d.get(sig[3], "Sector3Distance"),
+                 d.get(sig[4], "Sector4Distance"), d.get(sig[5], "Sector5Distance")});
     }
   }
   bool local_io_ok() const override { return imu_ok_; }
 
  private:
+  // Per catalogue message (Catalogue::index_of): a wheel's status or command (`wheel`:
+  // the digit after WHEEL, less one), the laser's obstacles, or none of them; with the
+  // signals received() reads, resolved once.
+  struct Heard {
+    enum Kind : std::uint8_t { other, status, command, laser } kind = other;
+    int wheel = -1;
+    std::array<const can::Signal*, 6> signals{};
+  };
+  std::vector<Heard> heard_;
   static constexpr TimeNs kSampleNs = 5 * kMs;
 
   void sample() {

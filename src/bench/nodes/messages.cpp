@@ -39,6 +39,14 @@ double Decoded::get(std::string_view signal) const {
                                       message ? message->name : "?", signal));
 }
 
+double Decoded::get(const can::Signal& s) const {
+  if (s.multiplexer_value) {  // as get(name): another group's signal is not in the frame
+    const can::Signal* mux = top_multiplexor(*message);
+    if (mux == nullptr || can::bits_of_word(*mux, word_) != *s.multiplexer_value) return get(std::string_view(s.name));
+  }
+  return can::bits_to_physical(s, can::bits_of_word(s, word_));
+}
+
 std::vector<can::DecodedSignal> Decoded::signals() const {
   if (message == nullptr) return {};
   return can::decode_message(*message, payload());
@@ -131,6 +139,10 @@ bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
   std::copy_n(payload.begin(), out.size_, out.payload_.begin());
   out.word_ = can::payload_word(out.payload());
   return true;
+}
+
+const can::Signal* Catalogue::resolve(const can::Message& message, std::string_view name) const {
+  return unique_names_[index_of(message)] ? message.find_signal(name) : nullptr;
 }
 
 int Catalogue::node_number(std::string_view transmitter) const {

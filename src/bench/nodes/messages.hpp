@@ -31,6 +31,13 @@ class Decoded {
   /// it in a multiplexer group the frame does not select.
   double get(std::string_view signal) const;
   bool flag(std::string_view signal) const { return get(signal) > 0.5; }
+  /// get(signal.name), without the search by name: `signal` is a signal of this frame's
+  /// message that Catalogue::resolve gave (a name unique in the message).
+  double get(const can::Signal& signal) const;
+  /// get(*resolved), or get(name) where Catalogue::resolve gave null.
+  double get(const can::Signal* resolved, std::string_view name) const {
+    return resolved != nullptr ? get(*resolved) : get(name);
+  }
   /// Every signal the frame holds, in the message's order (can::decode_message).
   std::vector<can::DecodedSignal> signals() const;
 
@@ -87,6 +94,10 @@ class Catalogue {
   /// know the identifier. Throws std::invalid_argument, as can::decode_message does, for a
   /// payload too short for the message's signals.
   bool decode(const can::Frame& frame, Decoded& out) const;
+  /// The signal `name` of `message` (a message of db()) for Decoded::get(const Signal&),
+  /// resolved once for the frames of the message a reader will hear; null when the
+  /// message has no such signal or does not name its signals uniquely (read by name then).
+  const can::Signal* resolve(const can::Message& message, std::string_view name) const;
 
   /// The node number of a transmitter named in the catalogue. The rule: node N is the
   /// N-th node of the DBC's `BU_` list, for N = 1..kNodeCount (agv.dbc: WHEEL1 WHEEL2

@@ -1,9 +1,11 @@
 #include "bench/nodes/node.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -34,6 +36,22 @@ int dbc_task_code(const Decision& d) {
   }
   return 0;
 }
+
+// The signals on_frame reads of a message of each kind (NodeFirmware::HeardKind's order),
+// by position.
+constexpr std::array<std::array<std::string_view, 6>, 10> kHeardSignalNames = {{
+    {},                                                                          // other
+    {"NodeNumber", "ErrorState", "NodeState"},                                   // heartbeat
+    {"IssuingNode", "TaskSequence", "Task"},                                     // task
+    {"PoseX", "PoseY", "PoseHeading", "PoseValid"},                              // pose
+    {"Heading", "YawRate", "SlipDetected", "RoughFloor", "ImuValid"},            // motion
+    {"VelocityY", "VelocityX"},                                                  // velocity
+    {"LaserValid", "Sector1Distance", "Sector2Distance", "Sector3Distance", "Sector4Distance",
+     "Sector5Distance"},                                                         // laser
+    {"UltrasonicValid", "RangeFront", "RangeLeft", "RangeRear", "RangeRight"},   // ultrasonic
+    {"OnWire", "LateralOffset", "WireHeadingError", "AtCharger"},                // rf
+    {"NoLoadVoltage"},                                                           // battery
+}};
 
 int error_state_code(can::ControllerState s) {
   switch (s) {
@@ -70,6 +88,12 @@ NodeFirmware::NodeFirmware(NodeConfig config, Scheduler& scheduler, NodePort& po
                           : n == "RFWIRE_GUIDE"        ? HeardKind::rf
                           : n == "BATTERY_STATUS"      ? HeardKind::battery
                                                        : HeardKind::other);
+    auto& resolved = heard_signals_.emplace_back();
+    resolved.fill(nullptr);
+    const auto& names = kHeardSignalNames[static_cast<std::size_t>(heard_kind_.back())];
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      if (!names[k].empty()) resolved[k] = cat_.resolve(m, names[k]);
+    }
   }
 }
 
@@ -180,77 +204,81 @@ void NodeFirmware::on_frame(const can::Frame& frame, TimeNs t) {
   ++counters_.rx_frames;
   if (!cat_.decode(frame, decoded_)) return;
   const Decoded& d = decoded_;
-  switch (heard_kind_[cat_.index_of(*d.message)]) {
+  const std::size_t index = cat_.index_of(*d.message);
+  const HeardKind kind = heard_kind_[index];
+  // Signal k of kHeardSignalNames for this kind, as d.get(its name) reads it.
+  const auto& resolved = heard_signals_[index];
+  const auto& names = kHeardSignalNames[static_cast<std::size_t>(kind)];
+  auto get = [&](std::size_t k) { return resolved[k] != nullptr ? d.get(*resolved[k]) : d.get(names[k]); };
+  auto flag = [&](std::size_t k) { return get(k) > 0.5; };
+  switch (kind) {
   case HeardKind::heartbeat: {
-    health_.heard(static_cast<int>(d.get("NodeNumber")), t, d.get("ErrorState") < 0.5,
-                  d.get("NodeState") < 0.5);
+    health_.heard(static_cast<int>(get(0)), t, get(1) < 0.5, get(2) < 0.5);  // NodeNumber, ErrorState, NodeState
     break;
   }
   case HeardKind::task: {
-    const int issuer = static_cast<int>(d.get("IssuingNode"));
+    const int issuer = static_cast<int>(get(0));  // IssuingNode
     if (issuer >= 1 && issuer < cfg_.node) lower_task_ns_ = t;
     if (issuer != cfg_.node) {
-      supervisor_.adopt(static_cast<int>(d.get("TaskSequence")),
-                        static_cast<int>(d.get("Task")) == 4);
+      supervisor_.adopt(static_cast<int>(get(1)), static_cast<int>(get(2)) == 4);  // TaskSequence, Task
     }
     break;
   }
   case HeardKind::pose: {
     heard_.pose_ns = t;
-    heard_.pose = {d.get("PoseX"), d.get("PoseY"), d.get("PoseHeading")};
-    heard_.pose_valid = d.flag("PoseValid");
+    heard_.pose = {get(0), get(1), get(2)};  // PoseX, PoseY, PoseHeading
+    heard_.pose_valid = flag(3);
     break;
   }
   case HeardKind::motion: {
     heard_.motion_ns = t;
-    heard_.heading = d.get("Heading");
-    heard_.yaw_rate = d.get("YawRate");
-    heard_.slip = d.flag("SlipDetected");
-    heard_.rough = d.flag("RoughFloor");
-    heard_.imu_valid = d.flag("ImuValid");
+    heard_.heading = get(0);
+    heard_.yaw_rate = get(1);
+    heard_.slip = flag(2);   // SlipDetected
+    heard_.rough = flag(3);  // RoughFloor
+    heard_.imu_valid = flag(4);
     break;
   }
   case HeardKind::velocity: {
     heard_.velocity_ns = t;
-    heard_.vx = d.get("VelocityY");   // catalogue y' is forward
-    heard_.vy = -d.get("VelocityX");  // catalogue x' is to the right
+    heard_.vx = get(0);   // VelocityY: catalogue y' is forward
+    heard_.vy = -get(1);  // VelocityX: catalogue x' is to the right
     break;
   }
   case HeardKind::laser: {
     heard_.laser_ns = t;
-    heard_.laser_valid = d.flag("LaserValid");
-    auto m = [&](const char* s) {
-      const double v = d.get(s);
+    heard_.laser_valid = flag(0);
+    auto m = [&](std::size_t sector) {  // SectorNDistance
+      const double v = get(sector);
       return v >= 20.4 ? kInf : v;
     };
     // Catalogue sectors run right to left; supervisor sectors are 45 deg, 0 ahead, CCW.
-    heard_.laser = {m("Sector3Distance"), m("Sector4Distance"), m("Sector5Distance"), kInf,
-                    kInf, kInf, m("Sector1Distance"), m("Sector2Distance")};
+    heard_.laser = {m(3), m(4), m(5), kInf, kInf, kInf, m(1), m(2)};
     break;
   }
   case HeardKind::ultrasonic: {
     heard_.ultra_ns = t;
-    heard_.ultra_valid = d.flag("UltrasonicValid");
-    auto m = [&](const char* s) {
-      const double v = d.get(s);
+    heard_.ultra_valid = flag(0);
+    auto m = [&](std::size_t k) {
+      const double v = get(k);
       return v >= 8.18 ? kInf : v;
     };
-    heard_.ultra = {m("RangeFront"), kInf, m("RangeLeft"), kInf,
-                    m("RangeRear"), kInf, m("RangeRight"), kInf};
+    heard_.ultra = {m(1), kInf, m(2), kInf,  // RangeFront, RangeLeft
+                    m(3), kInf, m(4), kInf};  // RangeRear, RangeRight
     break;
   }
   case HeardKind::rf: {
     heard_.rf_ns = t;
     heard_.rf.ok = true;
-    heard_.rf.on_wire = d.flag("OnWire");
-    heard_.rf.offset_left_m = -d.get("LateralOffset");  // catalogue: + = wire to the right
-    heard_.rf.heading_rad = d.get("WireHeadingError");
-    heard_.rf.at_charger = d.flag("AtCharger");
+    heard_.rf.on_wire = flag(0);
+    heard_.rf.offset_left_m = -get(1);  // LateralOffset; catalogue: + = wire to the right
+    heard_.rf.heading_rad = get(2);     // WireHeadingError
+    heard_.rf.at_charger = flag(3);
     break;
   }
   case HeardKind::battery: {
     heard_.battery_ns = t;
-    heard_.battery_v = d.get("NoLoadVoltage");
+    heard_.battery_v = get(0);  // NoLoadVoltage
     break;
   }
   case HeardKind::other:

@@ -233,6 +233,10 @@ class NodeFirmware {
   // classified once by name instead of comparing names for every frame heard.
   enum class HeardKind : std::uint8_t { other, heartbeat, task, pose, motion, velocity, laser, ultrasonic, rf, battery };
   std::vector<HeardKind> heard_kind_;
+  // The signals the common part reads of each message (by Catalogue::index_of), in the
+  // order of kHeardSignalNames (node.cpp), resolved once: null where read by name.
+  static constexpr std::size_t kMaxHeardSignals = 6;
+  std::vector<std::array<const can::Signal*, kMaxHeardSignals>> heard_signals_;
   // The names and encoders of the frames the common part sends.
   std::string heartbeat_name_;
   std::array<std::string, 4> command_names_;

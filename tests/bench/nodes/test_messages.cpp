@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <optional>
 #include <random>
 #include <span>
 #include <stdexcept>
@@ -162,6 +163,85 @@ BO_ 301 TWICE: 3 A
   EXPECT_EQ(d.get("B"), 22.0);
   EXPECT_EQ(d.get("X"), 11.0);
   EXPECT_EQ(d.get("X"), 11.0);
+}
+
+TEST(CatalogueFrames, AResolvedSignalReadsAsItsNameOverRandomPayloadsOfEveryMessage) {
+  // The nodes resolve the signals they read once (Catalogue::resolve) and read frames
+  // through them: for every signal of every message, the value get(name) gives.
+  const Catalogue& c = agv();
+  std::mt19937_64 rng(23);
+  Decoded d;
+  std::size_t reads = 0;
+  for (const can::Message& m : c.db().messages) {
+    for (const can::Signal& s : m.signals) {
+      const can::Signal* r = c.resolve(m, s.name);
+      ASSERT_EQ(r, &s) << m.name << "." << s.name;
+    }
+    EXPECT_EQ(c.resolve(m, "NoSuchSignal"), nullptr);
+    for (int round = 0; round < 20; ++round) {
+      std::array<std::uint8_t, 8> payload{};
+      for (auto& byte : payload) byte = static_cast<std::uint8_t>(rng());
+      ASSERT_TRUE(c.decode(can::Frame::make_data(m.id, std::span(payload.data(), m.dlc), m.extended), d)) << m.name;
+      for (const can::Signal& s : m.signals) {
+        // A multiplexed signal outside the group the frame selects is refused both ways.
+        auto read = [&](auto&& how) -> std::optional<double> {
+          try {
+            return how();
+          } catch (const std::out_of_range&) {
+            return std::nullopt;
+          }
+        };
+        const std::optional<double> by_name = read([&] { return d.get(std::string_view(s.name)); });
+        EXPECT_EQ(read([&] { return d.get(s); }), by_name) << m.name << "." << s.name;
+        EXPECT_EQ(read([&] { return d.get(&s, "NoSuchSignal"); }), by_name) << m.name << "." << s.name;
+        reads += by_name ? 1 : 0;
+      }
+      // Null: read by the name given, which throws for a name the message lacks.
+      EXPECT_THROW((void)d.get(nullptr, "NoSuchSignal"), std::out_of_range);
+    }
+  }
+  EXPECT_GT(reads, 1000U);
+}
+
+TEST(CatalogueFrames, AResolvedMultiplexedSignalOutsideTheSelectedGroupIsRefusedAsByName) {
+  const Catalogue c(can::parse_dbc(R"(BU_: A
+BO_ 300 MUX: 8 A
+ SG_ Sel M : 0|2@1+ (1,0) [0|0] "" A
+ SG_ X m0 : 8|16@1- (0.01,0) [0|0] "m" A
+ SG_ Y m1 : 8|16@1- (0.01,0) [0|0] "m" A
+)", "mux.dbc"));
+  const can::Message& m = c.message("MUX");
+  const can::Signal* x = c.resolve(m, "X");
+  const can::Signal* y = c.resolve(m, "Y");
+  ASSERT_NE(x, nullptr);
+  ASSERT_NE(y, nullptr);
+  Decoded d;
+  ASSERT_TRUE(c.decode(c.encode("MUX", {{"Sel", 1}, {"Y", -1.0}}), d));
+  EXPECT_DOUBLE_EQ(d.get(*y), -1.0);
+  EXPECT_THROW((void)d.get(*x), std::out_of_range);
+  ASSERT_TRUE(c.decode(c.encode("MUX", {{"Sel", 0}, {"X", 2.5}}), d));
+  EXPECT_DOUBLE_EQ(d.get(*x), 2.5);
+  EXPECT_THROW((void)d.get(*y), std::out_of_range);
+}
+
+TEST(CatalogueFrames, ASignalNamedTwiceInAHandBuiltDatabaseIsNotResolvedAndReadsByName) {
+  // Resolving the first of two signals of one name would be right here, but a message
+  // without unique names is read by name, as it always was.
+  can::Database db = can::parse_dbc(R"(BU_: A
+BO_ 301 TWICE: 3 A
+ SG_ X : 0|8@1+ (1,0) [0|0] "" A
+ SG_ B : 8|8@1+ (1,0) [0|0] "" A
+ SG_ Y : 16|8@1+ (1,0) [0|0] "" A
+)", "twice.dbc");
+  db.messages[0].signals[2].name = "X";
+  const Catalogue c(std::move(db));
+  const can::Message& m = c.message("TWICE");
+  EXPECT_EQ(c.resolve(m, "X"), nullptr);
+  EXPECT_EQ(c.resolve(m, "B"), nullptr);
+  Decoded d;
+  ASSERT_TRUE(c.decode(can::Frame::make_data(301, std::array<std::uint8_t, 3>{11, 22, 33}), d));
+  EXPECT_EQ(d.get(c.resolve(m, "X"), "X"), 11.0);
+  EXPECT_EQ(d.get(c.resolve(m, "B"), "B"), 22.0);
 }
 
 }  // namespace
