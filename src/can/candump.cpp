@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 
 #include <bit>
 #include <cerrno>
@@ -436,6 +437,19 @@ bool CandumpReader::next(TimedFrame& out) {
 
 // ----------------------------------------------------------------------------- writer
 
+namespace {
+// "00" to "99": the two decimal digits of every value below 100.
+constexpr std::array<char, 200> make_decimal_pairs() {
+  std::array<char, 200> t{};
+  for (std::size_t v = 0; v < 100; ++v) {
+    t[2 * v] = static_cast<char>('0' + v / 10);
+    t[2 * v + 1] = static_cast<char>('0' + v % 10);
+  }
+  return t;
+}
+constexpr auto kDecimalPairs = make_decimal_pairs();
+}  // namespace
+
 std::size_t format_candump_line(char* out, const TimedFrame& frame, std::string_view interface_name,
                                 char direction, const CandumpWriteOptions& options) {
   if (frame.time_ns < 0) {
@@ -466,22 +480,31 @@ std::size_t format_candump_line(char* out, const TimedFrame& frame, std::string_
   out[n++] = '(';
   auto sec = static_cast<std::uint64_t>(frame.time_ns / kNsPerS);
   const auto sub_ns = static_cast<std::uint64_t>(frame.time_ns % kNsPerS);
-  char digits[20];
-  int count = 0;
-  do {
-    digits[count++] = static_cast<char>('0' + sec % 10);
-    sec /= 10;
-  } while (sec != 0);
-  for (int i = count; i < options.seconds_width; ++i) out[n++] = '0';
-  while (count > 0) out[n++] = digits[--count];
-  out[n++] = '.';
   // 6 decimals: the time floored to the microsecond, as a struct timeval holds it.
   std::uint64_t frac = options.decimals == 6 ? sub_ns / 1000 : sub_ns;
-  for (int i = options.decimals - 1; i >= 0; --i) {
-    out[n + static_cast<std::size_t>(i)] = static_cast<char>('0' + frac % 10);
-    frac /= 10;
+  if (options.seconds_width == 10 && options.decimals == 6 && sec < 10'000'000'000) {
+    // candump's own layout, "%010lu.%06lu" (every line of a log written before 2286):
+    // two digits at a time.
+    for (std::size_t i = 10; i > 0; i -= 2, sec /= 100) std::memcpy(out + n + i - 2, &kDecimalPairs[2 * (sec % 100)], 2);
+    out[n + 10] = '.';
+    for (std::size_t i = 6; i > 0; i -= 2, frac /= 100) std::memcpy(out + n + 11 + i - 2, &kDecimalPairs[2 * (frac % 100)], 2);
+    n += 17;
+  } else {
+    char digits[20];
+    int count = 0;
+    do {
+      digits[count++] = static_cast<char>('0' + sec % 10);
+      sec /= 10;
+    } while (sec != 0);
+    for (int i = count; i < options.seconds_width; ++i) out[n++] = '0';
+    while (count > 0) out[n++] = digits[--count];
+    out[n++] = '.';
+    for (int i = options.decimals - 1; i >= 0; --i) {
+      out[n + static_cast<std::size_t>(i)] = static_cast<char>('0' + frac % 10);
+      frac /= 10;
+    }
+    n += static_cast<std::size_t>(options.decimals);
   }
-  n += static_cast<std::size_t>(options.decimals);
   out[n++] = ')';
   out[n++] = ' ';
   for (auto i = interface_name.size(); i < static_cast<std::size_t>(options.interface_width); ++i) {

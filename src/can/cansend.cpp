@@ -32,6 +32,17 @@ inline int hex_value(char c) { return kHex[static_cast<unsigned char>(c)]; }
 
 constexpr char kUpperHex[] = "0123456789ABCDEF";
 
+// The two upper-case hex digits of every byte value, "00" to "FF".
+constexpr std::array<char, 512> make_hex_pairs() {
+  std::array<char, 512> t{};
+  for (std::size_t b = 0; b < 256; ++b) {
+    t[2 * b] = kUpperHex[b >> 4];
+    t[2 * b + 1] = kUpperHex[b & 0xF];
+  }
+  return t;
+}
+constexpr auto kHexPairs = make_hex_pairs();
+
 // Records a syntax error at `at` and returns nullptr, so callers can `return fail(...)`.
 inline const char* fail(detail::FrameSyntaxError& error, const char* begin, const char* at,
                  const char* end, const char* message) {
@@ -377,10 +388,13 @@ std::size_t format_cansend(const Frame& frame, char* out) {
     }
     return n;
   }
-  for (std::uint8_t i = 0; i < len; ++i) {
-    out[n++] = kUpperHex[frame.data[i] >> 4];
-    out[n++] = kUpperHex[frame.data[i] & 0xF];
-  }
+  // Two digits per byte from a table, read from a copy of the bytes (the writes through
+  // `out` could otherwise alias them and reload each).
+  std::array<std::uint8_t, kMaxDlc> bytes;
+  std::memcpy(bytes.data(), frame.data.data(), bytes.size());
+  char* p = out + n;
+  for (std::size_t i = 0; i < len; ++i) std::memcpy(p + 2 * i, &kHexPairs[2 * std::size_t{bytes[i]}], 2);
+  n += 2 * std::size_t{len};
   if (frame.dlc > kMaxDlc) {  // len8_dlc: "_9".."_F" after the 8 bytes
     out[n++] = '_';
     out[n++] = kUpperHex[frame.dlc & 0xF];

@@ -594,6 +594,38 @@ TEST(CandumpWriter, FormatsLikeCandump) {
   EXPECT_THROW(format_candump_line(tf, "can0123456789abc"), std::invalid_argument);  // 16 chars
 }
 
+TEST(CandumpWriter, TimesAreWhatPrintfWritesOnBothSidesOfTenDigitSeconds) {
+  // candump's layout is written two digits at a time (seconds of at most ten digits: the
+  // latest time of an int64 of nanoseconds is 9223372036 s); other widths and 9 decimals
+  // digit by digit. Both are printf's text.
+  const Frame f = parse_cansend("123#DEADBEEF");
+  std::mt19937_64 rng(10);
+  std::vector<TimeNs> times = {0, 999, 1'000, 999'999'999, 1'000'000'000, 999'999'999'999'999'999,
+                               1'000'000'000'000'000'000, std::numeric_limits<TimeNs>::max()};
+  for (int i = 0; i < 2000; ++i) times.push_back(static_cast<TimeNs>(rng() >> (1 + i % 40)));
+  CandumpWriteOptions nine;
+  nine.decimals = 9;
+  CandumpWriteOptions unpadded;
+  unpadded.seconds_width = 0;
+  CandumpWriteOptions wide;
+  wide.seconds_width = 12;
+  for (const TimeNs t : times) {
+    const auto sec = static_cast<unsigned long long>(t / 1'000'000'000);
+    const auto ns = static_cast<unsigned long long>(t % 1'000'000'000);
+    char want[96];
+    std::snprintf(want, sizeof want, "(%010llu.%06llu) can0 123#DEADBEEF\n", sec, ns / 1000);
+    EXPECT_EQ(format_candump_line({t, f}, "can0"), want) << t;
+    std::snprintf(want, sizeof want, "(%010llu.%09llu) can0 123#DEADBEEF\n", sec, ns);
+    EXPECT_EQ(format_candump_line({t, f}, "can0", '\0', nine), want) << t;
+    std::snprintf(want, sizeof want, "(%llu.%06llu) can0 123#DEADBEEF\n", sec, ns / 1000);
+    EXPECT_EQ(format_candump_line({t, f}, "can0", '\0', unpadded), want) << t;
+    std::snprintf(want, sizeof want, "(%012llu.%06llu) can0 123#DEADBEEF\n", sec, ns / 1000);
+    EXPECT_EQ(format_candump_line({t, f}, "can0", '\0', wide), want) << t;
+  }
+  EXPECT_EQ(format_candump_line({std::numeric_limits<TimeNs>::max(), f}, "can0"),
+            "(9223372036.854775) can0 123#DEADBEEF\n");
+}
+
 TEST(CandumpWriter, LeavesNoFileWithoutCommit) {
   const std::string path = temp_path("never.log");
   {

@@ -4,6 +4,7 @@
 #include <linux/can/error.h>
 
 #include <array>
+#include <span>
 #include <string>
 
 #include <fmt/format.h>
@@ -118,6 +119,25 @@ TEST(Cansend, FormatMatchesSprintCanframe) {
             "18DA01F1#03");
   EXPECT_EQ(format_cansend(Frame::make_remote(0x7E0, 0)), "7E0#R");
   EXPECT_EQ(format_cansend(Frame::make_error(CAN_ERR_BUSOFF, {})), "20000040#0000000000000000");
+}
+
+TEST(Cansend, EveryByteValueAtEveryPositionAndLengthIsItsTwoUpperCaseDigits) {
+  // The data bytes come from a table of digit pairs: against printf's %02X for each.
+  for (std::uint8_t len = 0; len <= 8; ++len) {
+    for (int v = 0; v < 256; ++v) {
+      std::array<std::uint8_t, 8> data{};
+      for (std::uint8_t i = 0; i < len; ++i) data[i] = static_cast<std::uint8_t>(v + 37 * i);
+      std::string want = "7A5#";
+      for (std::uint8_t i = 0; i < len; ++i) want += fmt::format("{:02X}", data[i]);
+      EXPECT_EQ(format_cansend(Frame::make_data(0x7A5, std::span(data.data(), len))), want);
+      want.replace(0, 3, "1ABCDEF5");
+      EXPECT_EQ(format_cansend(Frame::make_data(0x1ABCDEF5, std::span(data.data(), len), true)), want);
+    }
+  }
+  // Bytes beyond the DLC are zero in a Frame; a frame's len8 DLC writes its suffix after the 8 bytes.
+  Frame f = Frame::make_data(0x10, std::array<std::uint8_t, 8>{1, 2, 3, 4, 5, 6, 7, 0xFE});
+  f.dlc = 0xC;
+  EXPECT_EQ(format_cansend(f), "010#01020304050607FE_C");
 }
 
 TEST(Cansend, RoundTripsEveryShape) {
