@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -73,15 +75,15 @@ std::string render(const Table& t) {
   std::string s;
   if (t.filter) {
     // Hidden until the script runs: without script it would do nothing.
-    s += fmt::format("<input class=\"filter\" id=\"{}-filter\" type=\"search\" placeholder=\"filter rows\" "
-                     "aria-label=\"filter the rows of {}\" hidden>\n",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<input class=\"filter\" id=\"{}-filter\" type=\"search\" placeholder=\"filter rows\" "
+                     "aria-label=\"filter the rows of {}\" hidden>\n"),
                      escape(t.id), escape(t.caption.empty() ? t.id : t.caption));
   }
-  s += fmt::format("<table class=\"sortable\" id=\"{}\">", escape(t.id));
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<table class=\"sortable\" id=\"{}\">"), escape(t.id));
   if (!t.caption.empty()) s += "<caption>" + escape(t.caption) + "</caption>";
   s += "<thead><tr>";
   for (const Column& c : t.columns)
-    s += fmt::format("<th data-type=\"{}\"{}>{}</th>", c.numeric ? "number" : "text", c.numeric ? " class=\"n\"" : "",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<th data-type=\"{}\"{}>{}</th>"), c.numeric ? "number" : "text", c.numeric ? " class=\"n\"" : "",
                      escape(c.label));
   s += "</tr></thead><tbody>\n";
   std::vector<const Row*> order;
@@ -99,7 +101,7 @@ std::string render(const Table& t) {
       std::string sort_key;
       if (c.sort) sort_key = fmt::format("{}", *c.sort);
       else if (!t.columns[i].numeric && !c.html.empty()) sort_key = c.html;
-      s += fmt::format("<td{}{}>", t.columns[i].numeric ? " class=\"n\"" : "",
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<td{}{}>"), t.columns[i].numeric ? " class=\"n\"" : "",
                        sort_key.empty() ? std::string() : " data-sort=\"" + escape(sort_key) + "\"");
       if (i == 0 && r->failing) s += "<span class=\"sign\" title=\"" + escape(r->why) + "\">&#9888; FAIL</span> ";
       s += c.html;
@@ -109,7 +111,7 @@ std::string render(const Table& t) {
     s += "</tr>\n";
   }
   s += "</tbody></table>\n";
-  s += fmt::format("<div class=\"detail\" id=\"{}-detail\" hidden></div>\n", escape(t.id));
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<div class=\"detail\" id=\"{}-detail\" hidden></div>\n"), escape(t.id));
   return s;
 }
 

@@ -39,7 +39,8 @@ const char* palette(std::size_t i) {
 
 std::string format_fixed(double v, int decimals) {
   if (!std::isfinite(v)) return std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
-  std::string s = fmt::format("{:.{}f}", v, std::clamp(decimals, 0, 9));
+  std::string s;
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("{:.{}f}"), v, std::clamp(decimals, 0, 9));
   if (s.find_first_not_of("-0.") == std::string::npos && s.front() == '-') s.erase(0, 1);
   return s;
 }
@@ -133,24 +134,24 @@ std::string draw_axes(const Frame& f, const Axis& x, const Axis& y, bool x_ticks
   if (x_ticks) {
     for (const double v : f.xt.values) {
       const double X = f.px(v);
-      s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#333\"/>"
-                       "<text class=\"tick x\" x=\"{0:.1f}\" y=\"{3:.1f}\" font-size=\"10\" text-anchor=\"middle\">{4}</text>",
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#333\"/>"
+                       "<text class=\"tick x\" x=\"{0:.1f}\" y=\"{3:.1f}\" font-size=\"10\" text-anchor=\"middle\">{4}</text>"),
                        X, f.plot_bottom(), f.plot_bottom() + 4, f.plot_bottom() + 15, format_fixed(v, f.xt.decimals));
     }
   }
   if (y_ticks) {
     for (const double v : f.yt.values) {
       const double Y = f.py(v);
-      s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e6e6e6\"/>"
-                       "<text class=\"tick y\" x=\"{3:.1f}\" y=\"{4:.1f}\" font-size=\"10\" text-anchor=\"end\">{5}</text>",
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e6e6e6\"/>"
+                       "<text class=\"tick y\" x=\"{3:.1f}\" y=\"{4:.1f}\" font-size=\"10\" text-anchor=\"end\">{5}</text>"),
                        f.left, Y, f.plot_right(), f.left - 5, Y + 3.5, format_fixed(v, f.yt.decimals));
     }
   }
   const double mid_y = (f.top + f.plot_bottom()) / 2;
-  s += fmt::format("<text class=\"axis-label x\" x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">{}</text>",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<text class=\"axis-label x\" x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">{}</text>"),
                    (f.left + f.plot_right()) / 2, f.height - 8, escape(x.text()));
-  s += fmt::format("<text class=\"axis-label y\" x=\"14\" y=\"{0:.1f}\" font-size=\"11\" text-anchor=\"middle\" "
-                   "transform=\"rotate(-90 14 {0:.1f})\">{1}</text></g>",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<text class=\"axis-label y\" x=\"14\" y=\"{0:.1f}\" font-size=\"11\" text-anchor=\"middle\" "
+                   "transform=\"rotate(-90 14 {0:.1f})\">{1}</text></g>"),
                    mid_y, escape(y.text()));
   return s;
 }
@@ -161,8 +162,8 @@ std::string draw_legend(const Frame& f, const std::vector<std::tuple<std::string
   std::string s = "<g class=\"legend\">";
   double x = f.left;
   for (const auto& [colour, text, dashed] : entries) {
-    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"12\" x2=\"{1:.1f}\" y2=\"12\" stroke=\"{2}\" stroke-width=\"2\"{3}/>"
-                     "<text x=\"{4:.1f}\" y=\"15.5\" font-size=\"10\">{5}</text>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line x1=\"{0:.1f}\" y1=\"12\" x2=\"{1:.1f}\" y2=\"12\" stroke=\"{2}\" stroke-width=\"2\"{3}/>"
+                     "<text x=\"{4:.1f}\" y=\"15.5\" font-size=\"10\">{5}</text>"),
                      x, x + 16, colour, dashed ? " stroke-dasharray=\"4 3\"" : "", x + 20, escape(text));
     x += 30 + 6.2 * static_cast<double>(text.size());
   }
@@ -213,8 +214,8 @@ std::string render(const LinePlot& p) {
   f.yt = axis_ticks(p.y, ylo, yhi, 5);
   std::string s = open_figure(p.id, p.title, p.width, p.height);
   s += draw_axes(f, p.x, p.y);
-  s += fmt::format("<clipPath id=\"{0}-clip\"><rect x=\"{1:.1f}\" y=\"{2:.1f}\" width=\"{3:.1f}\" height=\"{4:.1f}\"/></clipPath>"
-                   "<g clip-path=\"url(#{0}-clip)\">",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<clipPath id=\"{0}-clip\"><rect x=\"{1:.1f}\" y=\"{2:.1f}\" width=\"{3:.1f}\" height=\"{4:.1f}\"/></clipPath>"
+                   "<g clip-path=\"url(#{0}-clip)\">"),
                    escape(p.id), f.left, f.top - 1, f.plot_right() - f.left, f.plot_bottom() - f.top + 2);
   std::vector<std::tuple<std::string, std::string, bool>> legend;
   for (std::size_t i = 0; i < p.series.size(); ++i) {
@@ -231,16 +232,16 @@ std::string render(const LinePlot& p) {
       prev_y = y;
       first = false;
     }
-    s += fmt::format("<polyline class=\"series\" data-series=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.3\" "
-                     "points=\"{}\"><title>{}</title></polyline>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<polyline class=\"series\" data-series=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.3\" "
+                     "points=\"{}\"><title>{}</title></polyline>"),
                      escape(ser.key.empty() ? ser.name : ser.key), colour, path, escape(ser.name));
     if (p.series.size() > 1) legend.emplace_back(colour, ser.name, false);
   }
   for (const Limit& l : p.y_limits) {
     const double Y = f.py(l.value);
-    s += fmt::format("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#d62728\" "
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#d62728\" "
                      "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"><title>{3}</title></line>"
-                     "<text x=\"{4:.1f}\" y=\"{5:.1f}\" font-size=\"10\" fill=\"#d62728\" text-anchor=\"end\">{3}</text>",
+                     "<text x=\"{4:.1f}\" y=\"{5:.1f}\" font-size=\"10\" fill=\"#d62728\" text-anchor=\"end\">{3}</text>"),
                      f.left, Y, f.plot_right(), escape(l.label), f.plot_right() - 2, Y - 3);
   }
   bool any_fault = false, any_state = false;
@@ -250,12 +251,12 @@ std::string render(const LinePlot& p) {
     any_fault |= fault;
     any_state |= !fault;
     const double X = f.px(m.x);
-    s += fmt::format("<line class=\"marker {0}\" x1=\"{1:.1f}\" y1=\"{2:.1f}\" x2=\"{1:.1f}\" y2=\"{3:.1f}\" stroke=\"{4}\" "
-                     "stroke-width=\"{5}\" stroke-dasharray=\"{6}\"><title>{7}</title></line>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line class=\"marker {0}\" x1=\"{1:.1f}\" y1=\"{2:.1f}\" x2=\"{1:.1f}\" y2=\"{3:.1f}\" stroke=\"{4}\" "
+                     "stroke-width=\"{5}\" stroke-dasharray=\"{6}\"><title>{7}</title></line>"),
                      fault ? "fault" : "state", X, f.top, f.plot_bottom(), fault ? "#d62728" : "#999",
                      fault ? "1.5" : "1", fault ? "2 2" : "1 3", escape(format_fixed(m.x, 3) + " " + p.x.unit + ": " + m.label));
     if (fault) {
-      s += fmt::format("<path d=\"M{0:.1f},{1:.1f} l-4,-7 h8 z\" fill=\"#d62728\"><title>{2}</title></path>", X, f.top + 7,
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<path d=\"M{0:.1f},{1:.1f} l-4,-7 h8 z\" fill=\"#d62728\"><title>{2}</title></path>"), X, f.top + 7,
                        escape(format_fixed(m.x, 3) + " " + p.x.unit + ": " + m.label));
     }
   }
@@ -281,8 +282,8 @@ std::string render(const HistogramPlot& p) {
   for (const Bin& b : p.bins) {
     if (b.count <= 0) continue;
     const double x0 = f.px(b.lo), x1 = std::max(x0 + 1, f.px(b.hi));
-    s += fmt::format("<rect class=\"bar\" x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"{}\">"
-                     "<title>{} to {} {}: {}</title></rect>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<rect class=\"bar\" x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"{}\">"
+                     "<title>{} to {} {}: {}</title></rect>"),
                      x0, f.py(b.count), std::max(1.0, x1 - x0 - 0.5), f.py(0) - f.py(b.count), p.colour,
                      format_fixed(b.lo, f.xt.decimals + 2), format_fixed(b.hi, f.xt.decimals + 2), escape(p.x.unit),
                      format_fixed(b.count, 0));
@@ -291,8 +292,8 @@ std::string render(const HistogramPlot& p) {
   for (std::size_t i = 0; i < p.x_limits.size(); ++i) {
     const Limit& l = p.x_limits[i];
     const char* colour = i == 0 ? "#d62728" : "#9467bd";
-    s += fmt::format("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"{3}\" "
-                     "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"><title>{4}</title></line>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"{3}\" "
+                     "stroke-width=\"1.5\" stroke-dasharray=\"6 3\"><title>{4}</title></line>"),
                      f.px(l.value), f.top, f.plot_bottom(), colour, escape(l.label));
     legend.emplace_back(colour, l.label, true);
   }
@@ -317,18 +318,18 @@ std::string render(const BarsPlot& p) {
   for (std::size_t i = 0; i < p.rows.size(); ++i) {
     const BarRow& r = p.rows[i];
     const double y = f.top + row_h * static_cast<double>(i);
-    s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\" text-anchor=\"end\"{}>{}</text>", f.left - 4,
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\" text-anchor=\"end\"{}>{}</text>"), f.left - 4,
                      y + row_h / 2 + 3, r.failing ? " fill=\"#d62728\" font-weight=\"bold\"" : "", escape(r.label));
     for (std::size_t k = 0; k < r.values.size(); ++k) {
-      s += fmt::format("<rect class=\"bar\" x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"5\" fill=\"{}\">"
-                       "<title>{}: {} {}</title></rect>",
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<rect class=\"bar\" x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"5\" fill=\"{}\">"
+                       "<title>{}: {} {}</title></rect>"),
                        f.left, y + 4 + 6.0 * static_cast<double>(k), std::max(0.0, f.px(r.values[k]) - f.left), palette(k),
                        escape(k < p.series.size() ? p.series[k] : ""), format_fixed(r.values[k], f.xt.decimals + 1),
                        escape(p.x.unit));
     }
     if (r.tick >= 0) {
-      s += fmt::format("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#d62728\" "
-                       "stroke-width=\"2\"><title>{3}: {4} {5}</title></line>",
+      fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line class=\"limit\" x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#d62728\" "
+                       "stroke-width=\"2\"><title>{3}: {4} {5}</title></line>"),
                        f.px(r.tick), y + 2, y + row_h - 2, escape(p.tick_name), format_fixed(r.tick, f.xt.decimals + 1),
                        escape(p.x.unit));
     }
@@ -358,35 +359,35 @@ std::string render_map(const std::string& id, const std::string& title, const Ma
   const double rows = at.empty() ? 0 : at.back().second + 1;
   const double h = m.height() + 16 * rows + 4;
   std::string s = open_figure(id, title, w, h);
-  s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#fafaf5\" stroke=\"#888\"/>",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#fafaf5\" stroke=\"#888\"/>"),
                    m.px(m.x0), m.py(m.y1), (m.x1 - m.x0) * m.scale, (m.y1 - m.y0) * m.scale);
   const Ticks xt = nice_ticks(m.x0, m.x1, std::max(2, static_cast<int>((m.x1 - m.x0) * m.scale / 60)));
   const Ticks yt = nice_ticks(m.y0, m.y1, std::max(2, static_cast<int>((m.y1 - m.y0) * m.scale / 40)));
   s += "<g class=\"axes\">";
   for (const double v : xt.values) {
     if (v < m.x0 - 1e-9 || v > m.x1 + 1e-9) continue;
-    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#e0e0e0\"/>"
-                     "<text class=\"tick x\" x=\"{0:.1f}\" y=\"{3:.1f}\" font-size=\"10\" text-anchor=\"middle\">{4}</text>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#e0e0e0\"/>"
+                     "<text class=\"tick x\" x=\"{0:.1f}\" y=\"{3:.1f}\" font-size=\"10\" text-anchor=\"middle\">{4}</text>"),
                      m.px(v), m.py(m.y1), m.py(m.y0), m.py(m.y0) + 14, format_fixed(v, xt.decimals));
   }
   for (const double v : yt.values) {
     if (v < m.y0 - 1e-9 || v > m.y1 + 1e-9) continue;
-    s += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e0e0e0\"/>"
-                     "<text class=\"tick y\" x=\"{3:.1f}\" y=\"{4:.1f}\" font-size=\"10\" text-anchor=\"end\">{5}</text>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{2:.1f}\" y2=\"{1:.1f}\" stroke=\"#e0e0e0\"/>"
+                     "<text class=\"tick y\" x=\"{3:.1f}\" y=\"{4:.1f}\" font-size=\"10\" text-anchor=\"end\">{5}</text>"),
                      m.px(m.x0), m.py(v), m.px(m.x1), m.px(m.x0) - 4, m.py(v) + 3.5, format_fixed(v, yt.decimals));
   }
-  s += fmt::format("<text class=\"axis-label x\" x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">x [m]</text>",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<text class=\"axis-label x\" x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">x [m]</text>"),
                    (m.px(m.x0) + m.px(m.x1)) / 2, m.py(m.y0) + 30);
-  s += fmt::format("<text class=\"axis-label y\" x=\"14\" y=\"{0:.1f}\" font-size=\"11\" text-anchor=\"middle\" "
-                   "transform=\"rotate(-90 14 {0:.1f})\">y [m]</text></g>",
+  fmt::format_to(std::back_inserter(s), FMT_COMPILE("<text class=\"axis-label y\" x=\"14\" y=\"{0:.1f}\" font-size=\"11\" text-anchor=\"middle\" "
+                   "transform=\"rotate(-90 14 {0:.1f})\">y [m]</text></g>"),
                    (m.py(m.y0) + m.py(m.y1)) / 2);
   s += shapes;
   s += "<g class=\"legend\">";
   for (std::size_t i = 0; i < legend.size(); ++i) {
     const auto& [colour, text] = legend[i];
     const double x = at[i].first, y = m.height() + 16 * at[i].second;
-    s += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"10\" height=\"10\" fill=\"{}\" stroke=\"#555\"/>"
-                     "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\">{}</text>",
+    fmt::format_to(std::back_inserter(s), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"10\" height=\"10\" fill=\"{}\" stroke=\"#555\"/>"
+                     "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"10\">{}</text>"),
                      x, y + 2, colour, x + 13, y + 11, escape(text));
   }
   s += "</g>";

@@ -5,10 +5,12 @@
 // of them; each failed or inconclusive verdict links to its evidence.
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <set>
 
+#include <fmt/compile.h>
 #include <fmt/format.h>
 
 #include "analyzer/html_page.hpp"
@@ -58,53 +60,53 @@ std::string floor_plot(const ScenarioResult& s) {
   const auto X = [&](double x) { return f.px(x); };
   const auto Y = [&](double y) { return f.py(y); };
   for (const auto& p : s.patches)
-    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#9cd3f5\" fill-opacity=\"0.6\">"
-                     "<title>low friction mu={}</title></rect>",
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#9cd3f5\" fill-opacity=\"0.6\">"
+                     "<title>low friction mu={}</title></rect>"),
                      X(p.area.x_m), Y(p.area.y_m + p.area.h_m), p.area.w_m * f.scale, p.area.h_m * f.scale, p.friction);
   for (const auto& rp : s.world.rough)
-    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#d9c39a\" fill-opacity=\"0.6\" "
-                     "stroke=\"#a08050\" stroke-dasharray=\"3 3\"><title>rough floor (bumps {:.0f} mm)</title></rect>",
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#d9c39a\" fill-opacity=\"0.6\" "
+                     "stroke=\"#a08050\" stroke-dasharray=\"3 3\"><title>rough floor (bumps {:.0f} mm)</title></rect>"),
                      X(rp.area.x_m), Y(rp.area.y_m + rp.area.h_m), rp.area.w_m * f.scale, rp.area.h_m * f.scale,
                      rp.bump_height_m * 1000);
   for (const auto& r : s.world.obstacles)
-    o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#555\"><title>obstacle</title></rect>",
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"#555\"><title>obstacle</title></rect>"),
                      X(r.x_m), Y(r.y_m + r.h_m), r.w_m * f.scale, r.h_m * f.scale);
   if (s.world.rf_wire.size() >= 2) {
     std::string pts;
-    for (const auto& p : s.world.rf_wire) pts += fmt::format("{:.1f},{:.1f} ", X(p.x_m), Y(p.y_m));
-    o += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#e69500\" stroke-width=\"3\" stroke-dasharray=\"8 4\">"
-                     "<title>RF guide wire</title></polyline>", pts);
+    for (const auto& p : s.world.rf_wire) fmt::format_to(std::back_inserter(pts), FMT_COMPILE("{:.1f},{:.1f} "), X(p.x_m), Y(p.y_m));
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<polyline points=\"{}\" fill=\"none\" stroke=\"#e69500\" stroke-width=\"3\" stroke-dasharray=\"8 4\">"
+                     "<title>RF guide wire</title></polyline>"), pts);
   }
-  o += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"12\" height=\"12\" fill=\"#2a2\"><title>charger</title></rect>",
+  fmt::format_to(std::back_inserter(o), FMT_COMPILE("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"12\" height=\"12\" fill=\"#2a2\"><title>charger</title></rect>"),
                    X(s.world.charger.x_m) - 6, Y(s.world.charger.y_m) - 6);
   for (const auto& t : s.targets)
-    o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"none\" stroke=\"#c00\" stroke-width=\"2\">"
-                     "<title>target ({}, {}) m</title></circle>",
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"6\" fill=\"none\" stroke=\"#c00\" stroke-width=\"2\">"
+                     "<title>target ({}, {}) m</title></circle>"),
                      X(t.x_m), Y(t.y_m), html::format_number(t.x_m), html::format_number(t.y_m));
   if (!s.path.empty()) {
     std::string pts;
-    for (const auto& p : s.path) pts += fmt::format("{:.1f},{:.1f} ", X(p.x_m), Y(p.y_m));
-    o += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#1f4fbf\" stroke-width=\"2\"><title>path</title></polyline>", pts);
+    for (const auto& p : s.path) fmt::format_to(std::back_inserter(pts), FMT_COMPILE("{:.1f},{:.1f} "), X(p.x_m), Y(p.y_m));
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<polyline points=\"{}\" fill=\"none\" stroke=\"#1f4fbf\" stroke-width=\"2\"><title>path</title></polyline>"), pts);
     // A tick every 5 s of the run, labelled, so the path reads against the time plots.
     for (const auto& p : s.path) {
       const double k = p.t_s / 5.0;
       if (p.t_s <= 0 || std::abs(k - std::round(k)) > 0.011) continue;
-      o += fmt::format("<circle cx=\"{0:.1f}\" cy=\"{1:.1f}\" r=\"2.5\" fill=\"#1f4fbf\"/><text x=\"{2:.1f}\" y=\"{3:.1f}\" "
-                       "font-size=\"9\" fill=\"#1f4fbf\">{4} s</text>",
+      fmt::format_to(std::back_inserter(o), FMT_COMPILE("<circle cx=\"{0:.1f}\" cy=\"{1:.1f}\" r=\"2.5\" fill=\"#1f4fbf\"/><text x=\"{2:.1f}\" y=\"{3:.1f}\" "
+                       "font-size=\"9\" fill=\"#1f4fbf\">{4} s</text>"),
                        X(p.x_m), Y(p.y_m), X(p.x_m) + 4, Y(p.y_m) - 4, html::format_number(std::round(p.t_s)));
     }
     const auto& e = s.path.back();
-    o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#1f4fbf\"><title>end {} s</title></circle>", X(e.x_m),
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#1f4fbf\"><title>end {} s</title></circle>"), X(e.x_m),
                      Y(e.y_m), html::format_fixed(e.t_s, 2));
   }
   for (const auto& ws : s.wheel_switches) {
     const double cx = X(ws.x_m), cy = Y(ws.y_m);
-    o += fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"#000\" "
-                     "class=\"wheel-switch\"><title>{} s: {} wheels</title></polygon>",
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\" stroke=\"#000\" "
+                     "class=\"wheel-switch\"><title>{} s: {} wheels</title></polygon>"),
                      cx, cy - 7, cx + 7, cy, cx, cy + 7, cx - 7, cy, ws.normal ? "#8b5a2b" : "#3b7dd8",
                      html::format_fixed(ws.t_s, 2), ws.normal ? "normal" : "Mecanum");
   }
-  o += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#000\"><title>start</title></circle>", X(s.start.x_m),
+  fmt::format_to(std::back_inserter(o), FMT_COMPILE("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"5\" fill=\"#000\"><title>start</title></circle>"), X(s.start.x_m),
                    Y(s.start.y_m));
   return html::render_map(anchor(s, "floor"), s.name + ": path over the floor plan (ticks every 5 s)", f, o,
                           {{"#000", "start"},
@@ -165,7 +167,7 @@ bool message_failing(const ScenarioResult& s, const MessageFigures& m, std::stri
   for (const auto& c : s.criteria) {
     if (c.verdict == Verdict::pass) continue;
     if (std::find(c.messages.begin(), c.messages.end(), m.name) == c.messages.end()) continue;
-    why += fmt::format("{}{} {}: {}", why.empty() ? "" : "; ", c.name, verdict_label(c.verdict), c.evidence);
+    fmt::format_to(std::back_inserter(why), FMT_COMPILE("{}{} {}: {}"), why.empty() ? "" : "; ", c.name, verdict_label(c.verdict), c.evidence);
   }
   return !why.empty();
 }
@@ -195,7 +197,7 @@ std::string timing_section(const ScenarioResult& s) {
                html::Cell::number(m.jitter_std_ms, 3),
                m.response_max_ms > 0 ? html::Cell::number(m.response_max_ms, 3) : html::Cell::blank()};
     if (!r.detail.empty()) {
-      hists += fmt::format("<div class=\"hists\" id=\"{}\"><h4>{} 0x{:03X}</h4>", hist, escape(m.name), m.id);
+      fmt::format_to(std::back_inserter(hists), FMT_COMPILE("<div class=\"hists\" id=\"{}\"><h4>{} 0x{:03X}</h4>"), hist, escape(m.name), m.id);
       if (!m.periods.counts.empty()) {
         auto h = bins_plot(hist + "-period", s.name + ": " + m.name + " periods", "period", m.periods);
         if (m.cycle_ms > 0) h.x_limits.push_back({m.cycle_ms, fmt::format("cycle time {} ms", html::format_number(m.cycle_ms))});
@@ -219,10 +221,10 @@ std::string evidence_block(const ScenarioResult& s, std::size_t k) {
                               "Shown in <a href=\"#{}\">this plot</a>.",
                               anchor(s, fmt::format("ev-{}", k)), verdict_name(c.verdict), verdict_label(c.verdict),
                               escape(c.name), escape(format_measure(c)), escape(c.evidence), plot_of(s, c.name));
-  if (c.at_s >= 0) o += fmt::format(" The moment: {} s.", html::format_fixed(c.at_s, 3));
+  if (c.at_s >= 0) fmt::format_to(std::back_inserter(o), FMT_COMPILE(" The moment: {} s."), html::format_fixed(c.at_s, 3));
   o += "</p>";
   if (!c.excerpt.empty()) {
-    o += fmt::format("<p>The frames within &plusmn;0.5 s of {} s, decoded:</p><pre class=\"excerpt\">", html::format_fixed(c.at_s, 3));
+    fmt::format_to(std::back_inserter(o), FMT_COMPILE("<p>The frames within &plusmn;0.5 s of {} s, decoded:</p><pre class=\"excerpt\">"), html::format_fixed(c.at_s, 3));
     for (const std::string& line : c.excerpt) o += escape(line) + "\n";
     o += "</pre>";
   } else {
@@ -253,7 +255,7 @@ void write_certification_section(const CampaignResult& r, const TextSink& out) {
     if (row_.failing) row_.why = "failed";
     std::string sc;
     for (const auto& [name, v] : a.scenarios)
-      sc += fmt::format("{}{} <span class=\"{}\">{}</span>", sc.empty() ? "" : ", ", escape(name), verdict_name(v), verdict_label(v));
+      fmt::format_to(std::back_inserter(sc), FMT_COMPILE("{}{} <span class=\"{}\">{}</span>"), sc.empty() ? "" : ", ", escape(name), verdict_name(v), verdict_label(v));
     row_.cells = {html::Cell::number(a.number, 0), html::Cell::text(a.started_utc),
                   {fmt::format("<span class=\"{}\">{}</span>", verdict_name(a.verdict), verdict_label(a.verdict)),
                    std::nullopt},
@@ -326,7 +328,7 @@ std::vector<html::Row> verdict_rows(const ScenarioResult& s, bool failing) {
     row.failing = c.verdict != Verdict::pass;
     if (row.failing) row.why = c.evidence;
     std::string evidence = escape(c.evidence);
-    if (row.failing) evidence += fmt::format(" <a class=\"evidence\" href=\"#{}\">evidence</a>", anchor(s, fmt::format("ev-{}", k)));
+    if (row.failing) fmt::format_to(std::back_inserter(evidence), FMT_COMPILE(" <a class=\"evidence\" href=\"#{}\">evidence</a>"), anchor(s, fmt::format("ev-{}", k)));
     row.cells = {{fmt::format("<a href=\"#s{}\">{}</a>", s.index, escape(s.name)), std::nullopt},
                  html::Cell::text(c.name),
                  {fmt::format("<span class=\"{}\">{}</span>", verdict_name(c.verdict), verdict_label(c.verdict)), std::nullopt},
@@ -369,15 +371,15 @@ std::string scenario_section(const ScenarioResult& s, double top) {
   std::string h = fmt::format("<section id=\"s{}\"><h2>{} <span class=\"{}\">{}</span></h2>\n<p>{}</p>\n", s.index,
                               escape(s.name), verdict_class(s), verdict_text(s), escape(s.description));
   if (!s.error.empty()) h += "<p class=\"fail\">" + escape(s.error) + "</p>\n";
-  h += fmt::format("<p>{} s simulated, {} frames, {} error frames, bus load mean {} % peak {} % (100 ms windows).</p>\n",
+  fmt::format_to(std::back_inserter(h), FMT_COMPILE("<p>{} s simulated, {} frames, {} error frames, bus load mean {} % peak {} % (100 ms windows).</p>\n"),
                    html::format_fixed(s.sim_s, 1), s.frames, s.error_frames, html::format_fixed(s.bus_load_mean_pct, 1),
                    html::format_fixed(s.bus_load_peak_pct, 1));
   if (s.realtime)
-    h += fmt::format("<p id=\"{}\">Real time: event lateness mean {} ms, max {} ms; {} of {} events more than 1 ms late.</p>\n",
+    fmt::format_to(std::back_inserter(h), FMT_COMPILE("<p id=\"{}\">Real time: event lateness mean {} ms, max {} ms; {} of {} events more than 1 ms late.</p>\n"),
                      anchor(s, "realtime"), html::format_number(s.lateness_mean_ms), html::format_number(s.lateness_max_ms),
                      s.late_events_1ms, s.paced_events);
   else
-    h += fmt::format("<p id=\"{}\">Virtual time (not paced against the clock).</p>\n", anchor(s, "realtime"));
+    fmt::format_to(std::back_inserter(h), FMT_COMPILE("<p id=\"{}\">Virtual time (not paced against the clock).</p>\n"), anchor(s, "realtime"));
   for (std::size_t k = 0; k < s.criteria.size(); ++k)
     if (s.criteria[k].verdict != Verdict::pass) h += evidence_block(s, k);
   h += "<h3>Path over the floor plan</h3>\n" + floor_plot(s);
@@ -387,7 +389,7 @@ std::string scenario_section(const ScenarioResult& s, double top) {
   if (!s.events.empty()) {
     h += "<h3>Events</h3>\n<ul class=\"events\">";
     for (const Event& e : s.events)
-      h += fmt::format("<li class=\"event {}\">{}</li>", to_string(e.kind), escape(e.line()));
+      fmt::format_to(std::back_inserter(h), FMT_COMPILE("<li class=\"event {}\">{}</li>"), to_string(e.kind), escape(e.line()));
     h += "</ul>\n";
   }
   return h + "</section>\n";
@@ -401,9 +403,9 @@ ReportHtmlWriter::ReportHtmlWriter(const CampaignResult& r, TextSink sink) : out
                                   "div.evidence{border-left:4px solid #c62828;padding-left:.6em;margin:.6em 0}");
   int passed = 0;
   for (const auto& s : r.scenarios) passed += !s.not_run && s.verdict == Verdict::pass ? 1 : 0;
-  h += fmt::format("<h1>{} {}: <span class=\"{}\">{}</span></h1>\n", r.certification ? "Certification of campaign" : "Campaign",
+  fmt::format_to(std::back_inserter(h), FMT_COMPILE("<h1>{} {}: <span class=\"{}\">{}</span></h1>\n"), r.certification ? "Certification of campaign" : "Campaign",
                    escape(r.campaign), verdict_name(r.verdict()), verdict_label(r.verdict()));
-  h += fmt::format("<p>{} of {} scenarios passed. Source: {}{} (SHA-256 <code>{}</code>). Simulated {} s in {} s wall-clock.</p>\n",
+  fmt::format_to(std::back_inserter(h), FMT_COMPILE("<p>{} of {} scenarios passed. Source: {}{} (SHA-256 <code>{}</code>). Simulated {} s in {} s wall-clock.</p>\n"),
                    passed, r.scenarios.size(), escape(r.source), r.shard.empty() ? "" : ", shard " + escape(r.shard),
                    escape(r.campaign_sha256.empty() ? "unknown" : r.campaign_sha256), html::format_fixed(r.sim_s(), 1),
                    html::format_fixed(r.wall_s, 1));
