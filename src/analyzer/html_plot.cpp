@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iterator>
 #include <limits>
 
@@ -43,6 +44,35 @@ std::string format_fixed(double v, int decimals) {
   fmt::format_to(std::back_inserter(s), FMT_COMPILE("{:.{}f}"), v, std::clamp(decimals, 0, 9));
   if (s.find_first_not_of("-0.") == std::string::npos && s.front() == '-') s.erase(0, 1);
   return s;
+}
+
+void append_fixed1(std::string& out, double v) {
+  // For |v| < 1e6, 10 v is within 1e-9 of the exact product, so its rounding to an integer
+  // is the exact product's unless a tie is within 1e-6 (those, larger values, NaN and
+  // infinities go to fmt). The sign is the value's, as printf and fmt write it ("-0.0").
+  const double a = std::abs(v);
+  if (a < 1e6) {
+    const double r = a * 10.0;
+    const double whole = std::floor(r);
+    const double frac = r - whole;
+    if (std::abs(frac - 0.5) > 1e-6) {
+      auto tenths = static_cast<std::uint64_t>(whole) + (frac > 0.5 ? 1 : 0);
+      char buf[24];
+      char* end = buf + sizeof buf;
+      char* p = end;
+      *--p = static_cast<char>('0' + tenths % 10);
+      *--p = '.';
+      tenths /= 10;
+      do {
+        *--p = static_cast<char>('0' + tenths % 10);
+        tenths /= 10;
+      } while (tenths != 0);
+      if (std::signbit(v)) *--p = '-';
+      out.append(p, static_cast<std::size_t>(end - p));
+      return;
+    }
+  }
+  fmt::format_to(std::back_inserter(out), FMT_COMPILE("{:.1f}"), v);
 }
 
 std::string format_number(double v, int digits) {
@@ -227,8 +257,14 @@ std::string render(const LinePlot& p) {
     bool first = true;
     for (const auto& [x, y] : pts) {
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      if (!first && ser.step) fmt::format_to(std::back_inserter(path), FMT_COMPILE("{:.1f},{:.1f} "), f.px(x), f.py(prev_y));
-      fmt::format_to(std::back_inserter(path), FMT_COMPILE("{:.1f},{:.1f} "), f.px(x), f.py(y));
+      const auto point = [&path](double px, double py) {
+        append_fixed1(path, px);
+        path += ',';
+        append_fixed1(path, py);
+        path += ' ';
+      };
+      if (!first && ser.step) point(f.px(x), f.py(prev_y));
+      point(f.px(x), f.py(y));
       prev_y = y;
       first = false;
     }

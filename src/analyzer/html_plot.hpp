@@ -37,6 +37,9 @@ struct Ticks {
 Ticks nice_ticks(double lo, double hi, int target = 5);
 /// `v` with `decimals` decimals, never an exponent, "-0" shown as "0".
 std::string format_fixed(double v, int decimals);
+/// Appends `v` as fmt's "{:.1f}" writes it (a plot's coordinates, point by point): the
+/// tenths rounded from 10 v where no tie is near, else by fmt itself.
+void append_fixed1(std::string& out, double v);
 /// `v` to `digits` significant digits (at most 6 decimals), never an exponent, trailing
 /// zeros dropped: 10890 -> "10890", 0.0123 -> "0.0123", 209800000 -> "209800000".
 std::string format_number(double v, int digits = 4);

@@ -6,7 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
 
 namespace hil::analyzer::html {
 namespace {
@@ -25,6 +31,31 @@ TEST(HtmlPlot, NumbersNeverTakeAnExponent) {
   EXPECT_EQ(format_number(-1e-9), "0");  // below six decimals: zero, without a sign
   EXPECT_EQ(format_fixed(-0.0001, 2), "0.00");
   EXPECT_EQ(format_fixed(12.5, 1), "12.5");
+}
+
+TEST(HtmlPlot, ACoordinateIsFmtsOneDecimalTextWhateverItsRounding) {
+  // append_fixed1 rounds 10 v itself away from ties and leaves ties, large values and
+  // non-finite ones to fmt: the text is "{:.1f}"'s for all of them.
+  std::mt19937_64 rng(1);
+  std::vector<double> values = {0.0, -0.0, 0.04, -0.04, 0.05, -0.05, 0.25, 0.35, 0.45, -0.25, 2.5, 0.95, 9.95, 99.95,
+                                1234.56, 999999.95, 999999.99, 1e6, -1e6, 1e15, 123456789.25, 1e300, 5e-324,
+                                std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::quiet_NaN()};
+  std::uniform_real_distribution<double> coordinate(-2000.0, 2000.0);
+  for (int i = 0; i < 20000; ++i) values.push_back(coordinate(rng));
+  // Exact ties and their neighbours, where rounding 10 v alone would go wrong.
+  for (int k = -2000; k <= 2000; ++k) {
+    const double tie = (k + 0.5) / 10.0;
+    values.push_back(tie);
+    values.push_back(std::nextafter(tie, 1e9));
+    values.push_back(std::nextafter(tie, -1e9));
+    values.push_back(k * 0.25);
+  }
+  for (const double v : values) {
+    std::string text = "x";
+    append_fixed1(text, v);
+    EXPECT_EQ(text, "x" + fmt::format("{:.1f}", v)) << fmt::format("{:.17g}", v);
+  }
 }
 
 TEST(HtmlPlot, TicksStepByOneTwoOrFiveTimesAPowerOfTen) {
