@@ -1,6 +1,8 @@
 #include "bench/nodes/messages.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstring>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -136,8 +138,14 @@ bool Catalogue::decode(const can::Frame& frame, Decoded& out) const {
   out.unique_names_ = unique_names_[index];
   out.next_ = 0;
   out.size_ = static_cast<std::uint8_t>(std::min<std::size_t>(payload.size(), out.payload_.size()));
-  std::copy_n(payload.begin(), out.size_, out.payload_.begin());
-  out.word_ = can::payload_word(out.payload());
+  // The first 8 bytes in one copy of a fixed size (a Frame holds at least 8), and the
+  // word of the first size_ of them, as can::payload_word reads out.payload().
+  static_assert(sizeof(frame.data) >= sizeof(out.payload_));
+  std::memcpy(out.payload_.data(), frame.data.data(), out.payload_.size());
+  std::uint64_t word = 0;
+  std::memcpy(&word, out.payload_.data(), sizeof word);
+  if constexpr (std::endian::native == std::endian::big) word = __builtin_bswap64(word);
+  out.word_ = out.size_ >= 8 ? word : word & ((std::uint64_t{1} << (8 * out.size_)) - 1);
   return true;
 }
 
