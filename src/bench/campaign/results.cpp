@@ -584,12 +584,17 @@ SummaryJsonWriter::SummaryJsonWriter(const CampaignResult& r, TextSink out)
 
 void SummaryJsonWriter::scenario(const ScenarioResult& full) {
   if (done_ >= count_) throw std::logic_error("SummaryJsonWriter: more scenarios than the campaign has");
-  // dump(1) nested two levels deep: nlohmann's serializer starts the value at that indent.
-  std::string text = "  ";
-  nlohmann::detail::serializer<json> serializer(nlohmann::detail::output_adapter<char, std::string>(text), ' ');
-  serializer.dump(scenario_json(full), true, false, 1, 2);
-  text += ++done_ < count_ ? ",\n" : "\n";
-  out_(text);
+  // dump(1) nested two levels deep, as the whole summary's dump(1) writes a member of its
+  // "scenarios": the value moved (not copied) into two arrays, dumped with nlohmann's public
+  // dump(), and the arrays' own lines cut off.
+  json wrapped = json::array();
+  wrapped.push_back(json::array());
+  wrapped[0].push_back(scenario_json(full));
+  const std::string text = wrapped.dump(1);
+  constexpr std::string_view kOpen = "[\n [\n", kClose = "\n ]\n]";
+  if (!text.starts_with(kOpen) || !text.ends_with(kClose)) throw std::logic_error("SummaryJsonWriter: unexpected dump layout");
+  out_(std::string_view(text).substr(kOpen.size(), text.size() - kOpen.size() - kClose.size()));
+  out_(++done_ < count_ ? ",\n" : "\n");
 }
 
 void SummaryJsonWriter::finish() {
