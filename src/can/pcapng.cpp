@@ -197,8 +197,12 @@ PcapngWriter::PcapngWriter(const std::string& path, const PcapngWriteOptions& op
 }
 
 std::uint32_t PcapngWriter::interface_id(std::string_view name) {
+  if (last_ < interfaces_.size() && interfaces_[last_] == name) return static_cast<std::uint32_t>(last_);
   for (std::size_t i = 0; i < interfaces_.size(); ++i) {
-    if (interfaces_[i] == name) return static_cast<std::uint32_t>(i);
+    if (interfaces_[i] == name) {
+      last_ = i;
+      return static_cast<std::uint32_t>(i);
+    }
   }
   if (name.empty() || name.size() > 255) {
     throw std::invalid_argument("pcapng interface name must have 1 to 255 characters");
@@ -214,7 +218,8 @@ std::uint32_t PcapngWriter::interface_id(std::string_view name) {
   b.finish();
   file_.write(b.bytes.data(), b.size);
   interfaces_.emplace_back(name);
-  return static_cast<std::uint32_t>(interfaces_.size() - 1);
+  last_ = interfaces_.size() - 1;
+  return static_cast<std::uint32_t>(last_);
 }
 
 void PcapngWriter::write(const TimedFrame& frame, std::string_view interface_name) {

@@ -97,6 +97,7 @@ class PcapngWriter {
   std::uint32_t interface_id(std::string_view name);
   OutputFile file_;
   std::vector<std::string> interfaces_;
+  std::size_t last_ = 0;  // the interface of the last frame, compared first: frames come in runs
   std::uint64_t frames_ = 0;
 };
 
