@@ -339,12 +339,18 @@ MetricsEngine::MetricsEngine(MetricsConfig config) : config_(std::move(config)) 
       throw std::invalid_argument(fmt::format("window of {} ns outside (0, 4 s]", w));
   tolerance_ns_ = config_.back_to_back_tolerance_ns >= 0 ? config_.back_to_back_tolerance_ns
                                                          : duration_ns(2);
-  for (unsigned k = 0; k < fd_fixed_.size(); ++k) {
+  for (unsigned k = 0; k < 64; ++k) {
     const bool extended = (k & 32U) != 0;
     const bool brs = (k & 16U) != 0;
     const int n = can::fd_dlc_to_length(static_cast<std::uint8_t>(k & 15U));
-    fd_fixed_[k] = {can::fd_frame_bits_fixed(extended, n, brs, true, config_.fd_format),
-                    can::fd_frame_bits_fixed(extended, n, brs, false, config_.fd_format)};
+    fixed_[k] = {can::fd_frame_bits_fixed(extended, n, brs, true, config_.fd_format),
+                 can::fd_frame_bits_fixed(extended, n, brs, false, config_.fd_format)};
+  }
+  for (const bool extended : {false, true}) {
+    for (int n = 0; n <= can::kMaxDlc; ++n) {
+      fixed_[shape_of_classical(extended, n)] = {can::PhaseBits{can::frame_bits_worst_case(extended, n), 0},
+                                                 can::PhaseBits{can::frame_bits_no_stuffing(extended, n), 0}};
+    }
   }
   bus_.bitrate_bps = config_.bitrate_bps;
   bus_.data_bitrate_bps = config_.data_bitrate_bps;
@@ -418,9 +424,42 @@ void MetricsEngine::start_windows(TimeNs start) {
   windows_started_ = true;
 }
 
-void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
+// Inline in add(): most frames lie inside the open window of every window size.
+[[gnu::always_inline]] inline void MetricsEngine::add_busy(TimeNs start, TimeNs end) {
+  if (start >= fast_start_ && end <= fast_end_) {
+    fast_busy_ += end - start;
+    return;
+  }
+  add_busy_slow(start, end);
+}
+
+void MetricsEngine::flush_fast_busy() {
+  if (fast_busy_ == 0) return;
+  for (WindowAcc& w : windows_) w.current_busy += fast_busy_;
+  fast_busy_ = 0;
+}
+
+void MetricsEngine::add_busy_slow(TimeNs start, TimeNs end) {
+  flush_fast_busy();
   if (cont_.on && cont_.first_busy_start == kNoTime) cont_.first_busy_start = start;
   if (!windows_started_) [[unlikely]] start_windows(start);
+  add_busy_windows(start, end);
+  // The open windows of every size, for the fast path; empty while a chunk's engine has
+  // not entered its first window of some size.
+  fast_start_ = std::numeric_limits<TimeNs>::min();
+  fast_end_ = std::numeric_limits<TimeNs>::max();
+  for (const WindowAcc& w : windows_) {
+    if (!w.has_current) {
+      fast_start_ = 0;
+      fast_end_ = -1;
+      break;
+    }
+    fast_start_ = std::max(fast_start_, w.current_start);
+    fast_end_ = std::min(fast_end_, w.current_end);
+  }
+}
+
+void MetricsEngine::add_busy_windows(TimeNs start, TimeNs end) {
   for (WindowAcc& w : windows_) {
     if (w.has_current && start >= w.current_start && end <= w.current_end) {  // inside the open window
       w.current_busy += end - start;
@@ -492,15 +531,14 @@ void MetricsEngine::add(const Record& record) {
   // Lengths in the three modes, the wire interval [sof, end + intermission).
   const int n = static_cast<int>(f.data_length());
   IdState& s = id_state(f.id, f.extended);
-  can::PhaseBits exact, worst, plain;
+  can::PhaseBits exact;
+  std::size_t frame_shape;
   if (f.is_fd()) {
     // CAN FD: per phase, no reuse (the payload is up to 64 bytes; the fast path is cheap).
     // Inline for a data frame; a remote frame marked FD is refused as before (it throws).
     exact = f.is_data() ? can::fd_data_frame_bits_exact(f, config_.fd_format)
                         : can::fd_frame_bits_exact(f, config_.fd_format);
-    const auto& fixed = fd_fixed_[(f.extended ? 32U : 0U) | (f.brs ? 16U : 0U) | (f.dlc & 15U)];
-    worst = fixed[0];
-    plain = fixed[1];
+    frame_shape = (f.extended ? 32U : 0U) | (f.brs ? 16U : 0U) | (f.dlc & 15U);
     ++bus_.fd_frames;
     if (f.brs) ++bus_.brs_frames;
     s.m.fd = true;
@@ -519,18 +557,15 @@ void MetricsEngine::add(const Record& record) {
       s.last_payload = payload;
       s.last_shape = shape;
     }
-    worst.nominal = can::frame_bits_worst_case(f.extended, n);
-    plain.nominal = can::frame_bits_no_stuffing(f.extended, n);
+    frame_shape = shape_of_classical(f.extended, n);
   }
+  ++shape_frames_[frame_shape];
   const int bits_exact = exact.total();
   const TimeNs tail = duration_ns(can::kIntermissionBits);
   // SOF .. end of frame: the exact length without the (nominal) intermission.
   const TimeNs frame_ns = duration_ns(can::PhaseBits{exact.nominal - can::kIntermissionBits, exact.data});
   const TimeNs sof = record.sof_ns != kNoTime ? record.sof_ns : end - frame_ns;
   const TimeNs busy_end = end + tail;
-  const can::PhaseBits& bits_mode = config_.mode == can::LengthMode::exact        ? exact
-                                    : config_.mode == can::LengthMode::worst_case ? worst
-                                                                                  : plain;
 
   ++bus_.frames;
   if (f.is_remote()) ++bus_.remote_frames;
@@ -540,14 +575,6 @@ void MetricsEngine::add(const Record& record) {
   bus_.bits_data += static_cast<std::uint64_t>(exact.data);
   bus_.bits_exact_canbusload += static_cast<std::uint64_t>(
       f.is_remote() && f.dlc > 0 ? can::canbusload_frame_bits(f, can::LengthMode::exact) : bits_exact);
-  bus_.bits_worst_case += static_cast<std::uint64_t>(worst.total());
-  bus_.bits_no_stuffing += static_cast<std::uint64_t>(plain.total());
-  busy_nominal_[0] += static_cast<std::uint64_t>(exact.nominal);
-  busy_nominal_[1] += static_cast<std::uint64_t>(worst.nominal);
-  busy_nominal_[2] += static_cast<std::uint64_t>(plain.nominal);
-  busy_data_[0] += static_cast<std::uint64_t>(exact.data);
-  busy_data_[1] += static_cast<std::uint64_t>(worst.data);
-  busy_data_[2] += static_cast<std::uint64_t>(plain.data);
   if (bus_.frames == 1) {
     bus_.start_ns = sof;
     bus_.end_ns = busy_end;
@@ -557,7 +584,9 @@ void MetricsEngine::add(const Record& record) {
   }
   // The mode's length, ending where the frame ends (exact: from SOF).
   const TimeNs busy_start =
-      config_.mode == can::LengthMode::exact ? sof : busy_end - duration_ns(bits_mode);
+      config_.mode == can::LengthMode::exact
+          ? sof
+          : busy_end - duration_ns(fixed_[frame_shape][config_.mode == can::LengthMode::worst_case ? 0 : 1]);
   add_busy(busy_start, busy_end);
   const bool run_break = busy_end_ == kNoTime || sof - busy_end_ > tolerance_ns_;
   if (run_break) run_start_ = sof;
@@ -789,6 +818,10 @@ TimeNs schedule_k(TimeNs since, TimeNs t) { return floor_div(since + t / 2, t); 
 }  // namespace
 
 bool MetricsEngine::merge(MetricsEngine& b) {
+  flush_fast_busy();
+  b.flush_fast_busy();
+  fast_start_ = 0;  // the windows change: the next busy interval takes the slow path
+  fast_end_ = -1;
   if (!b.cont_.on || b.cont_.unmergeable || any_exact_ || b.any_exact_) return false;
   if (config_.bitrate_bps != b.config_.bitrate_bps || config_.data_bitrate_bps != b.config_.data_bitrate_bps ||
       config_.mode != b.config_.mode || config_.windows_ns != b.config_.windows_ns)
@@ -818,17 +851,12 @@ bool MetricsEngine::merge(MetricsEngine& b) {
   bus_.extended_frames += b.bus_.extended_frames;
   bus_.error_frames += b.bus_.error_frames;
   bus_.bits_exact += b.bus_.bits_exact;
-  bus_.bits_worst_case += b.bus_.bits_worst_case;
-  bus_.bits_no_stuffing += b.bus_.bits_no_stuffing;
   bus_.bits_nominal += b.bus_.bits_nominal;
   bus_.bits_data += b.bus_.bits_data;
   bus_.bits_exact_canbusload += b.bus_.bits_exact_canbusload;
   bus_.error_bits += b.bus_.error_bits;
   bus_.out_of_order += b.bus_.out_of_order;
-  for (std::size_t m = 0; m < 3; ++m) {
-    busy_nominal_[m] += b.busy_nominal_[m];
-    busy_data_[m] += b.busy_data_[m];
-  }
+  for (std::size_t k = 0; k < kShapes; ++k) shape_frames_[k] += b.shape_frames_[k];
 
   // The windows: replay the segments `b` held back, then append its own windows.
   if (b.windows_started_) {
@@ -1063,20 +1091,40 @@ bool MetricsEngine::merge(MetricsEngine& b) {
   return true;
 }
 
+MetricsEngine::ShapeSums MetricsEngine::shape_sums() const {
+  ShapeSums sums;
+  for (std::size_t k = 0; k < kShapes; ++k) {
+    const std::uint64_t frames = shape_frames_[k];
+    if (frames == 0) continue;
+    for (std::size_t m = 0; m < 2; ++m) {
+      sums.nominal[m] += frames * static_cast<std::uint64_t>(fixed_[k][m].nominal);
+      sums.data[m] += frames * static_cast<std::uint64_t>(fixed_[k][m].data);
+    }
+  }
+  sums.worst_total = sums.nominal[0] + sums.data[0];
+  sums.plain_total = sums.nominal[1] + sums.data[1];
+  return sums;
+}
+
 Metrics MetricsEngine::finish() const {
   Metrics out;
   out.bus = bus_;
   out.errors = errors_;
   out.sources = sources_;
   BusMetrics& bus = out.bus;
+  const ShapeSums shapes = shape_sums();
+  bus.bits_worst_case = shapes.worst_total;
+  bus.bits_no_stuffing = shapes.plain_total;
   bus.duration_ns = bus.frames ? bus.end_ns - bus.start_ns : 0;
   if (bus.duration_ns > 0) {
     const double seconds = static_cast<double>(bus.duration_ns) * 1e-9;
     const double capacity = seconds * static_cast<double>(config_.bitrate_bps);
     // Busy time in nominal bit times: data-phase bits scaled by the rate ratio.
     const double ratio = static_cast<double>(config_.bitrate_bps) / static_cast<double>(config_.data_bitrate_bps);
+    const std::array<std::uint64_t, 3> busy_nominal{bus_.bits_nominal, shapes.nominal[0], shapes.nominal[1]};
+    const std::array<std::uint64_t, 3> busy_data{bus_.bits_data, shapes.data[0], shapes.data[1]};
     const auto busy = [&](std::size_t m) {
-      return static_cast<double>(busy_nominal_[m]) + static_cast<double>(busy_data_[m]) * ratio;
+      return static_cast<double>(busy_nominal[m]) + static_cast<double>(busy_data[m]) * ratio;
     };
     bus.load_mean_exact = busy(0) / capacity;
     bus.load_mean_worst_case = busy(1) / capacity;
@@ -1096,7 +1144,8 @@ Metrics MetricsEngine::finish() const {
       // The windows not yet summarised, then the open one (its coverage ends with the trace).
       LoadSummary sum = w.summary;
       for (const auto& [index, busy] : w.recent) sum.add(index, busy, w.covered(index, bus.start_ns, bus.end_ns), w.size);
-      if (w.current >= sum.next) sum.add(w.current, w.current_busy, w.covered(w.current, bus.start_ns, bus.end_ns), w.size);
+      if (w.current >= sum.next)
+        sum.add(w.current, w.current_busy + fast_busy_, w.covered(w.current, bus.start_ns, bus.end_ns), w.size);
       if (sum.counted == 0 && sum.best_cover >= 0) {
         // A trace shorter than half the window: its statistics are those of the window
         // that covers most of it.

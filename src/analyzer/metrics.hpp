@@ -286,11 +286,33 @@ class MetricsEngine {
   TimeNs tolerance_ns_ = 0;
   TimeNs bit_ns_ = 0;  // exact bit time in ns, 0 when 1 s / bitrate is not an integer
   TimeNs data_bit_ns_ = 0;  // the same for the data bitrate
-  // Busy bits of each mode (exact, worst case, no stuffing), nominal and data phase apart:
-  // integers, so that merged chunks give the very sums of one pass.
-  std::array<std::uint64_t, 3> busy_nominal_{}, busy_data_{};
-  // Worst-case and unstuffed bits of CAN FD frames by extended x 32 + BRS x 16 + DLC.
-  std::array<std::array<can::PhaseBits, 2>, 64> fd_fixed_{};
+  // Busy bits of each mode, nominal and data phase apart, are integers, so that merged
+  // chunks give the very sums of one pass: exact ones are bus_.bits_nominal and
+  // bus_.bits_data; worst-case and unstuffed ones follow from the frames of each shape.
+  // A shape: CAN FD frames by extended x 32 + BRS x 16 + DLC, classical ones by 64 +
+  // extended x 16 + data bytes (0 for remote frames). The frames of each shape are
+  // counted, and their worst-case and unstuffed sums taken from the counts when they are
+  // read (shape_sums()), not added per frame.
+  static constexpr std::size_t kShapes = 96;
+  static constexpr std::size_t shape_of_classical(bool extended, int data_bytes) {
+    return 64U + (extended ? 16U : 0U) + static_cast<std::size_t>(data_bytes);
+  }
+  std::array<std::array<can::PhaseBits, 2>, kShapes> fixed_{};
+  std::array<std::uint64_t, kShapes> shape_frames_{};
+  struct ShapeSums {
+    std::uint64_t worst_total = 0, plain_total = 0;
+    std::array<std::uint64_t, 2> nominal{}, data{};  // worst case, no stuffing
+  };
+  ShapeSums shape_sums() const;
+  // The windows' fast path: a busy interval inside [fast_start_, fast_end_), the window
+  // `current` of every window size, only adds to fast_busy_, which belongs to each
+  // window's current_busy and is moved there (flush_fast_busy()) before anything else
+  // reads or changes the windows.
+  TimeNs fast_start_ = 0, fast_end_ = -1;  // empty until the first busy interval
+  TimeNs fast_busy_ = 0;
+  void flush_fast_busy();
+  void add_busy_slow(TimeNs start, TimeNs end);
+  void add_busy_windows(TimeNs start, TimeNs end);  // each window size in turn
   std::array<std::int32_t, can::kMaxStandardId + 1> standard_index_{};  // +1; 0 = none
   std::unordered_map<std::uint32_t, std::int32_t> extended_index_;
   std::vector<std::unique_ptr<IdState>> ids_;

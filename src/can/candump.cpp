@@ -153,7 +153,10 @@ CandumpReader::CandumpReader(CandumpReader&& other) noexcept
       last_name_size_(other.last_name_size_),
       last_name_index_(other.last_name_index_),
       direction_(other.direction_),
-      decimals_(other.decimals_) {
+      decimals_(other.decimals_),
+      last_sec_digits_(other.last_sec_digits_),
+      last_sec_tail_(other.last_sec_tail_),
+      last_sec_ns_(other.last_sec_ns_) {
   std::memcpy(last_name_, other.last_name_, sizeof last_name_);
 }
 
@@ -184,6 +187,9 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
     last_name_index_ = other.last_name_index_;
     direction_ = other.direction_;
     decimals_ = other.decimals_;
+    last_sec_digits_ = other.last_sec_digits_;
+    last_sec_tail_ = other.last_sec_tail_;
+    last_sec_ns_ = other.last_sec_ns_;
   }
   return *this;
 }
@@ -308,7 +314,24 @@ std::size_t CandumpReader::intern(std::string_view name) {
   if (end - p >= 19 && p[10] == '.') {
     const std::uint64_t s8 = load8(p);
     const std::uint64_t f6 = (load8(p + 11) << 16) | 0x3030;  // "00" + first 6 decimals
-    if (all_digits(s8) && is_digit(p[8]) && is_digit(p[9]) && all_digits(f6)) {
+    // The ten digits of the seconds as one word (the first eight, then the two after): a
+    // log's lines share their seconds for up to a second of traffic, and the seconds of
+    // the line before are reused as they were read then.
+    std::uint16_t s2;
+    std::memcpy(&s2, p + 8, 2);
+    if (s8 == last_sec_digits_ && std::uint32_t{s2} == last_sec_tail_ && all_digits(f6)) {
+      std::uint64_t frac = digits_value(f6);
+      if (p[17] == ')') {
+        decimals = 6;
+        ns = last_sec_ns_ + static_cast<std::int64_t>(frac) * 1000;
+        p += 17;
+      } else if (end - p >= 21 && is_digit(p[17]) && is_digit(p[18]) && is_digit(p[19]) && p[20] == ')') {
+        frac = frac * 1000 + static_cast<std::uint64_t>((p[17] - '0') * 100 + (p[18] - '0') * 10 + (p[19] - '0'));
+        decimals = 9;
+        ns = last_sec_ns_ + static_cast<std::int64_t>(frac);
+        p += 20;
+      }
+    } else if (all_digits(s8) && is_digit(p[8]) && is_digit(p[9]) && all_digits(f6)) {
       const std::uint64_t sec = digits_value(s8) * 100 + static_cast<std::uint64_t>(p[8] - '0') * 10 +
                                 static_cast<std::uint64_t>(p[9] - '0');
       std::uint64_t frac = digits_value(f6);
@@ -320,6 +343,13 @@ std::size_t CandumpReader::intern(std::string_view name) {
       }
       if (decimals != 0) {
         if (!fixed_point_value(sec, frac, decimals, 9, ns)) fail(begin, p, "timestamp seconds out of range");
+        // Reused only where no fraction can overflow them (every seconds value of ten digits
+        // but those above 9223372035, which are still read in full on every line).
+        if (std::int64_t whole = 0; fixed_point_value(sec, 999'999'999, 9, 9, whole)) {
+          last_sec_digits_ = s8;
+          last_sec_tail_ = s2;
+          last_sec_ns_ = whole - 999'999'999;
+        }
         p += decimals == 6 ? 17 : 20;
       }
     }

@@ -137,6 +137,12 @@ class CandumpReader {
   std::size_t last_name_index_ = 0;   // index of last_name_ in interfaces_
   char direction_ = 0;
   int decimals_ = 6;
+  // The seconds of the last timestamp read by the fast path: its first eight characters
+  // as a little-endian word, the two after them (none yet: a value no two characters
+  // give), and their value in ns.
+  std::uint64_t last_sec_digits_ = 0;
+  std::uint32_t last_sec_tail_ = ~std::uint32_t{0};
+  std::int64_t last_sec_ns_ = 0;
 };
 
 struct CandumpWriteOptions {

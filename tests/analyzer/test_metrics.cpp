@@ -109,6 +109,52 @@ TEST(Metrics, BusLoadInThreeModesAndWindows) {
   EXPECT_NEAR(w.p99, sorted[9], 1e-6);   // ceil(9.9) = 10th
 }
 
+// Eight frames of ID 0x100, SOF at 2k ms + 500 us (k = 0..7), DLC k, windows of 10 ms,
+// 100 ms and 1 s, in exact and in worst-case mode (whose busy interval, the worst-case
+// length, ends where the frame's intermission ends). No frame reaches a window edge: the
+// 10 ms window [0, 10) holds frames 0..4 and is covered from the first SOF (0.5 ms);
+// [10, 20) holds frames 5..7 and is covered up to the end of the trace, as are the only
+// windows of 100 ms and 1 s, which hold every frame. Those open windows are summed in
+// finish() from frames that never closed a window: their loads must hold every frame.
+TEST(Metrics, TheOpenWindowsOfEverySizeHoldEveryFrameInThem) {
+  for (const can::LengthMode mode : {can::LengthMode::exact, can::LengthMode::worst_case}) {
+    MetricsConfig config;
+    config.windows_ns = {10 * kMs, 100 * kMs, 1'000 * kMs};
+    config.mode = mode;
+    MetricsEngine engine(config);
+    std::vector<TimeNs> busy;  // ns of each frame in the mode's length
+    TimeNs end = 0;
+    for (int k = 0; k < 8; ++k) {
+      std::vector<std::uint8_t> bytes;
+      for (int i = 0; i < k; ++i) bytes.push_back(static_cast<std::uint8_t>(0x3C + k * 29 + i * 7));
+      const can::Frame f = data_frame(0x100, bytes);
+      const TimeNs sof = 2 * k * kMs + 500 * kUs;
+      const int bits = mode == can::LengthMode::exact ? reference_bits(f) : 55 + 10 * k;
+      busy.push_back(bits * kBit);
+      end = sof + reference_bits(f) * kBit;  // end of the intermission
+      engine.add(at_sof(f, sof));
+    }
+    const Metrics m = engine.finish();
+    ASSERT_EQ(m.bus.windows.size(), 3U);
+    EXPECT_EQ(m.bus.end_ns, end);
+    const auto sum = [&](int from, int to) {
+      TimeNs t = 0;
+      for (int k = from; k <= to; ++k) t += busy[static_cast<std::size_t>(k)];
+      return static_cast<double>(t);
+    };
+    const WindowSeries& w10 = m.bus.windows[0];
+    ASSERT_EQ(w10.load.size(), 2U);
+    EXPECT_NEAR(w10.load[0], sum(0, 4) / static_cast<double>(9'500 * kUs), 1e-6) << can::to_string(mode);
+    EXPECT_NEAR(w10.load[1], sum(5, 7) / static_cast<double>(end - 10 * kMs), 1e-6) << can::to_string(mode);
+    for (std::size_t i = 1; i < 3; ++i) {
+      const WindowSeries& w = m.bus.windows[i];
+      ASSERT_EQ(w.load.size(), 1U);
+      EXPECT_NEAR(w.load[0], sum(0, 7) / static_cast<double>(end - 500 * kUs), 1e-6) << can::to_string(mode);
+      EXPECT_NEAR(w.peak, w.load[0], 1e-6);
+    }
+  }
+}
+
 // A frame straddling a window edge is split exactly. A: 8 zero bytes at SOF 9.5 ms;
 // B: 8 bytes 0x55 at SOF 25 ms. Window [10, 20) ms holds A's tail, L_A x 8 us - 500 us,
 // and is fully covered; window [0, 10) is covered 0.5 ms (left out); window [20, 30) is

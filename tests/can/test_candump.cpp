@@ -228,6 +228,51 @@ TEST(CandumpReader, TheLatestTimeTheWriterWritesReadsBack) {
   EXPECT_EQ(micro[0].frame.time_ns, 9'223'372'036'854'775'000);
 }
 
+TEST(CandumpReader, LinesThatShareTheirSecondsReadTheirOwnTimes) {
+  // The reader reuses the seconds of the line before when the ten digits are the same:
+  // each line's time must still be its own, whatever the line before it held, and a
+  // change in any one of the ten digits must be seen (the last two are compared apart).
+  const std::string path = write_text("shared.log",
+                                      "(1765623600.000418) can0 010#01\n"
+                                      "(1765623600.999999) can0 010#02\n"
+                                      "(1765623600.000001123) can0 010#03\n"
+                                      "(1765623601.000000) can0 010#04\n"
+                                      "(1765623610.000000) can0 010#05\n"
+                                      "(2765623610.000000) can0 010#06\n"
+                                      "(2765623610.5) can0 010#07\n"
+                                      "(2765623610.500001) can0 010#08\n"
+                                      "(0000000000.000002) can0 010#09\n");
+  const auto r = read_all(path);
+  ASSERT_EQ(r.size(), 9U);
+  const std::int64_t expected[] = {1765623600000418000LL, 1765623600999999000LL, 1765623600000001123LL,
+                                   1765623601000000000LL, 1765623610000000000LL, 2765623610000000000LL,
+                                   2765623610500000000LL, 2765623610500001000LL, 2000LL};
+  for (std::size_t i = 0; i < r.size(); ++i) EXPECT_EQ(r[i].frame.time_ns, expected[i]) << "line " << i + 1;
+}
+
+TEST(CandumpReader, ALineAfterOneOfTheSameSecondsIsStillCheckedForOverflow) {
+  // 9223372036 s holds fractions up to .854775807 only: after a valid line of those
+  // seconds, a line with a larger fraction must be refused, not given the seconds read
+  // before plus its fraction (which overflows int64).
+  const std::string path = write_text("edge.log",
+                                      "(9223372036.854775) can0 123#\n"
+                                      "(9223372036.854776) can0 123#\n");
+  try {
+    read_all(path);
+    FAIL() << "accepted a time beyond INT64_MAX ns";
+  } catch (const TraceParseError& e) {
+    EXPECT_EQ(e.line(), 2U);
+    EXPECT_EQ(e.column(), 2U);
+    EXPECT_EQ(e.message(), "timestamp seconds out of range");
+  }
+  // And seconds that are not digits are refused after a line whose first eight
+  // characters they share.
+  const std::string bad = write_text("bad.log",
+                                     "(1765623600.000418) can0 123#\n"
+                                     "(17656236x0.000419) can0 123#\n");
+  EXPECT_THROW(read_all(bad), TraceParseError);
+}
+
 struct BadCase {
   const char* file;
   std::uint64_t column;
