@@ -9,6 +9,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "can/error_frame.hpp"
 #include "can/trace_error.hpp"
@@ -118,8 +121,65 @@ inline std::uint64_t load8(const char* p) {
   return v;
 }
 
+
 // A frame ends at a blank or at the end of the line.
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+#if defined(__x86_64__)
+#define HIL_CAN_HEX_AVX2 1
+// The CAN FD payload's digits 32 at a time with AVX2, where the processor has it: the
+// chunks of hex_run_sixteen() twice over, with the pairs joined by one multiply-add
+// (first digit x 16 + second). From `q`, while a whole chunk of 32 digits fits the 64
+// bytes: `n` and `q` advance past every chunk taken, and the last chunk, shorter, is
+// taken if its digits end at a blank (true: the payload is read). Anything else is left
+// at `q` for the chunks of sixteen and the loop by digits, which read from there again.
+__attribute__((target("avx2"))) bool hex_payload_avx2(const char*& q_io, const char* end, std::uint8_t* data,
+                                                      std::size_t& n_io) {
+  const char* q = q_io;
+  std::size_t n = n_io;
+  bool read = false;
+  alignas(32) static constexpr std::uint8_t kKeep[32] = {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+                                                         0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF};
+  while (n + 16 <= kMaxFdData && end - q >= 32) {
+    const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q));
+    const __m256i bias = _mm256_set1_epi8(static_cast<char>(0x80));
+    const __m256i digit = _mm256_sub_epi8(v, _mm256_set1_epi8('0'));
+    const __m256i alpha = _mm256_sub_epi8(_mm256_or_si256(v, _mm256_set1_epi8(0x20)), _mm256_set1_epi8('a'));
+    const __m256i is_digit =
+        _mm256_cmpgt_epi8(_mm256_set1_epi8(static_cast<char>(0x80 + 10)), _mm256_xor_si256(digit, bias));
+    const __m256i is_alpha =
+        _mm256_cmpgt_epi8(_mm256_set1_epi8(static_cast<char>(0x80 + 6)), _mm256_xor_si256(alpha, bias));
+    const auto valid = static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_or_si256(is_digit, is_alpha)));
+    const unsigned run = valid == 0xFFFFFFFFU ? 32U : static_cast<unsigned>(std::countr_zero(~valid));
+    if (run != 32 && (run % 2 != 0 || !is_blank(q[run]))) break;
+    const __m256i nib = _mm256_or_si256(_mm256_and_si256(digit, is_digit),
+                                        _mm256_and_si256(_mm256_add_epi8(alpha, _mm256_set1_epi8(10)), is_alpha));
+    // Per 16-bit lane: first digit (low byte) x 16 + second digit, then the 16 bytes in order.
+    const __m256i pairs = _mm256_maddubs_epi16(nib, _mm256_set1_epi16(0x0110));
+    const __m256i packed = _mm256_permute4x64_epi64(_mm256_packus_epi16(pairs, pairs), 0x08);
+    __m128i bytes = _mm256_castsi256_si128(packed);
+    if (run != 32) {  // zeros after the digits, as the chunks of sixteen leave them
+      bytes = _mm_and_si128(bytes, _mm_loadu_si128(reinterpret_cast<const __m128i*>(kKeep + 16 - run / 2)));
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(data + n), bytes);
+    n += run / 2;
+    q += run;
+    if (run != 32) {
+      read = true;
+      break;
+    }
+  }
+  q_io = q;
+  n_io = n;
+  return read;
+}
+
+bool cpu_has_avx2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+}
+bool g_hex_avx2 = cpu_has_avx2();
+#endif
 
 constexpr const char* kLen8DlcDigit =
     "expected a DLC digit 9..F after '_' (len8_dlc: a classical DLC above 8 with 8 data bytes)";
@@ -228,10 +288,14 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
     if (flags < 0) return fail(error, begin, q, end, "expected the CAN FD flags digit after '##'");
     ++q;
     std::size_t n = 0;
+    bool read = false;
+#if defined(HIL_CAN_HEX_AVX2)
+    if (g_hex_avx2) read = hex_payload_avx2(q, end, out.data.data(), n);
+#endif
     // Sixteen digits at a time; a chunk whose digits end at a blank ends the data. Anything
     // else ('.' separators, bad digits, the end of the buffer) is left to the loop below,
     // which reads the bytes from q again: what a chunk wrote there is what it writes.
-    while (n + 8 <= kMaxFdData && end - q >= 16) {
+    while (!read && n + 8 <= kMaxFdData && end - q >= 16) {
       const unsigned run = hex_run_sixteen(q, out.data.data() + n);
       if (run == 16) {
         n += 8;
@@ -304,6 +368,25 @@ const char* parse_frame_text(const char* begin, const char* end, Frame& out,
   }
   out.dlc = n;
   return q;
+}
+
+bool hex_avx2_available() {
+#if defined(HIL_CAN_HEX_AVX2)
+  return cpu_has_avx2();
+#else
+  return false;
+#endif
+}
+
+bool use_hex_avx2(bool on) {
+#if defined(HIL_CAN_HEX_AVX2)
+  const bool before = g_hex_avx2;
+  g_hex_avx2 = on && cpu_has_avx2();
+  return before;
+#else
+  (void)on;
+  return false;
+#endif
 }
 
 std::string describe(const FrameSyntaxError& error) {

@@ -63,6 +63,13 @@ struct FrameSyntaxError {
 /// No allocation, no exceptions: the candump reader's inner loop.
 const char* parse_frame_text(const char* begin, const char* end, Frame& out, FrameSyntaxError& error);
 
+/// CAN FD payloads are decoded 32 digits at a time with AVX2 where the processor has it
+/// (x86-64), else 16 at a time with SSE2 or 8 without: the same frames and errors.
+bool hex_avx2_available();
+/// Turns the AVX2 path on (where available) or off, for tests that compare the paths;
+/// returns whether it was on. Not thread-safe: call it while no frame is parsed.
+bool use_hex_avx2(bool on);
+
 /// The message text of a FrameSyntaxError ("expected a hex digit, found 'G'").
 std::string describe(const FrameSyntaxError& error);
 

@@ -8,6 +8,25 @@
 
 namespace hil::can {
 
+#if defined(HIL_CAN_FD_STUFF_BMI2)
+namespace detail {
+
+__attribute__((target("bmi,bmi2"))) FdStuffCount count_fd_stuff_bmi2(const Frame& frame, unsigned n) {
+  return count_fd_stuff_portable(frame, n);
+}
+
+namespace {
+bool cpu_has_bmi2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
+}
+}  // namespace
+
+extern const bool kFdStuffBmi2 = cpu_has_bmi2();
+
+}  // namespace detail
+#endif
+
 PhaseBits fd_frame_bits_exact(const Frame& frame, FdFormat format) {
   if (!frame.is_fd() || !frame.is_data()) throw std::invalid_argument("not a CAN FD data frame");
   return fd_data_frame_bits_exact(frame, format);

@@ -98,7 +98,11 @@ struct FdStuffCount {
   int total;    // dynamic stuff bits SOF..data
 };
 
-inline FdStuffCount count_fd_stuff(const Frame& frame, unsigned n) {
+// The counting itself, for count_fd_stuff() to compile twice: for any x86-64 (or other)
+// processor, and with BMI2, whose shift by a register (SHRX) takes one instruction and
+// one cycle where the baseline's shift by CL takes more: the bytes' chain through the
+// stuffing state is the loop's critical path.
+[[gnu::always_inline]] inline FdStuffCount count_fd_stuff_portable(const Frame& frame, unsigned n) {
   std::uint8_t h[5];
   unsigned header;
   unsigned state;
@@ -129,6 +133,32 @@ inline FdStuffCount count_fd_stuff(const Frame& frame, unsigned n) {
   stuff.feed(frame.data.data(), n);
   // No dynamic stuff bit after the last bit before the stuff count.
   return {static_cast<int>(nominal), static_cast<int>(stuff.stuffed - stuff.trailing())};
+}
+
+#if defined(__x86_64__) && !defined(__BMI2__)
+#define HIL_CAN_FD_STUFF_BMI2 1
+/// count_fd_stuff_portable() compiled for processors with BMI1 and BMI2 (fd_length.cpp);
+/// call it only where fd_stuff_bmi2_available().
+FdStuffCount count_fd_stuff_bmi2(const Frame& frame, unsigned n);
+/// Whether this processor has BMI1 and BMI2 (read once, when the program starts).
+extern const bool kFdStuffBmi2;
+#endif
+inline bool fd_stuff_bmi2_available() {
+#if defined(HIL_CAN_FD_STUFF_BMI2)
+  return kFdStuffBmi2;
+#else
+  return false;  // not x86-64, or the portable path is already compiled for BMI2
+#endif
+}
+
+/// The dynamic stuff bits of a CAN FD frame with `n` data bytes: the BMI2 build of the
+/// count where the processor has it, the portable one otherwise (the same figures:
+/// tests/can/test_fd_length.cpp compares them).
+inline FdStuffCount count_fd_stuff(const Frame& frame, unsigned n) {
+#if defined(HIL_CAN_FD_STUFF_BMI2)
+  if (kFdStuffBmi2) return count_fd_stuff_bmi2(frame, n);
+#endif
+  return count_fd_stuff_portable(frame, n);
 }
 
 }  // namespace detail

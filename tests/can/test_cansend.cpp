@@ -4,6 +4,7 @@
 #include <linux/can/error.h>
 
 #include <array>
+#include <random>
 #include <string>
 
 #include <fmt/format.h>
@@ -313,6 +314,56 @@ TEST(Cansend, PayloadsOfEveryLengthEndAtTheBlankAfterThemWhateverFollows) {
       }
     }
   }
+}
+
+// CAN FD payloads are decoded 32 digits at a time with AVX2 where the processor has it:
+// random '##' frames, well-formed and spoilt (a separator, a bad or missing digit, too
+// many bytes, text after them), each in a buffer that goes on, must give the same frame,
+// end or error with the AVX2 path and without it. The frames differ from one another, so
+// a path that read a chunk wrong would not agree by chance.
+TEST(Cansend, FdPayloadsReadTheSameWithAndWithoutAvx2) {
+  std::mt19937_64 rng(20261216);
+  const char* const kHexDigits = "0123456789ABCDEFabcdef";
+  int errors = 0, frames = 0;
+  for (int i = 0; i < 100'000; ++i) {
+    const std::uint64_t r = rng();
+    std::string text = (r & 1U) ? "12345678##" : "7FF##";
+    text += kHexDigits[(r >> 1) % 16];
+    const std::size_t digits = (r >> 8) % 140;  // up to 70 bytes, odd counts included
+    for (std::size_t k = 0; k < digits; ++k) text += kHexDigits[rng() % 22];
+    switch ((r >> 16) % 8) {
+      case 0: {  // a bad character somewhere in the payload
+        const std::size_t at = text.size() - digits + (digits ? rng() % digits : 0);
+        if (at < text.size()) text[at] = "G.x_#-"[rng() % 6];
+        break;
+      }
+      case 1: text += "."; break;  // a separator at the end
+      case 2: text += "Z"; break;  // text right after the payload
+      default: break;
+    }
+    text += "\t \r\n"[(r >> 24) % 4];
+    text += std::string((r >> 26) % 80, '0') + "\n";
+    const char* end = text.data() + text.size() - 1;
+    Frame with, without;
+    detail::FrameSyntaxError e_with, e_without;
+    const bool before = detail::use_hex_avx2(true);
+    const char* stop_with = detail::parse_frame_text(text.data(), end, with, e_with);
+    detail::use_hex_avx2(false);
+    const char* stop_without = detail::parse_frame_text(text.data(), end, without, e_without);
+    detail::use_hex_avx2(before);
+    ASSERT_EQ(stop_with, stop_without) << text;
+    if (stop_with == nullptr) {
+      ++errors;
+      ASSERT_EQ(e_with.offset, e_without.offset) << text;
+      ASSERT_STREQ(e_with.message, e_without.message) << text;
+    } else {
+      ++frames;
+      ASSERT_EQ(with, without) << text;
+    }
+  }
+  EXPECT_GT(errors, 10'000);
+  EXPECT_GT(frames, 10'000);
+  if (!detail::hex_avx2_available()) GTEST_SKIP() << "this processor has no AVX2: one path compared with itself";
 }
 
 // Separators and identifiers of 3 and 8 digits in a buffer that goes on: read as the

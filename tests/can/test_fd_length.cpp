@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <random>
 
+#include "can/fd_bitstream.hpp"
 #include "fd_random.hpp"
 
 namespace hil::can {
@@ -65,6 +66,38 @@ TEST(FdLength, FastExactEqualsReferenceOnAMillionRandomFrames) {
   }
   EXPECT_EQ(min_bits, fd_frame_bits_no_stuffing(false, 0, FdFormat::non_iso));
   EXPECT_GE(max_bits, 650);
+}
+
+// The stuff count is compiled twice (fd_length.hpp): for any processor and, on x86-64,
+// for BMI2, taken where the processor has it. Both must give the reference encoder's
+// stuff bits on every frame; and the figure they agree on must be one that a changed
+// payload changes, or agreeing would show nothing.
+TEST(FdLength, TheStuffCountOfEveryBuildIsTheReferencesOne) {
+  std::mt19937_64 rng(20261216);
+  int changed = 0;
+  const bool bmi2 = detail::fd_stuff_bmi2_available();
+  for (int i = 0; i < 200'000; ++i) {
+    const Frame f = test::random_fd_frame(rng);
+    const auto n = static_cast<unsigned>(f.payload().size());
+    const detail::FdStuffCount portable = detail::count_fd_stuff_portable(f, n);
+    const EncodedFdFrame e = encode_fd_frame(f, FdFormat::iso);
+    const int fixed = fd_frame_bits_no_stuffing(f.extended, static_cast<int>(n));
+    ASSERT_EQ(portable.total, e.nominal_bits + e.data_bits - fixed) << "frame " << i;
+#if defined(HIL_CAN_FD_STUFF_BMI2)
+    if (bmi2) {
+      const detail::FdStuffCount fast = detail::count_fd_stuff_bmi2(f, n);
+      ASSERT_EQ(fast.total, portable.total) << "frame " << i;
+      ASSERT_EQ(fast.nominal, portable.nominal) << "frame " << i;
+    }
+#endif
+    if (n > 0) {
+      Frame g = f;
+      g.data[n - 1] ^= 0x5A;
+      if (detail::count_fd_stuff_portable(g, n).total != portable.total) ++changed;
+    }
+  }
+  EXPECT_GT(changed, 10'000);
+  if (!bmi2) GTEST_SKIP() << "this processor has no BMI2: only the portable count was checked";
 }
 
 TEST(FdLength, ParseAndNameFormats) {
