@@ -31,6 +31,14 @@ constexpr std::int64_t kNsPerS = 1'000'000'000;
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
 inline bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
+// Past the blanks at `p` (none or more), stopping at `end`: one space before a character
+// that is not a blank, as candump writes its fields, is taken in one step.
+inline const char* skip_blanks(const char* p, const char* end) {
+  if (end - p >= 2 && p[0] == ' ' && !is_blank(p[1])) return p + 1;
+  while (p < end && is_blank(*p)) ++p;
+  return p;
+}
+
 // Eight ASCII digits at once (SWAR, after D. Lemire's "fast number parsing"): the bytes of
 // a little-endian 64-bit load, first character in the lowest byte.
 static_assert(std::endian::native == std::endian::little, "the SWAR digit parser assumes little endian");
@@ -151,6 +159,8 @@ CandumpReader::CandumpReader(CandumpReader&& other) noexcept
       interfaces_(std::move(other.interfaces_)),
       interface_index_(other.interface_index_),
       last_name_size_(other.last_name_size_),
+      last_name_word_(other.last_name_word_),
+      last_name_mask_(other.last_name_mask_),
       last_name_index_(other.last_name_index_),
       direction_(other.direction_),
       decimals_(other.decimals_),
@@ -184,6 +194,8 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
     interface_index_ = other.interface_index_;
     std::memcpy(last_name_, other.last_name_, sizeof last_name_);
     last_name_size_ = other.last_name_size_;
+    last_name_word_ = other.last_name_word_;
+    last_name_mask_ = other.last_name_mask_;
     last_name_index_ = other.last_name_index_;
     direction_ = other.direction_;
     decimals_ = other.decimals_;
@@ -290,6 +302,8 @@ void CandumpReader::fail(const char* line_begin, const char* at, const std::stri
 std::size_t CandumpReader::intern(std::string_view name) {
   std::memcpy(last_name_, name.data(), name.size());  // at most 15, checked by the caller
   last_name_size_ = name.size();
+  last_name_word_ = load8(last_name_);
+  last_name_mask_ = name.size() >= 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * name.size())) - 1;
   for (std::size_t i = 0; i < interfaces_.size(); ++i) {
     if (interfaces_[i] == name) return last_name_index_ = i;
   }
@@ -375,18 +389,16 @@ std::size_t CandumpReader::intern(std::string_view name) {
 
   // Interface name, after one or more blanks (candump right-aligns names with "%*s").
   if (p == end || !is_blank(*p)) fail(begin, p, "expected a blank after the timestamp");
-  while (p < end && is_blank(*p)) ++p;
+  p = skip_blanks(p, end);
   std::size_t interface_index;
   // The name of the line before, up to 8 characters compared as one word.
-  const auto same_as_last = [this, end](const char* at, std::size_t k) {
-    if (k <= 8 && end - at >= 8) {
-      const std::uint64_t mask = k == 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * k)) - 1;
-      return ((load8(at) ^ load8(last_name_)) & mask) == 0;
-    }
-    return same_name(std::string_view(at, k));
-  };
-  if (const std::size_t k = last_name_size_;
-      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) && same_as_last(p, k)) {
+  const std::size_t k = last_name_size_;
+  const bool same_as_last =
+      k <= 8 && end - p >= 8
+          ? is_blank(p[k]) && ((load8(p) ^ last_name_word_) & last_name_mask_) == 0
+          : k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) &&
+                same_name(std::string_view(p, k));
+  if (same_as_last) {
     p += k;  // the interface of the line before, as most lines have it
     interface_index = last_name_index_;
   } else {
@@ -399,7 +411,7 @@ std::size_t CandumpReader::intern(std::string_view name) {
     const std::string_view name(name_begin, static_cast<std::size_t>(p - name_begin));
     interface_index = same_name(name) ? last_name_index_ : intern(name);
   }
-  while (p < end && is_blank(*p)) ++p;
+  p = skip_blanks(p, end);
   if (*p == '\n') fail(begin, p, "expected a frame after the interface name");
 
   // The frame, in cansend syntax; it ends at the first blank.

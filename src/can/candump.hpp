@@ -134,6 +134,10 @@ class CandumpReader {
   std::size_t interface_index_ = 0;
   char last_name_[16] = {};
   std::size_t last_name_size_ = 99;  // no name yet
+  // Its first eight characters as a little-endian word and the mask of its length in
+  // them (names of up to 8 characters are compared as one word).
+  std::uint64_t last_name_word_ = 0;
+  std::uint64_t last_name_mask_ = 0;
   std::size_t last_name_index_ = 0;   // index of last_name_ in interfaces_
   char direction_ = 0;
   int decimals_ = 6;
