@@ -29,12 +29,19 @@ std::uint8_t DurationHistogram::open(std::size_t c) const {
 }
 
 void DurationHistogram::settle() const {
-  for (std::size_t i = 0; i < pending_n_; ++i) {
+  // The count and the array read once (the increments cannot change them), and the block
+  // found again only when a sample opened one.
+  const std::size_t n = pending_n_;
+  std::uint64_t* counts = counts_.data();
+  for (std::size_t i = 0; i < n; ++i) {
     const unsigned b = pending_[i];
     const std::size_t c = b / kSub;
     std::uint8_t at = slot_[c];
-    if (at == 0) [[unlikely]] at = open(c);
-    ++counts_[static_cast<std::size_t>(at - 1) * kSub + b % kSub];
+    if (at == 0) [[unlikely]] {
+      at = open(c);
+      counts = counts_.data();
+    }
+    ++counts[std::size_t{at} * kSub + b % kSub - kSub];  // block at - 1
   }
   pending_n_ = 0;
 }

@@ -4,6 +4,7 @@
 #include "analyzer/metrics.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <deque>
@@ -145,15 +146,20 @@ struct MetricsEngine::LoadSummary {
   std::int64_t group = 1;
   std::vector<float> points;
 
+  // index / group, by a shift for the windows' indices (>= 0; group is a power of two).
+  std::int64_t point_of(std::int64_t index) const {
+    return index >= 0 ? index >> std::countr_zero(static_cast<std::uint64_t>(group)) : index / group;
+  }
+
   void plot(std::int64_t index, float load) {
-    while (index / group >= static_cast<std::int64_t>(cap)) {  // halve the resolution
+    while (point_of(index) >= static_cast<std::int64_t>(cap)) {  // halve the resolution
       const std::size_t n = (points.size() + 1) / 2;
       for (std::size_t i = 0; i < n; ++i)
         points[i] = std::max(points[2 * i], 2 * i + 1 < points.size() ? points[2 * i + 1] : 0.0F);
       points.resize(n);
       group *= 2;
     }
-    const auto k = static_cast<std::size_t>(index / group);
+    const auto k = static_cast<std::size_t>(point_of(index));
     if (k >= points.size()) points.resize(k + 1, 0.0F);
     points[k] = std::max(points[k], load);
   }

@@ -8,7 +8,7 @@
 
 namespace hil::can {
 
-#if defined(HIL_CAN_FD_STUFF_BMI2)
+#if defined(HIL_CAN_STUFF_BMI2)
 namespace detail {
 
 __attribute__((target("bmi,bmi2"))) FdStuffCount count_fd_stuff_bmi2(const Frame& frame, unsigned n) {
@@ -22,7 +22,7 @@ bool cpu_has_bmi2() {
 }
 }  // namespace
 
-extern const bool kFdStuffBmi2 = cpu_has_bmi2();
+extern const bool kStuffBmi2 = cpu_has_bmi2();
 
 }  // namespace detail
 #endif

@@ -135,17 +135,14 @@ struct FdStuffCount {
   return {static_cast<int>(nominal), static_cast<int>(stuff.stuffed - stuff.trailing())};
 }
 
-#if defined(__x86_64__) && !defined(__BMI2__)
-#define HIL_CAN_FD_STUFF_BMI2 1
+#if defined(HIL_CAN_STUFF_BMI2)
 /// count_fd_stuff_portable() compiled for processors with BMI1 and BMI2 (fd_length.cpp);
 /// call it only where fd_stuff_bmi2_available().
 FdStuffCount count_fd_stuff_bmi2(const Frame& frame, unsigned n);
-/// Whether this processor has BMI1 and BMI2 (read once, when the program starts).
-extern const bool kFdStuffBmi2;
 #endif
 inline bool fd_stuff_bmi2_available() {
-#if defined(HIL_CAN_FD_STUFF_BMI2)
-  return kFdStuffBmi2;
+#if defined(HIL_CAN_STUFF_BMI2)
+  return kStuffBmi2;
 #else
   return false;  // not x86-64, or the portable path is already compiled for BMI2
 #endif
@@ -155,8 +152,8 @@ inline bool fd_stuff_bmi2_available() {
 /// count where the processor has it, the portable one otherwise (the same figures:
 /// tests/can/test_fd_length.cpp compares them).
 inline FdStuffCount count_fd_stuff(const Frame& frame, unsigned n) {
-#if defined(HIL_CAN_FD_STUFF_BMI2)
-  if (kFdStuffBmi2) return count_fd_stuff_bmi2(frame, n);
+#if defined(HIL_CAN_STUFF_BMI2)
+  if (kStuffBmi2) return count_fd_stuff_bmi2(frame, n);
 #endif
   return count_fd_stuff_portable(frame, n);
 }

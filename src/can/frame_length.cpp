@@ -33,8 +33,10 @@ namespace {
 // from 0 do not change it; crc15_short() takes the bytes in parallel.
 // ---------------------------------------------------------------------------------------
 
-// Exact bits with the RTR bit `rtr` and `n` data bytes from `data`.
-int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t* data) {
+// Exact bits with the RTR bit `rtr` and `n` data bytes from `data`; compiled twice, as
+// exact_bits() for any processor and exact_bits_bmi2() (stuff_count.hpp).
+[[gnu::always_inline]] inline int exact_bits_portable(const Frame& frame, unsigned rtr, unsigned n,
+                                                      const std::uint8_t* data) {
   if (frame.is_error()) throw std::invalid_argument("error frames have no bit sequence");
   if (frame.dlc > kMaxDlcCode) throw std::invalid_argument("DLC above 15");
   if (n > kMaxDlc) throw std::invalid_argument("more than 8 data bytes in a classical frame");
@@ -57,9 +59,41 @@ int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t*
          kIntermissionBits;
 }
 
+#if defined(HIL_CAN_STUFF_BMI2)
+__attribute__((target("bmi,bmi2"))) int exact_bits_bmi2(const Frame& frame, unsigned rtr, unsigned n,
+                                                        const std::uint8_t* data) {
+  return exact_bits_portable(frame, rtr, n, data);
+}
+#endif
+
+int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t* data) {
+#if defined(HIL_CAN_STUFF_BMI2)
+  if (detail::kStuffBmi2) return exact_bits_bmi2(frame, rtr, n, data);
+#endif
+  return exact_bits_portable(frame, rtr, n, data);
+}
+
 constexpr std::array<std::uint8_t, 8> kZeroBytes{};
 
 }  // namespace
+
+namespace detail {
+
+int frame_bits_exact_portable(const Frame& frame) {
+  if (frame.is_fd()) throw std::invalid_argument("CAN FD frame: use fd_frame_bits");
+  return exact_bits_portable(frame, frame.is_remote() ? 1U : 0U, static_cast<unsigned>(frame.data_length()),
+                             frame.data.data());
+}
+
+bool frame_bits_exact_bmi2_available() {
+#if defined(HIL_CAN_STUFF_BMI2)
+  return kStuffBmi2;
+#else
+  return false;
+#endif
+}
+
+}  // namespace detail
 
 int frame_bits_exact(const Frame& frame) {
   const bool remote = frame.is_remote();

@@ -83,4 +83,13 @@ struct StuffCounter {
   unsigned trailing() const { return ((state >> 5) ^ last_bit) & 1U; }
 };
 
+#if defined(__x86_64__) && !defined(__BMI2__)
+#define HIL_CAN_STUFF_BMI2 1
+/// Whether this processor has BMI1 and BMI2 (read once, when the program starts): the
+/// exact lengths then take their counting loop compiled for it (fd_length.cpp,
+/// frame_length.cpp), whose chain from byte to byte is one SHRX, one instruction and one
+/// cycle, where the baseline's shift by CL takes more.
+extern const bool kStuffBmi2;
+#endif
+
 }  // namespace hil::can::detail

@@ -83,7 +83,7 @@ TEST(FdLength, TheStuffCountOfEveryBuildIsTheReferencesOne) {
     const EncodedFdFrame e = encode_fd_frame(f, FdFormat::iso);
     const int fixed = fd_frame_bits_no_stuffing(f.extended, static_cast<int>(n));
     ASSERT_EQ(portable.total, e.nominal_bits + e.data_bits - fixed) << "frame " << i;
-#if defined(HIL_CAN_FD_STUFF_BMI2)
+#if defined(HIL_CAN_STUFF_BMI2)
     if (bmi2) {
       const detail::FdStuffCount fast = detail::count_fd_stuff_bmi2(f, n);
       ASSERT_EQ(fast.total, portable.total) << "frame " << i;

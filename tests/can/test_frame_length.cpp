@@ -162,5 +162,28 @@ TEST(FrameLength, FastExactEqualsReferenceOnAMillionRandomFrames) {
   EXPECT_GE(max_bits, 150);
 }
 
+// frame_bits_exact() takes its counting loop compiled for BMI2 where the processor has it
+// (stuff_count.hpp): the loop compiled for any processor must give the same length on
+// every frame, and the reference encoder's; a changed byte must change the length often
+// enough that agreeing shows something.
+TEST(FrameLength, TheExactLengthOfEveryBuildIsTheReferencesOne) {
+  std::mt19937_64 rng(20261216);
+  int changed = 0;
+  for (int i = 0; i < 200'000; ++i) {
+    const Frame f = random_frame(rng);
+    const int portable = detail::frame_bits_exact_portable(f);
+    ASSERT_EQ(portable, encode_frame(f).stuffed_size + kFixedTailBits + kIntermissionBits) << "frame " << i;
+    ASSERT_EQ(frame_bits_exact(f), portable) << "frame " << i;
+    const std::size_t n = f.payload().size();
+    if (f.is_data() && n > 0) {
+      Frame g = f;
+      g.data[n - 1] ^= 0x0F;
+      if (detail::frame_bits_exact_portable(g) != portable) ++changed;
+    }
+  }
+  EXPECT_GT(changed, 10'000);
+  if (!detail::frame_bits_exact_bmi2_available()) GTEST_SKIP() << "no BMI2: the portable loop compared with itself";
+}
+
 }  // namespace
 }  // namespace hil::can
