@@ -32,6 +32,14 @@ constexpr std::int64_t kNsPerS = 1'000'000'000;
 inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
 inline bool is_digit(char c) { return static_cast<unsigned char>(c - '0') < 10; }
 
+// Past the blanks at `p` (none or more), stopping at `end`: one space before a character
+// that is not a blank, as candump writes its fields, is taken in one step.
+inline const char* skip_blanks(const char* p, const char* end) {
+  if (end - p >= 2 && p[0] == ' ' && !is_blank(p[1])) return p + 1;
+  while (p < end && is_blank(*p)) ++p;
+  return p;
+}
+
 // Eight ASCII digits at once (SWAR, after D. Lemire's "fast number parsing"): the bytes of
 // a little-endian 64-bit load, first character in the lowest byte.
 static_assert(std::endian::native == std::endian::little, "the SWAR digit parser assumes little endian");
@@ -152,9 +160,14 @@ CandumpReader::CandumpReader(CandumpReader&& other) noexcept
       interfaces_(std::move(other.interfaces_)),
       interface_index_(other.interface_index_),
       last_name_size_(other.last_name_size_),
+      last_name_word_(other.last_name_word_),
+      last_name_mask_(other.last_name_mask_),
       last_name_index_(other.last_name_index_),
       direction_(other.direction_),
-      decimals_(other.decimals_) {
+      decimals_(other.decimals_),
+      last_sec_digits_(other.last_sec_digits_),
+      last_sec_tail_(other.last_sec_tail_),
+      last_sec_ns_(other.last_sec_ns_) {
   std::memcpy(last_name_, other.last_name_, sizeof last_name_);
 }
 
@@ -182,9 +195,14 @@ CandumpReader& CandumpReader::operator=(CandumpReader&& other) noexcept {
     interface_index_ = other.interface_index_;
     std::memcpy(last_name_, other.last_name_, sizeof last_name_);
     last_name_size_ = other.last_name_size_;
+    last_name_word_ = other.last_name_word_;
+    last_name_mask_ = other.last_name_mask_;
     last_name_index_ = other.last_name_index_;
     direction_ = other.direction_;
     decimals_ = other.decimals_;
+    last_sec_digits_ = other.last_sec_digits_;
+    last_sec_tail_ = other.last_sec_tail_;
+    last_sec_ns_ = other.last_sec_ns_;
   }
   return *this;
 }
@@ -285,6 +303,8 @@ void CandumpReader::fail(const char* line_begin, const char* at, const std::stri
 std::size_t CandumpReader::intern(std::string_view name) {
   std::memcpy(last_name_, name.data(), name.size());  // at most 15, checked by the caller
   last_name_size_ = name.size();
+  last_name_word_ = load8(last_name_);
+  last_name_mask_ = name.size() >= 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * name.size())) - 1;
   for (std::size_t i = 0; i < interfaces_.size(); ++i) {
     if (interfaces_[i] == name) return last_name_index_ = i;
   }
@@ -309,7 +329,24 @@ std::size_t CandumpReader::intern(std::string_view name) {
   if (end - p >= 19 && p[10] == '.') {
     const std::uint64_t s8 = load8(p);
     const std::uint64_t f6 = (load8(p + 11) << 16) | 0x3030;  // "00" + first 6 decimals
-    if (all_digits(s8) && is_digit(p[8]) && is_digit(p[9]) && all_digits(f6)) {
+    // The ten digits of the seconds as one word (the first eight, then the two after): a
+    // log's lines share their seconds for up to a second of traffic, and the seconds of
+    // the line before are reused as they were read then.
+    std::uint16_t s2;
+    std::memcpy(&s2, p + 8, 2);
+    if (s8 == last_sec_digits_ && std::uint32_t{s2} == last_sec_tail_ && all_digits(f6)) {
+      std::uint64_t frac = digits_value(f6);
+      if (p[17] == ')') {
+        decimals = 6;
+        ns = last_sec_ns_ + static_cast<std::int64_t>(frac) * 1000;
+        p += 17;
+      } else if (end - p >= 21 && is_digit(p[17]) && is_digit(p[18]) && is_digit(p[19]) && p[20] == ')') {
+        frac = frac * 1000 + static_cast<std::uint64_t>((p[17] - '0') * 100 + (p[18] - '0') * 10 + (p[19] - '0'));
+        decimals = 9;
+        ns = last_sec_ns_ + static_cast<std::int64_t>(frac);
+        p += 20;
+      }
+    } else if (all_digits(s8) && is_digit(p[8]) && is_digit(p[9]) && all_digits(f6)) {
       const std::uint64_t sec = digits_value(s8) * 100 + static_cast<std::uint64_t>(p[8] - '0') * 10 +
                                 static_cast<std::uint64_t>(p[9] - '0');
       std::uint64_t frac = digits_value(f6);
@@ -321,6 +358,13 @@ std::size_t CandumpReader::intern(std::string_view name) {
       }
       if (decimals != 0) {
         if (!fixed_point_value(sec, frac, decimals, 9, ns)) fail(begin, p, "timestamp seconds out of range");
+        // Reused only where no fraction can overflow them (every seconds value of ten digits
+        // but those above 9223372035, which are still read in full on every line).
+        if (std::int64_t whole = 0; fixed_point_value(sec, 999'999'999, 9, 9, whole)) {
+          last_sec_digits_ = s8;
+          last_sec_tail_ = s2;
+          last_sec_ns_ = whole - 999'999'999;
+        }
         p += decimals == 6 ? 17 : 20;
       }
     }
@@ -346,18 +390,16 @@ std::size_t CandumpReader::intern(std::string_view name) {
 
   // Interface name, after one or more blanks (candump right-aligns names with "%*s").
   if (p == end || !is_blank(*p)) fail(begin, p, "expected a blank after the timestamp");
-  while (p < end && is_blank(*p)) ++p;
+  p = skip_blanks(p, end);
   std::size_t interface_index;
   // The name of the line before, up to 8 characters compared as one word.
-  const auto same_as_last = [this, end](const char* at, std::size_t k) {
-    if (k <= 8 && end - at >= 8) {
-      const std::uint64_t mask = k == 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * k)) - 1;
-      return ((load8(at) ^ load8(last_name_)) & mask) == 0;
-    }
-    return same_name(std::string_view(at, k));
-  };
-  if (const std::size_t k = last_name_size_;
-      k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) && same_as_last(p, k)) {
+  const std::size_t k = last_name_size_;
+  const bool same_as_last =
+      k <= 8 && end - p >= 8
+          ? is_blank(p[k]) && ((load8(p) ^ last_name_word_) & last_name_mask_) == 0
+          : k <= kMaxInterfaceName && static_cast<std::size_t>(end - p) > k && is_blank(p[k]) &&
+                same_name(std::string_view(p, k));
+  if (same_as_last) {
     p += k;  // the interface of the line before, as most lines have it
     interface_index = last_name_index_;
   } else {
@@ -370,7 +412,7 @@ std::size_t CandumpReader::intern(std::string_view name) {
     const std::string_view name(name_begin, static_cast<std::size_t>(p - name_begin));
     interface_index = same_name(name) ? last_name_index_ : intern(name);
   }
-  while (p < end && is_blank(*p)) ++p;
+  p = skip_blanks(p, end);
   if (*p == '\n') fail(begin, p, "expected a frame after the interface name");
 
   // The frame, in cansend syntax; it ends at the first blank.
