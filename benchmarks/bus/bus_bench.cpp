@@ -49,7 +49,6 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
   std::mt19937_64 rng(seed);
   bench::VirtualBus bus(sched, rng);
   std::uint64_t received = 0;
-  std::vector<std::uint64_t> sent(static_cast<std::size_t>(nodes), 0);
   auto id_of = [](int node, int buffer) { return static_cast<std::uint32_t>(0x100 + node * 4 + buffer); };
   for (int n = 0; n < nodes; ++n) {
     auto& c = bus.add_controller();
@@ -79,8 +78,7 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
       c.submit(b, f, b);
     }
     const std::int64_t period_ns = static_cast<std::int64_t>(3.0 * nodes * kFrameTimeNs / 0.95);
-    c.on_tx([&c, &sched, &sent, &next, n, traffic, period_ns](const bench::TxResult& done) {
-      ++sent[static_cast<std::size_t>(n)];
+    c.on_tx([&c, &sched, &next, n, traffic, period_ns](const bench::TxResult& done) {
       const int buffer = done.buffer;
       // The buffer's message, as sent (done.frame is a copy of it): its counter moves on.
       can::Frame& f = next[static_cast<std::size_t>(n * bench::kTxBufferCount + buffer)];
@@ -113,7 +111,9 @@ Result run(int nodes, std::uint64_t frames, std::uint64_t seed, bool accept_all,
     std::exit(2);
   }
   // The periodic shape claims that every node sends: hold it to that.
-  if (traffic == Traffic::periodic && *std::min_element(sent.begin(), sent.end()) == 0) {
+  bool all_sent = true;
+  for (int n = 0; n < nodes; ++n) all_sent = all_sent && bus.controller(n).frames_sent() > 0;
+  if (traffic == Traffic::periodic && !all_sent) {
     std::fprintf(stderr, "bus bench: a node sent nothing in the periodic shape\n");
     std::exit(2);
   }

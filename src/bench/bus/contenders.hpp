@@ -9,10 +9,11 @@
 //
 // Few contenders: on a bus that is not saturated most frames have one or two offers
 // behind them, and then each offer made and each frame sent climbed the whole tree for a
-// minimum that a look at the few offering leaves gives at once. So the inner entries are
-// kept only while more than kSmall nodes offer: at or below kSmall/2 offers they are left
-// alone and best() looks at the offering leaves (the bits); when the offers pass kSmall the
-// inner entries are rebuilt from the leaves, once. The gap between the two bounds keeps a
+// minimum that a look at the few offers gives at once. So the inner entries are kept only
+// while more than kSmall nodes offer: at or below kSmall/2 offers they are left alone and
+// the offers are also kept, packed, in a list of at most kSmall (few_, in no order), which
+// best() reads in one cache line; when the offers pass kSmall the inner entries are rebuilt
+// from the leaves, once, and the list is dropped. The gap between the two bounds keeps a
 // count that hovers around one of them from rebuilding again and again. Leaves are always
 // kept, so both ways give the same answer.
 //
@@ -49,6 +50,7 @@ class ContenderTree {
     members_.assign((leaves_ + 63) / 64, 0);
     count_ = 0;
     built_ = false;
+    nfew_ = 0;
     for (std::size_t i = 0; i < old.size(); ++i) {
       if (old[i] != kNone) set(static_cast<int>(i), key_of(old[i]));
     }
@@ -65,10 +67,20 @@ class ContenderTree {
     const std::uint64_t value = pack(key, index);
     if (built_) {
       update(index, value);
-    } else {
-      tree_[leaves_ + static_cast<std::size_t>(index)] = value;
-      if (count_ > kSmall) build();
+      return;
     }
+    tree_[leaves_ + static_cast<std::size_t>(index)] = value;
+    if (count_ > kSmall) {
+      build();
+      return;
+    }
+    for (int k = 0; k < nfew_; ++k) {
+      if (index_of(few_[k]) == index) {
+        few_[k] = value;
+        return;
+      }
+    }
+    few_[nfew_++] = value;
   }
   /// Node `index` offers nothing.
   void clear(int index) {
@@ -78,11 +90,27 @@ class ContenderTree {
       word &= ~bit;
       --count_;
     }
-    if (built_ && count_ > kSmall / 2) {
-      update(index, kNone);
-    } else {
+    tree_[leaves_ + static_cast<std::size_t>(index)] = kNone;
+    if (built_) {
+      if (count_ > kSmall / 2) {
+        update(index, kNone);
+        return;
+      }
+      // Down to a few: the list from the leaves, and the inner entries left alone.
       built_ = false;
-      tree_[leaves_ + static_cast<std::size_t>(index)] = kNone;
+      nfew_ = 0;
+      for (std::size_t w = 0; w < members_.size(); ++w) {
+        for (std::uint64_t bits = members_[w]; bits != 0; bits &= bits - 1) {
+          few_[nfew_++] = tree_[leaves_ + w * 64 + static_cast<std::size_t>(std::countr_zero(bits))];
+        }
+      }
+      return;
+    }
+    for (int k = 0; k < nfew_; ++k) {
+      if (index_of(few_[k]) == index) {
+        few_[k] = few_[--nfew_];
+        return;
+      }
     }
   }
   bool contains(int index) const {
@@ -92,12 +120,7 @@ class ContenderTree {
   std::uint64_t best() const {
     if (built_) return tree_[1];
     std::uint64_t m = kNone;
-    for (std::size_t w = 0; w < members_.size(); ++w) {
-      for (std::uint64_t bits = members_[w]; bits != 0; bits &= bits - 1) {
-        const std::uint64_t v = tree_[leaves_ + w * 64 + static_cast<std::size_t>(std::countr_zero(bits))];
-        m = v < m ? v : m;
-      }
-    }
+    for (int k = 0; k < nfew_; ++k) m = few_[k] < m ? few_[k] : m;
     return m;
   }
   /// Nodes with an offer.
@@ -131,8 +154,12 @@ class ContenderTree {
       tree_[p] = a < b ? a : b;
     }
     built_ = true;
+    nfew_ = 0;
   }
 
+  // The offers while the inner entries are not kept (built_ false), packed, in no order.
+  std::uint64_t few_[kSmall] = {};
+  int nfew_ = 0;
   std::size_t leaves_ = 0;
   int count_ = 0;       // nodes with an offer
   bool built_ = false;  // the inner entries hold the minima of their leaves

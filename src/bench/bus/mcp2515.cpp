@@ -1,5 +1,6 @@
 #include "bench/bus/mcp2515.hpp"
 
+#include <bit>
 #include <stdexcept>
 #include <string>
 
@@ -21,7 +22,7 @@ const char* to_string(TxOutcome outcome) {
 }
 
 Mcp2515::Mcp2515(VirtualBus& bus, int index, ControllerConfig config)
-    : index_(index), bus_(bus), one_shot_(config.one_shot), config_(std::move(config)) {
+    : index_(index), one_shot_(config.one_shot), bus_(bus), config_(std::move(config)) {
   if (config_.name.empty()) config_.name = fmt::format("n{}", index);
   if (config_.host_read_latency_ns < 0) {
     throw std::invalid_argument("host read latency must not be negative");
@@ -30,15 +31,14 @@ Mcp2515::Mcp2515(VirtualBus& bus, int index, ControllerConfig config)
 
 TimeNs Mcp2515::now() const { return bus_.now(); }
 
-int Mcp2515::check_tx(int buffer) {
-  if (buffer < 0 || buffer >= kTxBufferCount) {
-    throw std::invalid_argument(fmt::format("TX buffer {} out of range 0..2", buffer));
-  }
-  return buffer;
+void Mcp2515::throw_bad_buffer(int buffer) {
+  throw std::invalid_argument(fmt::format("TX buffer {} out of range 0..2", buffer));
 }
 
 void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns) {
-  bus_.request_gone(*this, slot);  // the babble slot is loaded over its request
+  // The babble slot is loaded over its request; a buffer's last request is gone already
+  // (submit() loads only a buffer with nothing pending, and finish_slot() settled it).
+  if (slot == kBabbleSlot) bus_.request_gone(*this, slot);
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
   if (s.pinned == s.cur) s.cur ^= 1;  // loaded from the callback that reports the record
   s.rec().buffer = slot;
@@ -47,9 +47,9 @@ void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns)
   s.serial = next_serial_++;
   s.rec().queued_ns = queued_ns;
   s.bits = s.length.bits(frame);
-  s.txp = txp;
+  txp_[slot] = static_cast<std::uint8_t>(txp);
   s.attempts = 0;
-  s.pending = true;
+  tx_pending_ |= static_cast<std::uint8_t>(1U << slot);
   bus_.hot(index_).slot_serial[slot] = s.serial;
   bus_.hot(index_).slot_lost[slot] = 0;
 }
@@ -64,7 +64,7 @@ bool Mcp2515::submit_queued(int buffer, const can::Frame& frame, int txp, TimeNs
   if (!can::id_in_range(frame.id, frame.extended) || frame.dlc > can::kMaxDlc) {
     throw std::invalid_argument("frame identifier or DLC out of range");
   }
-  if (silent_ || state_ == can::ControllerState::bus_off || tx_[buffer].pending) return false;
+  if (silent_ || state_ == can::ControllerState::bus_off || pending(buffer)) return false;
   load(buffer, frame, txp, queued_ns);
   tx_flags_[buffer] = 0;
   update_offer();
@@ -73,21 +73,24 @@ bool Mcp2515::submit_queued(int buffer, const can::Frame& frame, int txp, TimeNs
 
 int Mcp2515::submit_any(const can::Frame& frame, int txp) {
   for (int b = 0; b < kTxBufferCount; ++b) {
-    if (!tx_[b].pending) return submit(b, frame, txp) ? b : -1;
+    if (!pending(b)) return submit(b, frame, txp) ? b : -1;
   }
   return -1;
 }
 
-bool Mcp2515::tx_pending(int buffer) const { return tx_[check_tx(buffer)].pending; }
+bool Mcp2515::tx_pending(int buffer) const { return pending(check_tx(buffer)); }
 
 bool Mcp2515::pick_offer() {
   int best = -1;
-  if (tx_[kBabbleSlot].pending) {
+  const unsigned p = tx_pending_;
+  if ((p >> kBabbleSlot) & 1U) {
     best = kBabbleSlot;
+  } else if ((p & (p - 1)) == 0) {
+    best = p == 0 ? -1 : std::countr_zero(p);  // one request (or none): no choice to make
   } else {
     // Highest TXP first; at equal TXP the highest buffer number (datasheet 3.2).
     for (int b = kTxBufferCount - 1; b >= 0; --b) {
-      if (tx_[b].pending && (best < 0 || tx_[b].txp > tx_[best].txp)) best = b;
+      if (((p >> b) & 1U) && (best < 0 || txp_[b] > txp_[best])) best = b;
     }
   }
   if (best == offered_ && best < 0) return false;
@@ -107,11 +110,11 @@ void Mcp2515::update_offer() {
 }
 
 void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
-  TxSlot& s = tx_[static_cast<std::size_t>(slot)];
-  if (!s.pending) return;
+  if (!pending(slot)) return;
   if (slot == kBabbleSlot && outcome == TxOutcome::sent) return;  // babbles on
+  TxSlot& s = tx_[static_cast<std::size_t>(slot)];
   bus_.request_gone(*this, slot);
-  s.pending = false;
+  tx_pending_ &= static_cast<std::uint8_t>(~(1U << slot));
   bus_.hot(index_).slot_serial[slot] = 0;
   if (slot < kTxBufferCount) {
     if (outcome == TxOutcome::sent) {
@@ -143,14 +146,14 @@ void Mcp2515::finish_slot(int slot, TxOutcome outcome, TimeNs time_ns) {
 
 void Mcp2515::abort(int buffer) {
   check_tx(buffer);
-  if (!tx_[buffer].pending || bus_.on_wire(*this, buffer)) return;
+  if (!pending(buffer) || bus_.on_wire(*this, buffer)) return;
   finish_slot(buffer, TxOutcome::aborted, bus_.now());
   update_offer();
 }
 
 void Mcp2515::abort_all() {
   for (int b = 0; b < kTxBufferCount; ++b) {
-    if (tx_[b].pending && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
+    if (pending(b) && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
   }
   update_offer();
 }
@@ -167,7 +170,7 @@ void Mcp2515::set_firmware_silent(bool silent) {
     // The crash takes the pending requests with it (no callbacks: nobody listens).
     silent_ = true;
     for (int b = 0; b < kTxBufferCount; ++b) {
-      if (tx_[b].pending && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
+      if (pending(b) && !bus_.on_wire(*this, b)) finish_slot(b, TxOutcome::aborted, bus_.now());
     }
     update_offer();
   }
@@ -263,6 +266,13 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
   intf_ |= target == 0 ? kIntRx0 : kIntRx1;
   ++frames_received_;
   if (silent_) return;
+  if (!on_rx_irq_ && on_rx_ && config_.host_read_latency_ns == 0) {
+    // deliver_isr() at once, with nothing run in between that could have read the buffer.
+    r.full = false;
+    intf_ &= static_cast<std::uint8_t>(~(target == 0 ? kIntRx0 : kIntRx1));
+    on_rx_(r.message);
+    return;
+  }
   if (on_rx_irq_) on_rx_irq_();
   if (on_rx_) {
     // The service routine's SPI read completes host_read_latency_ns later.

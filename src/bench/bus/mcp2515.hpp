@@ -98,9 +98,7 @@ class Mcp2515 final : public CanPort {
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
     int bits = 0;               // exact stuffed length incl. intermission
-    int txp = 0;
     int attempts = 0;           // attempts that ended in an error
-    bool pending = false;
     int cur = 0;      // the request's record
     int pinned = -1;  // the record on_tx is reading, or -1
     TxResult done[2];
@@ -116,7 +114,12 @@ class Mcp2515 final : public CanPort {
     RxMessage message;
   };
 
-  static int check_tx(int buffer);
+  static int check_tx(int buffer) {
+    if (buffer < 0 || buffer >= kTxBufferCount) throw_bad_buffer(buffer);
+    return buffer;
+  }
+  [[noreturn]] static void throw_bad_buffer(int buffer);
+  bool pending(int slot) const { return ((tx_pending_ >> slot) & 1U) != 0; }
   /// Chooses the offered slot (offered_, offer_key_, offer_serial_) and tells the bus.
   void update_offer();
   /// The choice alone; false if nothing is offered, as before. For finish(), which
@@ -146,13 +149,17 @@ class Mcp2515 final : public CanPort {
   TimeNs earliest_sof_ns_ = 0;  // suspend transmission of an error-passive transmitter
   std::uint64_t offer_key_ = 0;     // arbitration key of the offered slot
   std::uint64_t offer_serial_ = 0;  // its request serial
-  VirtualBus& bus_;
-  std::uint64_t next_serial_ = 1;
   bool one_shot_ = false;
   bool silent_ = false;
   std::uint8_t intf_ = 0;
   std::uint8_t eflg_ovr_ = 0;  // RX0OVR / RX1OVR latched until cleared
+  // The TX slots' pending requests (bit s: slot s, the babble slot included) and their TXP,
+  // here rather than in the slots so that choosing the offer reads this line alone.
+  std::uint8_t tx_pending_ = 0;
   std::uint8_t tx_flags_[kTxBufferCount]{};  // ABTF/MLOA/TXERR per buffer
+  std::uint8_t txp_[kTxBufferCount + 1]{};
+  VirtualBus& bus_;
+  std::uint64_t next_serial_ = 1;
   std::uint64_t rx_order_ = 0;
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_received_ = 0;

@@ -266,6 +266,15 @@ bool VirtualBus::choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner) 
     for (const int id : s.ids) alive += hot(id).bus_off ? 0 : 1;
   }
   std::uint64_t best = tree_.best();
+  if (scanned_.empty()) {
+    // The common case: every offer is in the tree, whose root (or few offers) names the
+    // winner; nobody else's loss is counted one by one.
+    if (best == ContenderTree::kNone) return false;
+    const int w = ContenderTree::index_of(best);
+    const Hot& wh = hot(w);
+    winner = Loser{w, wh.offered, wh.offer_serial};
+    return true;
+  }
   // The scanned controllers: an offer whose wait is over moves into the tree; the others
   // contend if they may start at `sof`.
   candidates_.clear();
@@ -762,7 +771,7 @@ void VirtualBus::set_babbling(int node, const can::Frame& frame) {
 void VirtualBus::stop_babbling(int node) {
   Mcp2515& c = controller(node);
   request_gone(c, Mcp2515::kBabbleSlot);
-  c.tx_[Mcp2515::kBabbleSlot].pending = false;
+  c.tx_pending_ &= static_cast<std::uint8_t>(~(1U << Mcp2515::kBabbleSlot));
   hot(node).slot_serial[Mcp2515::kBabbleSlot] = 0;
   c.update_offer();
 }
