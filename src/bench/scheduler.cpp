@@ -11,7 +11,7 @@ namespace hil::bench {
 Scheduler::~Scheduler() {
   for (std::uint32_t i = 0; i < slots_; ++i) {
     Slot& s = chunks_[i / kChunkSlots][i % kChunkSlots];
-    if (s.destroy != nullptr) s.destroy(s.storage);
+    if (s.ops != nullptr) s.ops(s.storage, Op::destroy);  // still pending
   }
 }
 
@@ -21,39 +21,25 @@ Scheduler::Slot& Scheduler::acquire_slow(TimeNs at_ns) {
         fmt::format("event scheduled in the past: {} ns < now {} ns", at_ns, now_ns_));
   }
   if ((next_seq_ + 1) >> (64 - kSlotBits) != 0) throw std::length_error("2^40 - 1 events scheduled");
-  std::uint32_t index;
-  if (!free_.empty()) {
-    index = free_.back();
-    free_.pop_back();
-  } else {
-    if (slots_ > kSlotMask) throw std::length_error("more than 2^24 events waiting at once");
-    if (slots_ == chunks_.size() * kChunkSlots) {
-      chunks_.push_back(std::make_unique<Slot[]>(kChunkSlots));
-      free_.reserve(chunks_.size() * kChunkSlots);  // release() never allocates
-    }
-    index = slots_++;
+  if (free_head_ == kNoFree) {
+    // Index kSlotMask is never made: its id field would read as kRunning.
+    if (slots_ >= kSlotMask) throw std::length_error("more than 2^24 - 1 events waiting at once");
+    if (slots_ == chunks_.size() * kChunkSlots) chunks_.push_back(std::make_unique<Slot[]>(kChunkSlots));
+    Slot& s = chunks_[slots_ / kChunkSlots][slots_ % kChunkSlots];
+    s.id = kNoFree;
+    free_head_ = slots_++;
   }
-  return take(index);
-}
-
-void Scheduler::release(Slot& s) {
-  if (s.destroy != nullptr) s.destroy(s.storage);
-  s.invoke = nullptr;
-  s.destroy = nullptr;
-  s.state = State::free;
-  free_.push_back(static_cast<std::uint32_t>(s.id & kSlotMask));
-  s.id = 0;
+  return take(free_head_);
 }
 
 void Scheduler::cancel(EventId id) {
   const EventId index = id & kSlotMask;
   if (index >= slots_) return;
   Slot& s = slot_of(id);
-  if (s.id != id || s.state != State::pending) return;
-  if (s.destroy != nullptr) s.destroy(s.storage);
-  s.destroy = nullptr;
-  s.invoke = nullptr;
-  s.state = State::cancelled;  // its entry stays in the heap until it comes to the top
+  if (s.id != id || s.ops == nullptr) return;
+  auto* ops = s.ops;
+  s.ops = nullptr;  // cancelled: its entry stays in the queue until it comes to the front
+  ops(s.storage, Op::destroy);
   --pending_;
 }
 
@@ -71,7 +57,7 @@ void Scheduler::push_slow(TimeNs at_ns, EventId id) {
       lane_used_at_[k] = next_seq_;
     }
   } catch (...) {
-    release(slot_of(id));
+    release(slot_of(id), index_of(id));
     throw;
   }
   ++pending_;
@@ -116,11 +102,11 @@ int Scheduler::lane_for(TimeNs delay, TimeNs at_ns) {
 
 int Scheduler::front_slow(int from) {
   for (;;) {
-    Slot& s = slot_of(entry_of(from).id);
+    const EventId id = entry_of(from).id;
     pop(from);
-    release(s);
+    release(slot_of(id), index_of(id));
     from = earliest();
-    if (from == -2 || slot_of(entry_of(from).id).state != State::cancelled) return from;
+    if (from == -2 || slot_of(entry_of(from).id).ops != nullptr) return from;
   }
 }
 

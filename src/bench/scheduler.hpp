@@ -9,7 +9,10 @@
 //
 // Cost: an event's action lives in a slot that does not move while it waits (slots are
 // allocated in chunks and reused), constructed in place when it fits kInlineBytes (every
-// action of the bench does: a pointer and a few numbers), on the heap otherwise. The
+// action of the bench does: a pointer and a few numbers), on the heap otherwise. A slot is
+// one cache line: the action, one function that runs it (and destroys it after) or destroys
+// it, and the id; free slots are linked through their id field, so neither scheduling nor
+// running an event touches a line beside its slot's and the queue's. The
 // queue orders only 16-byte entries (time, id); the id is the scheduling order in its high
 // bits and the slot in its low bits, so cancel() finds its slot at once and marks it, and
 // the entry is dropped when it comes to the front (lazy deletion).
@@ -92,14 +95,24 @@ class Scheduler {
   static constexpr EventId kSlotMask = (EventId{1} << kSlotBits) - 1;
   static constexpr std::size_t kChunkSlots = 256;
 
-  enum class State : std::uint8_t { free, pending, cancelled, running };
-  struct Slot {
-    EventId id = 0;
-    void (*invoke)(void*) = nullptr;
-    void (*destroy)(void*) = nullptr;  // null: nothing to destroy
-    State state = State::free;
+  // What ops(storage, op) does with the slot's action: run it, then destroy it (even if it
+  // throws); or only destroy it.
+  enum class Op : std::uint8_t { run, destroy };
+  // A slot's state follows from its two fields:
+  //   pending    ops set, id the event's;
+  //   cancelled  ops null, id the event's (its entry still waits in the queue);
+  //   running    ops null, id kRunning (a cancel() of its own id finds no match);
+  //   free       ops null, id the index of the next free slot (or kNoFree).
+  // Real ids are at least 1 << kSlotBits (scheduling orders start at 1), so none of the
+  // last two is ever a real id.
+  struct alignas(64) Slot {
     alignas(std::max_align_t) unsigned char storage[kInlineBytes];
+    void (*ops)(void*, Op) = nullptr;
+    EventId id = 0;
   };
+  static_assert(sizeof(Slot) == 64, "a slot is one cache line");
+  static constexpr EventId kRunning = kSlotMask;
+  static constexpr std::uint32_t kNoFree = UINT32_MAX;
   struct Entry {
     TimeNs at_ns;
     EventId id;  // also the tie-breaker: scheduling order (high bits)
@@ -126,21 +139,31 @@ class Scheduler {
   Slot& slot_of(EventId id) { return chunks_[(id & kSlotMask) / kChunkSlots][(id & kSlotMask) % kChunkSlots]; }
   /// A free slot with a new id (state pending, no action yet).
   Slot& acquire(TimeNs at_ns) {
-    if (at_ns < now_ns_ || free_.empty() || ((next_seq_ + 1) >> (64 - kSlotBits)) != 0) return acquire_slow(at_ns);
-    const std::uint32_t index = free_.back();
-    free_.pop_back();
-    return take(index);
+    if (at_ns < now_ns_ || free_head_ == kNoFree || ((next_seq_ + 1) >> (64 - kSlotBits)) != 0) {
+      return acquire_slow(at_ns);
+    }
+    return take(free_head_);
   }
   /// acquire() that checks the time, makes slots and throws.
   Slot& acquire_slow(TimeNs at_ns);
+  /// The free slot `index` (the head of the free list) taken, with a new id.
   Slot& take(std::uint32_t index) {
     Slot& s = chunks_[index / kChunkSlots][index % kChunkSlots];
+    free_head_ = static_cast<std::uint32_t>(s.id);
     s.id = (next_seq_++ << kSlotBits) | index;
-    s.state = State::pending;
     return s;
   }
-  /// The slot's action destroyed, the slot back on the free list.
-  void release(Slot& s);
+  /// The slot's action (if any) destroyed, the slot (number `index`) back on the free list.
+  void release(Slot& s, std::uint32_t index) {
+    if (s.ops != nullptr) {
+      auto* ops = s.ops;
+      s.ops = nullptr;
+      ops(s.storage, Op::destroy);
+    }
+    s.id = free_head_;
+    free_head_ = index;
+  }
+  static std::uint32_t index_of(EventId id) { return static_cast<std::uint32_t>(id & kSlotMask); }
   /// Queues the entry of a slot whose action is in place: into the lane of its delay, or
   /// the heap. On failure (no memory) the slot is released and the exception passed on.
   void push(TimeNs at_ns, EventId id) {
@@ -173,7 +196,7 @@ class Scheduler {
     try {
       heap_.push_back(Entry{at_ns, id});
     } catch (...) {
-      release(slot_of(id));
+      release(slot_of(id), index_of(id));
       throw;
     }
     std::push_heap(heap_.begin(), heap_.end(), Later{});
@@ -190,7 +213,7 @@ class Scheduler {
   /// -1 the heap's top, k lane k's head, -2 none.
   int front() {
     const int from = earliest();
-    if (from == -2 || slot_of(entry_of(from).id).state != State::cancelled) return from;
+    if (from == -2 || slot_of(entry_of(from).id).ops != nullptr) return from;
     return front_slow(from);
   }
   /// The least (time, id) of the heap's top and the lanes' heads, cancelled or not:
@@ -234,16 +257,19 @@ class Scheduler {
     const Entry top = entry_of(from);
     pop(from);
     Slot& s = slot_of(top.id);
-    s.state = State::running;  // cancel() of its own id is a no-op now
+    auto* ops = s.ops;
+    s.ops = nullptr;   // ops runs and then destroys the action
+    s.id = kRunning;   // cancel() of its own id is a no-op now
     --pending_;
     now_ns_ = top.at_ns;
     // The slot does not move while its action runs, even if the action schedules events.
     struct Done {
       Scheduler& self;
       Slot& slot;
-      ~Done() { self.release(slot); }
-    } done{*this, s};
-    s.invoke(s.storage);
+      std::uint32_t index;
+      ~Done() { self.release(slot, index); }
+    } done{*this, s, index_of(top.id)};
+    ops(s.storage, Op::run);
   }
 
   std::vector<Entry> heap_;                      // std::push_heap order, by Later
@@ -256,7 +282,7 @@ class Scheduler {
   TimeNs seen_delay_[16] = {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1};
   TimeNs seen_at_ns_[16] = {};
   std::vector<std::unique_ptr<Slot[]>> chunks_;  // kChunkSlots slots each; never move
-  std::vector<std::uint32_t> free_;              // free slot indices
+  std::uint32_t free_head_ = kNoFree;            // the first free slot (linked by their ids)
   std::uint32_t slots_ = 0;                      // slots made so far
   std::size_t pending_ = 0;
   EventId next_seq_ = 1;
@@ -272,21 +298,38 @@ Scheduler::EventId Scheduler::schedule_at(TimeNs at_ns, F&& action) {
                             std::is_nothrow_constructible_v<Fn, F&&>;
   if constexpr (in_place) {
     ::new (static_cast<void*>(s.storage)) Fn(std::forward<F>(action));
-    s.invoke = [](void* p) { (*std::launder(static_cast<Fn*>(p)))(); };
-    if constexpr (!std::is_trivially_destructible_v<Fn>) {
-      s.destroy = [](void* p) { std::launder(static_cast<Fn*>(p))->~Fn(); };
-    }
+    s.ops = [](void* p, Op op) {
+      Fn* f = std::launder(static_cast<Fn*>(p));
+      if constexpr (std::is_trivially_destructible_v<Fn>) {
+        if (op == Op::run) (*f)();
+      } else if (op == Op::run) {
+        struct Destroy {
+          Fn* f;
+          ~Destroy() { f->~Fn(); }
+        } destroy{f};
+        (*f)();
+      } else {
+        f->~Fn();
+      }
+    };
   } else {
     Fn* held = nullptr;
     try {
       held = new Fn(std::forward<F>(action));
     } catch (...) {
-      release(s);
+      release(s, index_of(s.id));
       throw;
     }
     ::new (static_cast<void*>(s.storage)) Fn*(held);
-    s.invoke = [](void* p) { (**std::launder(static_cast<Fn**>(p)))(); };
-    s.destroy = [](void* p) { delete *std::launder(static_cast<Fn**>(p)); };
+    s.ops = [](void* p, Op op) {
+      Fn* f = *std::launder(static_cast<Fn**>(p));
+      if (op == Op::run) {
+        const std::unique_ptr<Fn> owned(f);  // deleted after the run, even if it throws
+        (*f)();
+      } else {
+        delete f;
+      }
+    };
   }
   push(at_ns, s.id);
   return s.id;
