@@ -294,5 +294,40 @@ TEST(Scheduler, AThrowingActionLeavesTheQueueUsable) {
   EXPECT_EQ(s.pending(), 0U);
 }
 
+TEST(Scheduler, AnActionIsDestroyedOnceAfterItRunsEvenIfItThrowsInPlaceOrOnTheHeap) {
+  // One function both runs and destroys an action: it must destroy it after the run, also
+  // when the run throws, and a cancel of its own id while it runs must do nothing.
+  auto token = std::make_shared<int>(0);
+  Scheduler s;
+  std::array<std::uint64_t, 16> big{};  // too big for the slot: held on the heap
+  Scheduler::EventId self_small = 0, self_big = 0;
+  self_small = s.schedule_at(10, [&s, &self_small, token] {
+    s.cancel(self_small);  // itself, running: a no-op
+    EXPECT_EQ(token.use_count(), 5);  // still alive while it runs
+    ++*token;
+  });
+  self_big = s.schedule_at(10, [&s, &self_big, token, big] {
+    s.cancel(self_big);
+    *token += 1 + static_cast<int>(big[0]);
+  });
+  s.schedule_at(20, [token] { throw std::runtime_error("small"); });
+  s.schedule_at(20, [token, big] { throw std::runtime_error("big"); });
+  EXPECT_EQ(token.use_count(), 5);
+  s.run_until(10);
+  EXPECT_EQ(*token, 2);
+  EXPECT_EQ(token.use_count(), 3);  // both run and destroyed
+  EXPECT_THROW(s.step(), std::runtime_error);
+  EXPECT_EQ(token.use_count(), 2);
+  EXPECT_THROW(s.step(), std::runtime_error);
+  EXPECT_EQ(token.use_count(), 1);
+  EXPECT_EQ(s.pending(), 0U);
+  // The slots freed by runs, throws and cancels serve new events, in scheduling order.
+  std::vector<int> order;
+  for (int i = 0; i < 6; ++i) s.schedule_at(30, [&order, i] { order.push_back(i); });
+  s.cancel(s.schedule_at(30, [&order] { order.push_back(99); }));
+  s.run_until(40);
+  EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+}
+
 }  // namespace
 }  // namespace hil::bench

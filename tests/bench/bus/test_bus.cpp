@@ -13,12 +13,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <climits>
 #include <optional>
 #include <random>
 #include <vector>
 
+#include "can/bitstuff.hpp"
 #include "can/frame_length.hpp"
 
 namespace hil::bench {
@@ -319,6 +321,116 @@ TEST(BusArbitration, WinnerAndLostRoundsMatchAPlainScanOnRandomQueuesAndAborts) 
     EXPECT_EQ(ref.one_shot_failures, ref.checked_failures) << "seed " << seed;
     EXPECT_GT(ref.checked_failures, 100) << "seed " << seed;
   }
+}
+
+// ---- arbitration against the wire's rule ----
+
+// The arbitration field as the wire sends it, from the bit-by-bit encoder: SOF, identifier,
+// SRR/RTR, IDE and, for an extended frame, the extension and RTR; stuff bits left out (up
+// to the first bit where two frames differ their stuff bits are the same, so they decide
+// nothing). `format_bits` false leaves out SRR/RTR and IDE, a reference that is wrong.
+std::vector<std::uint8_t> wire_arbitration(const can::Frame& f, bool format_bits = true) {
+  using can::FrameField;
+  const can::EncodedFrame enc = can::encode_frame(f);
+  std::vector<std::uint8_t> bits;
+  for (int i = 0; i < enc.stuffed_size; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (enc.is_stuff_bit[k]) continue;
+    const FrameField field = enc.fields[k];
+    const bool format = field == FrameField::srr || field == FrameField::rtr || field == FrameField::ide;
+    if (field == FrameField::sof || field == FrameField::identifier || field == FrameField::identifier_ext ||
+        (format && format_bits)) {
+      bits.push_back(enc.bits[k]);
+    }
+    if (field == FrameField::reserved || field == FrameField::dlc) break;
+  }
+  return bits;
+}
+
+// The plain rule: at the first bit where the offers differ a dominant (0) bit wins; equal
+// fields would collide on the wire, and the model lets the lower index win. Returns the
+// position in `offers` of the winner.
+std::size_t plain_winner(const std::vector<std::pair<int, can::Frame>>& offers, bool format_bits) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < offers.size(); ++i) {
+    const auto a = wire_arbitration(offers[i].second, format_bits);
+    const auto b = wire_arbitration(offers[best].second, format_bits);
+    const bool lower = std::lexicographical_compare(a.begin(), a.end(), b.begin(), b.end());
+    const bool equal = a == b;
+    if (lower || (equal && offers[i].first < offers[best].first)) best = i;
+  }
+  return best;
+}
+
+// Rounds of random offers made at one instant on an idle bus of 24 controllers, 1 to 20 at
+// a time (so the contender tree works from its list of few offers and from its inner
+// entries): base identifiers from a few values that differ in their last bits only, the
+// same base as standard or extended frame, data or remote, and equal fields on two nodes.
+// Every frame the bus sends must be the plain rule's winner among the offers still
+// pending, and each must have lost one round to each frame ahead of it. Returns the number
+// of frames where the bus and the rule (with or without the format bits) disagreed.
+struct WireRounds {
+  int frames = 0;
+  int disagreements = 0;
+};
+WireRounds compare_with_the_wire(bool format_bits) {
+  constexpr int kNodes = 24;
+  WireRounds out;
+  testing::BusRig rig(kNodes, 77, BusConfig{500000});
+  std::mt19937_64 ops(4242);  // the test's own draws, apart from the bus's
+  TimeNs t = 0;
+  for (int round = 0; round < 400; ++round) {
+    static constexpr int kCounts[] = {1, 2, 2, 3, 3, 4, 5, 6, 8, 12, 20};
+    const int count = kCounts[ops() % std::size(kCounts)];
+    std::vector<int> nodes(kNodes);
+    for (int i = 0; i < kNodes; ++i) nodes[static_cast<std::size_t>(i)] = i;
+    std::shuffle(nodes.begin(), nodes.end(), ops);
+    std::vector<std::pair<int, can::Frame>> offers;
+    for (int k = 0; k < count; ++k) {
+      const std::uint32_t base = 0x3A0 + static_cast<std::uint32_t>(ops() % 4);  // a shared prefix
+      const bool extended = ops() % 3 == 0;
+      const bool remote = ops() % 4 == 0;
+      const std::uint32_t id = extended ? (base << 18) | static_cast<std::uint32_t>(ops() % 3) : base;
+      const std::uint8_t payload[1] = {static_cast<std::uint8_t>(ops())};
+      const can::Frame f = remote ? can::Frame::make_remote(id, 1, extended) : can::Frame::make_data(id, payload, extended);
+      offers.emplace_back(nodes[static_cast<std::size_t>(k)], f);
+      if (k > 0 && ops() % 4 == 0) offers.back().second = offers[0].second;  // the same field twice
+    }
+    rig.rec.events.clear();
+    rig.sched.schedule_at(t, [&rig, &offers] {
+      for (const auto& [node, frame] : offers) EXPECT_TRUE(rig.node(node).submit(0, frame));
+    });
+    t += 5'000'000;  // far more than 20 frames at 500 kbit/s
+    rig.sched.run_until(t);
+    const auto sent = rig.rec.frames();
+    EXPECT_EQ(sent.size(), offers.size()) << "round " << round;
+    auto pending = offers;
+    for (std::size_t i = 0; i < sent.size() && !pending.empty(); ++i) {
+      const std::size_t w = plain_winner(pending, format_bits);
+      ++out.frames;
+      if (sent[i].node != pending[w].first || sent[i].frame.id != pending[w].second.id ||
+          sent[i].frame.extended != pending[w].second.extended || sent[i].frame.kind != pending[w].second.kind) {
+        ++out.disagreements;
+      }
+      EXPECT_EQ(sent[i].lost, static_cast<int>(i)) << "round " << round << ", frame " << i;
+      pending.erase(std::find_if(pending.begin(), pending.end(),
+                                 [&](const auto& o) { return o.first == sent[i].node; }));
+    }
+  }
+  return out;
+}
+
+TEST(BusArbitration, EveryFrameSentIsTheWinnerOfTheWiresBitByBitRuleAmongFewAndManyOffers) {
+  const WireRounds r = compare_with_the_wire(true);
+  EXPECT_EQ(r.disagreements, 0);
+  EXPECT_GT(r.frames, 1500);
+}
+
+TEST(BusArbitration, AWireRuleBlindToSrrRtrAndIdeDisagreesWithTheBus) {
+  // The same rounds against a rule that compares identifiers only: standard against
+  // extended and data against remote at equal bases are where it must go wrong.
+  const WireRounds r = compare_with_the_wire(false);
+  EXPECT_GT(r.disagreements, 50);
 }
 
 // ---- delivery ----
