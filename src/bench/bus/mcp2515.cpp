@@ -27,6 +27,8 @@ Mcp2515::Mcp2515(VirtualBus& bus, int index, ControllerConfig config)
   if (config_.host_read_latency_ns < 0) {
     throw std::invalid_argument("host read latency must not be negative");
   }
+  rx_latency_ns_ = config_.host_read_latency_ns;
+  rollover_ = rx_config_.rollover;
 }
 
 TimeNs Mcp2515::now() const { return bus_.now(); }
@@ -189,6 +191,7 @@ void Mcp2515::set_firmware_silent(bool silent) {
 
 void Mcp2515::configure_rx(const RxConfig& config) {
   rx_config_ = config;
+  rollover_ = config.rollover;
   bus_.compile_rx(*this);
 }
 
@@ -227,7 +230,7 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
   if (hit != -2) {
     if (!rx_[0].full) {
       target = 0;
-    } else if (rx_config_.rollover) {
+    } else if (rollover_) {
       target = rx_[1].full ? -1 : 1;
       if (target < 0) {
         eflg_ovr_ |= kEflgRx1ovr;
@@ -238,7 +241,7 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
     if (target < 0) {
       ++rx_overflows_;
       intf_ |= kIntErr;
-      if (bus_.tracing()) bus_.emit(can::BenchOverflowEvent{eof_ns, index_, rx_config_.rollover ? 1 : 0, frame});
+      if (bus_.tracing()) bus_.emit(can::BenchOverflowEvent{eof_ns, index_, rollover_ ? 1 : 0, frame});
       return;
     }
   } else {
@@ -266,7 +269,7 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
   intf_ |= target == 0 ? kIntRx0 : kIntRx1;
   ++frames_received_;
   if (silent_) return;
-  if (!on_rx_irq_ && on_rx_ && config_.host_read_latency_ns == 0) {
+  if (!on_rx_irq_ && on_rx_ && rx_latency_ns_ == 0) {
     // deliver_isr() at once, with nothing run in between that could have read the buffer.
     r.full = false;
     intf_ &= static_cast<std::uint8_t>(~(target == 0 ? kIntRx0 : kIntRx1));
@@ -277,10 +280,10 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
   if (on_rx_) {
     // The service routine's SPI read completes host_read_latency_ns later.
     const std::uint64_t order = r.order;
-    if (config_.host_read_latency_ns == 0) {
+    if (rx_latency_ns_ == 0) {
       deliver_isr(target, order);
     } else {
-      bus_.scheduler().schedule_after(config_.host_read_latency_ns,
+      bus_.scheduler().schedule_after(rx_latency_ns_,
                                       [this, target, order] { deliver_isr(target, order); });
     }
   }

@@ -70,7 +70,10 @@ class Mcp2515 final : public CanPort {
   int index() const { return index_; }
   const std::string& name() const { return config_.name; }
   void set_clock_drift_ppm(double ppm) { config_.clock_drift_ppm = ppm; }
-  void set_host_read_latency_ns(TimeNs ns) { config_.host_read_latency_ns = ns; }
+  void set_host_read_latency_ns(TimeNs ns) {
+    config_.host_read_latency_ns = ns;
+    rx_latency_ns_ = ns;
+  }
   /// Arbitration rounds lost so far by the request in `buffer` (MLOA count).
   int lost_rounds(int buffer) const;
   /// Frames lost to full RX buffers since the start.
@@ -88,13 +91,17 @@ class Mcp2515 final : public CanPort {
   friend class VirtualBus;
   static constexpr int kBabbleSlot = kTxBufferCount;  // a 4th slot for the babbling fault
 
-  struct TxSlot {
+  struct alignas(64) TxSlot {
     // The request's frame and queue time, kept in the form on_tx reports them: filled
     // when the frame is loaded, so the callback reads stores long done. (A TxResult built
     // at the end of the frame and read at once by a callback that copies the frame stalls
     // on store forwarding.) outcome and time_ns are set when the request ends. Two
     // records: while on_tx holds done[pinned], a frame loaded by the callback goes into
     // the other; a report nested in that callback is passed as a copy.
+    // A slot starts a cache line: the length memo (one line, read only when a frame is
+    // loaded) comes first, then the fields arbitration and the frame's end read, and the
+    // records, so that a load touches three lines and not five or six.
+    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
     std::uint64_t arb_key = 0;  // arbitration field, bit by bit; lower wins
     std::uint64_t serial = 0;   // which request, so stale bookkeeping is ignored
     int bits = 0;               // exact stuffed length incl. intermission
@@ -104,9 +111,9 @@ class Mcp2515 final : public CanPort {
     TxResult done[2];
     TxResult& rec() { return done[cur]; }
     const TxResult& rec() const { return done[cur]; }
-    can::ExactBitsMemo length;  // measures `bits` from the buffer's last frame
   };
-  struct RxSlot {
+  // Both start a cache line, so a slot's fields and message take as few lines as they can.
+  struct alignas(64) RxSlot {
     bool full = false;           // RXnIF
     bool reading = false;        // read() started, frees at free_at_ns
     std::uint64_t order = 0;     // arrival order, for read()
@@ -163,11 +170,16 @@ class Mcp2515 final : public CanPort {
   std::uint64_t rx_order_ = 0;
   std::uint64_t frames_sent_ = 0;
   std::uint64_t frames_received_ = 0;
+  // Copies, for reception, of config_.host_read_latency_ns and rx_config_.rollover, kept by
+  // the setters: a receiver reads this line and not the configuration's two.
+  TimeNs rx_latency_ns_ = 0;
+  bool rollover_ = false;
 
-  // The firmware's callbacks, read at every confirmation and reception.
-  std::function<void(const TxResult&)> on_tx_;
-  std::function<void()> on_rx_irq_;
+  // The firmware's callbacks: the two of reception in one line, read at every reception,
+  // then the confirmation's.
+  alignas(64) std::function<void()> on_rx_irq_;
   std::function<void(const RxMessage&)> on_rx_;
+  std::function<void(const TxResult&)> on_tx_;
 
   // Reception: the buffers, then the configuration (host read latency).
   std::array<RxSlot, kRxBufferCount> rx_{};
