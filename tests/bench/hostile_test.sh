@@ -85,30 +85,48 @@ sed 's/ agv / agv1 /' "$sdir/trace.log" | cmp -s - "$work/set/trace.log" ||
   fail "scenario set replaced: the joined trace.log is not the scenario's"
 [ -z "$(leftovers "$work/set")" ] || fail "scenario set replaced: left $(leftovers "$work/set")"
 
-# 2. Two runs started together into one --out: one writes its whole set, the other fails
-#    at once naming the holder; every file of the set is of the winner; no temporary.
+# 2. Two runs into one --out: while one holds the folder, the other fails at once naming
+#    the holder; every file of the set is the holder's; no temporary. Started together, a
+#    busy host can run them one after the other (and then both rightly pass), so the second
+#    starts once /proc/locks shows the first holding the folder, and the first is stopped
+#    (SIGSTOP) until the second has ended.
 for trial in 1 2 3; do
-  rm -rf "$work/race"
-  mkdir "$work/race"
-  "$hilbench" run "$work/one.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-a" &
-  a=$!
-  "$hilbench" run "$work/other.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-b" &
-  b=$!
-  wait "$a"; rc_a=$?
-  wait "$b"; rc_b=$?
-  if [ "$rc_a" -eq 0 ] && [ "$rc_b" -eq 1 ]; then
-    winner=smoke loser=$work/race-b holder=$a
-  elif [ "$rc_a" -eq 1 ] && [ "$rc_b" -eq 0 ]; then
-    winner=other loser=$work/race-a holder=$b
-  else
-    fail "race $trial: exits $rc_a and $rc_b, expected one 0 and one 1"
+  held=""
+  for attempt in 1 2 3 4 5; do
+    rm -rf "$work/race"
+    mkdir "$work/race"
+    "$hilbench" run "$work/one.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-a" &
+    a=$!
+    polls=0
+    while kill -0 "$a" 2>/dev/null && [ $((polls += 1)) -le 5000 ]; do
+      if grep -q "FLOCK.* $a " /proc/locks 2>/dev/null && kill -STOP "$a" 2>/dev/null; then
+        # Stopped after the check, it may have let go in between: ask again.
+        if grep -q "FLOCK.* $a " /proc/locks; then held=yes; break; fi
+        kill -CONT "$a"
+      fi
+      sleep 0.002
+    done
+    if [ -n "$held" ]; then
+      "$hilbench" run "$work/other.yaml" --out "$work/race" -q >/dev/null 2>"$work/race-b"
+      rc_b=$?
+      kill -CONT "$a"
+    fi
+    wait "$a"; rc_a=$?
+    [ -n "$held" ] && break
+  done
+  if [ -z "$held" ]; then
+    fail "race $trial: the first run was never caught holding $work/race in /proc/locks (5 attempts)"
+    continue
+  fi
+  if [ "$rc_a" -ne 0 ] || [ "$rc_b" -ne 1 ]; then
+    fail "race $trial: exits $rc_a (holder) and $rc_b (second), expected 0 and 1"
     cat "$work/race-a" "$work/race-b" >&2
     continue
   fi
-  grep -qF "$work/race is in use by another run (pid $holder)" "$loser" ||
-    { fail "race $trial: the loser does not name the holder"; cat "$loser" >&2; }
-  grep -q "\"campaign\": \"$winner\"" "$work/race/summary.json" || fail "race $trial: summary.json not of $winner"
-  # The scenario's files are the winner's too: the joined trace is its trace on agv1.
+  grep -qF "$work/race is in use by another run (pid $a)" "$work/race-b" ||
+    { fail "race $trial: the second run does not name the holder"; cat "$work/race-b" >&2; }
+  grep -q '"campaign": "smoke"' "$work/race/summary.json" || fail "race $trial: summary.json not of the holder"
+  # The scenario's files are the holder's too: the joined trace is its trace on agv1.
   sed 's/ agv / agv1 /' "$work/race/scenarios/drive/trace.log" | cmp -s - "$work/race/trace.log" ||
     fail "race $trial: the joined trace.log is not the scenario's"
   [ -z "$(leftovers "$work/race")" ] || fail "race $trial: left $(leftovers "$work/race")"
