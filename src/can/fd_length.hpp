@@ -137,16 +137,9 @@ struct FdStuffCount {
 
 #if defined(HIL_CAN_STUFF_BMI2)
 /// count_fd_stuff_portable() compiled for processors with BMI1 and BMI2 (fd_length.cpp);
-/// call it only where fd_stuff_bmi2_available().
+/// call it only where stuff_bmi2_available() (stuff_count.hpp).
 FdStuffCount count_fd_stuff_bmi2(const Frame& frame, unsigned n);
 #endif
-inline bool fd_stuff_bmi2_available() {
-#if defined(HIL_CAN_STUFF_BMI2)
-  return kStuffBmi2;
-#else
-  return false;  // not x86-64, or the portable path is already compiled for BMI2
-#endif
-}
 
 /// The dynamic stuff bits of a CAN FD frame with `n` data bytes: the BMI2 build of the
 /// count where the processor has it, the portable one otherwise (the same figures:

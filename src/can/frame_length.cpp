@@ -1,6 +1,5 @@
 #include "can/frame_length.hpp"
 
-
 #include <array>
 #include <cstring>
 #include <stdexcept>
@@ -83,14 +82,6 @@ int frame_bits_exact_portable(const Frame& frame) {
   if (frame.is_fd()) throw std::invalid_argument("CAN FD frame: use fd_frame_bits");
   return exact_bits_portable(frame, frame.is_remote() ? 1U : 0U, static_cast<unsigned>(frame.data_length()),
                              frame.data.data());
-}
-
-bool frame_bits_exact_bmi2_available() {
-#if defined(HIL_CAN_STUFF_BMI2)
-  return kStuffBmi2;
-#else
-  return false;
-#endif
 }
 
 }  // namespace detail

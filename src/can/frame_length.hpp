@@ -48,8 +48,6 @@ namespace detail {
 /// frame_bits_exact() through the counting loop compiled for any processor, whichever
 /// frame_bits_exact() takes (for tests that compare the two builds).
 int frame_bits_exact_portable(const Frame& frame);
-/// Whether frame_bits_exact() takes the loop compiled for BMI2 on this processor.
-bool frame_bits_exact_bmi2_available();
 }  // namespace detail
 
 /// Bits of a classical data or remote frame in `mode`; throws std::invalid_argument for

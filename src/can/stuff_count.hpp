@@ -92,4 +92,14 @@ struct StuffCounter {
 extern const bool kStuffBmi2;
 #endif
 
+/// Whether the exact lengths take their counting loop compiled for BMI2 on this processor
+/// (false where that build does not exist: not x86-64, or the baseline has BMI2 already).
+inline bool stuff_bmi2_available() {
+#if defined(HIL_CAN_STUFF_BMI2)
+  return kStuffBmi2;
+#else
+  return false;
+#endif
+}
+
 }  // namespace hil::can::detail

@@ -75,7 +75,7 @@ TEST(FdLength, FastExactEqualsReferenceOnAMillionRandomFrames) {
 TEST(FdLength, TheStuffCountOfEveryBuildIsTheReferencesOne) {
   std::mt19937_64 rng(20261216);
   int changed = 0;
-  const bool bmi2 = detail::fd_stuff_bmi2_available();
+  const bool bmi2 = detail::stuff_bmi2_available();
   for (int i = 0; i < 200'000; ++i) {
     const Frame f = test::random_fd_frame(rng);
     const auto n = static_cast<unsigned>(f.payload().size());

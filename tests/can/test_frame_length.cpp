@@ -8,6 +8,7 @@
 #include "bit_strings.hpp"
 #include "can/bitstuff.hpp"
 #include "can/error_frame.hpp"
+#include "can/stuff_count.hpp"
 
 namespace hil::can {
 namespace {
@@ -182,7 +183,7 @@ TEST(FrameLength, TheExactLengthOfEveryBuildIsTheReferencesOne) {
     }
   }
   EXPECT_GT(changed, 10'000);
-  if (!detail::frame_bits_exact_bmi2_available()) GTEST_SKIP() << "no BMI2: the portable loop compared with itself";
+  if (!detail::stuff_bmi2_available()) GTEST_SKIP() << "no BMI2: the portable loop compared with itself";
 }
 
 }  // namespace
