@@ -23,6 +23,19 @@ const Catalogue& agv() {
   return c;
 }
 
+// Message TWICE (301, 3 bytes): X in byte 0, B in byte 1, and a second X in byte 2. The
+// DBC reader refuses a name twice in a message, so the third signal is renamed by hand.
+can::Database signal_named_twice() {
+  can::Database db = can::parse_dbc(R"(BU_: A
+BO_ 301 TWICE: 3 A
+ SG_ X : 0|8@1+ (1,0) [0|0] "" A
+ SG_ B : 8|8@1+ (1,0) [0|0] "" A
+ SG_ Y : 16|8@1+ (1,0) [0|0] "" A
+)", "twice.dbc");
+  db.messages[0].signals[2].name = "X";
+  return db;
+}
+
 TEST(CatalogueNames, NodeNumbersFollowTheOrderOfBU) {
   // agv.dbc: BU_: WHEEL1 WHEEL2 WHEEL3 WHEEL4 IMU LASER RFWIRE ULTRASONIC BENCH
   const auto& nodes = agv().db().nodes;
@@ -150,14 +163,7 @@ TEST(CatalogueFrames, SignalsReadInAnyOrderHaveTheValuesOfTheWholeMessage) {
 TEST(CatalogueFrames, ASignalNamedTwiceInAHandBuiltDatabaseReadsAsItsFirst) {
   // The DBC reader refuses a name twice in a message; a Database built by hand may hold
   // one. get() then reads the first, whatever was read before it.
-  can::Database db = can::parse_dbc(R"(BU_: A
-BO_ 301 TWICE: 3 A
- SG_ X : 0|8@1+ (1,0) [0|0] "" A
- SG_ B : 8|8@1+ (1,0) [0|0] "" A
- SG_ Y : 16|8@1+ (1,0) [0|0] "" A
-)", "twice.dbc");
-  db.messages[0].signals[2].name = "X";
-  const Catalogue c(std::move(db));
+  const Catalogue c(signal_named_twice());
   Decoded d;
   ASSERT_TRUE(c.decode(can::Frame::make_data(301, std::array<std::uint8_t, 3>{11, 22, 33}), d));
   EXPECT_EQ(d.get("B"), 22.0);
@@ -227,14 +233,7 @@ BO_ 300 MUX: 8 A
 TEST(CatalogueFrames, ASignalNamedTwiceInAHandBuiltDatabaseIsNotResolvedAndReadsByName) {
   // Resolving the first of two signals of one name would be right here, but a message
   // without unique names is read by name, as it always was.
-  can::Database db = can::parse_dbc(R"(BU_: A
-BO_ 301 TWICE: 3 A
- SG_ X : 0|8@1+ (1,0) [0|0] "" A
- SG_ B : 8|8@1+ (1,0) [0|0] "" A
- SG_ Y : 16|8@1+ (1,0) [0|0] "" A
-)", "twice.dbc");
-  db.messages[0].signals[2].name = "X";
-  const Catalogue c(std::move(db));
+  const Catalogue c(signal_named_twice());
   const can::Message& m = c.message("TWICE");
   EXPECT_EQ(c.resolve(m, "X"), nullptr);
   EXPECT_EQ(c.resolve(m, "B"), nullptr);
