@@ -35,7 +35,7 @@ add_test(NAME bench.hostile
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})
 set_tests_properties(bench.hostile PROPERTIES TIMEOUT 600)
 
-# Soak: many short scenarios with -j 2, resident set and descriptors sampled (160 in CI,
+# Soak: many short scenarios with -j 2, resident set and descriptors sampled (400 in CI,
 # AGV_SOAK_BENCH=1 for 1000), judged by soak_bounds.py.
 add_test(NAME bench.soak
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/soak_test.sh $<TARGET_FILE:hilbench> ${PROJECT_SOURCE_DIR})

@@ -11,12 +11,12 @@
 #     exceeds the warm-up peak plus 4 KiB per scenario plus 8 MiB;
 #   - every scenario ran and has its files; the set of the campaign is whole.
 #   soak_test.sh HILBENCH SOURCE_DIR
-# CI runs 160 scenarios (about 4 s: enough samples in warm-up and after, see
+# CI runs 400 scenarios (about 5 s: enough samples in warm-up and after, see
 # soak_bounds.py); AGV_SOAK_BENCH=1 runs 1000.
 set -uo pipefail
 hilbench=$1
 src=$2
-n=160
+n=400
 [ "${AGV_SOAK_BENCH:-0}" = 1 ] && n=1000
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
