@@ -23,9 +23,11 @@ about 2.5 KB; the bound allows KEPT_KIB = 4 KiB per scenario. Hence:
 The resident-set bounds are judged only on at least MIN_SAMPLES samples in warm-up and as
 many while running: a base taken from one sample caught while the first scenarios still
 fill their arenas (8.9 MB against the 22 MB that follow) makes a later sample look like
-growth; too few samples is a failure that says so, never a verdict on the growth.
+growth. Too few samples is no verdict on the growth either way: it is inconclusive, and
+says how many were taken (soak_test.sh then runs a longer campaign).
 Under the sanitizers (AGV_SANITIZED) the resident-set bounds are not judged.
-Exit 0 when within the bounds, 1 with the reason otherwise.
+Exit 0 when within the bounds, 1 with the reason when a bound is broken, 3 when no bound is
+broken but the resident set could not be judged (too few samples).
 """
 import os
 import sys
@@ -37,10 +39,14 @@ MAX_FDS = 64
 MIN_SAMPLES = 3
 
 
+INCONCLUSIVE = 3
+
+
 def judge(samples, n, sanitized=False):
-    """The figures line and the list of bounds broken."""
+    """The figures line, the list of bounds broken and the list of bounds that could not be
+    judged (each with its reason)."""
     if not samples:
-        return "no samples", ["no samples"]
+        return "no samples", ["no samples"], []
     warm = [kb for d, kb, _ in samples if 1 <= d < n // 4]
     running = [kb for d, kb, _ in samples if n // 4 <= d < n]
     base = max(warm or [samples[0][1]])
@@ -53,10 +59,11 @@ def judge(samples, n, sanitized=False):
             f"{top_running} kB (growth {top_running - base} kB, allowed {growth_allowed} kB), overall max {top} kB "
             f"(allowed {peak_allowed} kB); open descriptors max {fds}")
     broken = []
+    unjudged = []
     if fds > MAX_FDS:
         broken.append(f"{fds} descriptors open")
     if not sanitized and (len(warm) < MIN_SAMPLES or len(running) < MIN_SAMPLES):
-        broken.append(f"too few samples to judge the resident set: {len(warm)} in warm-up (scenarios 1 to "
+        unjudged.append(f"too few samples to judge the resident set: {len(warm)} in warm-up (scenarios 1 to "
                       f"{n // 4 - 1} finished), {len(running)} while running, at least {MIN_SAMPLES} each wanted; "
                       f"run more scenarios")
     elif not sanitized:
@@ -64,20 +71,22 @@ def judge(samples, n, sanitized=False):
             broken.append(f"resident set grew by {top_running - base} kB after warm-up, allowed {growth_allowed} kB")
         if top > peak_allowed:
             broken.append(f"resident set peaked at {top} kB, allowed {peak_allowed} kB")
-    return line, broken
+    return line, broken, unjudged
 
 
 def main():
     samples = [tuple(map(int, l.split())) for l in open(sys.argv[1]) if len(l.split()) == 3]
     n = int(sys.argv[2])
     sanitized = bool(os.environ.get("AGV_SANITIZED"))
-    line, broken = judge(samples, n, sanitized)
+    line, broken, unjudged = judge(samples, n, sanitized)
     print(line)
     if sanitized:
         print("note: under the sanitizers the resident-set bounds are not judged")
     for b in broken:
         print(f"FAIL: {b}")
-    return 1 if broken else 0
+    for u in unjudged:
+        print(f"INCONCLUSIVE: {u}")
+    return 1 if broken else INCONCLUSIVE if unjudged else 0
 
 
 if __name__ == "__main__":

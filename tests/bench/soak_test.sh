@@ -11,16 +11,23 @@
 #     exceeds the warm-up peak plus 4 KiB per scenario plus 8 MiB;
 #   - every scenario ran and has its files; the set of the campaign is whole.
 #   soak_test.sh HILBENCH SOURCE_DIR
-# CI runs 400 scenarios (about 5 s: enough samples in warm-up and after, see
-# soak_bounds.py); AGV_SOAK_BENCH=1 runs 1000.
+# CI runs 400 scenarios (about 5 s); AGV_SOAK_BENCH=1 runs 1000; AGV_SOAK_SCENARIOS=N
+# starts at N. The resident set is judged on at least 3 samples in warm-up and after
+# (soak_bounds.py). On a host fast enough to finish the warm-up between fewer samples the
+# judgement is inconclusive, not a verdict: the soak then runs again with twice the
+# scenarios, up to 8 times the first count, and fails if it still cannot judge.
 set -uo pipefail
 hilbench=$1
 src=$2
-n=400
+n=${AGV_SOAK_SCENARIOS:-400}
 [ "${AGV_SOAK_BENCH:-0}" = 1 ] && n=1000
+max_n=$((n * 8))
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
+soak() {  # N: runs the soak of N scenarios; exit status of soak_bounds.py (3: inconclusive)
+local n=$1
+rm -rf "$work/out"
 {
   sed -e 's/duration_s: 20/duration_s: 1.5/' -e 's/within_s: 15/within_s: 1/' -e '/^scenarios:/,$d' \
     "$src/fixtures/campaigns/smoke.yaml"
@@ -59,3 +66,16 @@ stray = [f for _, _, fs in os.walk(out) for f in fs if ".tmp." in f or ".old." i
 assert not stray, stray[:5]
 PY
 python3 "$(dirname "$0")/soak_bounds.py" "$work/samples" "$n"
+}
+
+while :; do
+  soak "$n"
+  status=$?
+  [ "$status" -eq 3 ] || exit "$status"
+  if [ $((n * 2)) -gt "$max_n" ]; then
+    echo "FAIL: still too few samples to judge the resident set with $n scenarios"
+    exit 1
+  fi
+  echo "inconclusive with $n scenarios; running $((n * 2))"
+  n=$((n * 2))
+done
