@@ -93,6 +93,8 @@ struct MetricsEngine::IdState {
   std::uint64_t last_payload = 0;  // the last frame's bytes, shape and exact length
   std::uint32_t last_shape = 0;
   int last_bits = 0;
+  // What each header (DLC + 16 x RTR) gives the exact length, set by its first frame.
+  std::array<can::ExactHeader, 32> headers{};
   std::unique_ptr<DurationHistogram> latency_exact, response_exact, latency_estimated,
       response_estimated;
   std::unique_ptr<DurationHistogram> periods;  // allocated with the second frame
@@ -551,14 +553,21 @@ void MetricsEngine::add(const Record& record) {
     s.m.brs = s.m.brs || f.brs;
   } else {
     // Exact length (table-driven in src/can), reused when an identifier repeats its last
-    // payload, as cyclic status messages often do.
+    // payload, as cyclic status messages often do; else counted from the data bytes on,
+    // from what the identifier's header with this DLC gave its first frame.
     std::uint64_t payload = 0;
     std::memcpy(&payload, f.data.data(), sizeof payload);  // bytes beyond dlc are zero
     const std::uint32_t shape = static_cast<std::uint32_t>(f.dlc) | (f.is_remote() ? 0x100U : 0U);
     if (s.last_bits > 0 && payload == s.last_payload && shape == s.last_shape) {
       exact.nominal = s.last_bits;
     } else {
-      exact.nominal = can::frame_bits_exact(f);
+      if (f.dlc > can::kMaxDlcCode) [[unlikely]] {
+        exact.nominal = can::frame_bits_exact(f);  // refused: it throws
+      } else {
+        can::ExactHeader& header = s.headers[f.dlc | (f.is_remote() ? 16U : 0U)];
+        if (header.known_bits == 0) [[unlikely]] header = can::exact_header(f);
+        exact.nominal = can::frame_bits_exact(header, f.data.data());
+      }
       s.last_bits = exact.nominal;
       s.last_payload = payload;
       s.last_shape = shape;

@@ -72,6 +72,39 @@ int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t*
   return exact_bits_portable(frame, rtr, n, data);
 }
 
+// The bits after the header, as exact_bits_portable counts them: each data byte is one
+// load of its share of the CRC and one step of the stuff counter, in straight-line code
+// after one jump on the count, then the CRC with its pad bit. Compiled twice as well.
+[[gnu::always_inline]] inline int bits_after_header_portable(const ExactHeader& h, const std::uint8_t* data) {
+  const std::uint8_t* end = data + h.data_bytes;
+  unsigned crc = h.crc;
+  detail::StuffSteps stuff{h.state};
+  const auto byte = [&](std::ptrdiff_t k) {  // the k-th data byte from the end
+    crc ^= detail::kCrc15Span[static_cast<std::size_t>(k - 1)][end[-k]];
+    stuff.step(end[-k]);
+  };
+  switch (h.data_bytes) {
+    case 8: byte(8); [[fallthrough]];
+    case 7: byte(7); [[fallthrough]];
+    case 6: byte(6); [[fallthrough]];
+    case 5: byte(5); [[fallthrough]];
+    case 4: byte(4); [[fallthrough]];
+    case 3: byte(3); [[fallthrough]];
+    case 2: byte(2); [[fallthrough]];
+    case 1: byte(1); [[fallthrough]];
+    default: break;  // exact_header() keeps at most 8
+  }
+  stuff.step(static_cast<std::uint8_t>(crc >> 7));
+  stuff.step(static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U)));  // + the pad bit
+  return h.known_bits + static_cast<int>(stuff.stuffed());
+}
+
+#if defined(HIL_CAN_STUFF_BMI2)
+__attribute__((target("bmi,bmi2"))) int bits_after_header_bmi2(const ExactHeader& h, const std::uint8_t* data) {
+  return bits_after_header_portable(h, data);
+}
+#endif
+
 constexpr std::array<std::uint8_t, 8> kZeroBytes{};
 
 }  // namespace
@@ -84,7 +117,38 @@ int frame_bits_exact_portable(const Frame& frame) {
                              frame.data.data());
 }
 
+int frame_bits_exact_portable(const ExactHeader& header, const std::uint8_t* data) {
+  return bits_after_header_portable(header, data);
+}
+
 }  // namespace detail
+
+ExactHeader exact_header(const Frame& frame) {
+  if (frame.is_fd()) throw std::invalid_argument("CAN FD frame: use fd_frame_bits");
+  if (frame.is_error()) throw std::invalid_argument("error frames have no bit sequence");
+  if (frame.dlc > kMaxDlcCode) throw std::invalid_argument("DLC above 15");
+  const bool remote = frame.is_remote();
+  const auto n = static_cast<unsigned>(frame.data_length());
+  std::uint8_t buf[16] = {};  // the header, then n zero bytes for its share of the CRC
+  const detail::ClassicalHeader h = detail::classical_header(frame, remote ? 1U : 0U, buf);
+  detail::StuffCounter stuff{detail::stuff_state(1, 1)};
+  stuff.feed(buf, h.bytes);
+  buf[0] = static_cast<std::uint8_t>(buf[0] & h.prefix_mask);
+  ExactHeader out;
+  out.crc = crc15_short(buf, h.bytes + n);
+  out.state = static_cast<std::uint8_t>(stuff.state);
+  out.data_bytes = static_cast<std::uint8_t>(n);
+  out.known_bits = static_cast<std::uint8_t>(h.unstuffed + 8 * static_cast<int>(n) + static_cast<int>(stuff.stuffed) +
+                                             kFixedTailBits + kIntermissionBits);
+  return out;
+}
+
+int frame_bits_exact(const ExactHeader& header, const std::uint8_t* data) {
+#if defined(HIL_CAN_STUFF_BMI2)
+  if (detail::kStuffBmi2) return bits_after_header_bmi2(header, data);
+#endif
+  return bits_after_header_portable(header, data);
+}
 
 int frame_bits_exact(const Frame& frame) {
   const bool remote = frame.is_remote();

@@ -44,10 +44,30 @@ constexpr int frame_bits_worst_case(bool extended, int data_bytes) {
 /// FD frames.
 int frame_bits_exact(const Frame& frame);
 
+/// What frame_bits_exact() takes from a classical frame's header (identifier, IDE, RTR,
+/// DLC) alone: the stuffing state after the header, the header's share of the CRC-15 (the
+/// CRC is linear in the message, crc15.hpp), and every bit of the frame but the stuff bits
+/// of its data and CRC. Frames of one header differ only in their data bytes, so a caller
+/// that keeps one per header (a sender's identifier and DLC) measures a frame from its data
+/// alone: frame_bits_exact(exact_header(f), f.data.data()) == frame_bits_exact(f).
+struct ExactHeader {
+  std::uint16_t crc = 0;        // CRC-15 of the header followed by data_bytes zero bytes
+  std::uint8_t state = 0;       // the stuff counter's state after the header (stuff_count.hpp)
+  std::uint8_t data_bytes = 0;  // on the wire: 0 for a remote frame, 8 for DLC 9..15
+  std::uint8_t known_bits = 0;  // the frame's bits but the stuff bits after the header; 0: not set
+};
+/// Throws std::invalid_argument as frame_bits_exact() does (error frames, CAN FD frames,
+/// DLC above 15).
+ExactHeader exact_header(const Frame& frame);
+/// frame_bits_exact() of the frame with header `header` and the data bytes
+/// data[0..header.data_bytes).
+int frame_bits_exact(const ExactHeader& header, const std::uint8_t* data);
+
 namespace detail {
 /// frame_bits_exact() through the counting loop compiled for any processor, whichever
 /// frame_bits_exact() takes (for tests that compare the two builds).
 int frame_bits_exact_portable(const Frame& frame);
+int frame_bits_exact_portable(const ExactHeader& header, const std::uint8_t* data);
 }  // namespace detail
 
 /// Bits of a classical data or remote frame in `mode`; throws std::invalid_argument for

@@ -83,6 +83,20 @@ struct StuffCounter {
   unsigned trailing() const { return ((state >> 5) ^ last_bit) & 1U; }
 };
 
+/// feed()'s step for a caller that feeds bytes one at a time in straight-line code (a
+/// classical frame's data and CRC, whose count changes from frame to frame, after one jump
+/// on the count instead of a loop): the same state and stuff bits as feed() of those bytes.
+struct StuffSteps {
+  std::uint64_t x;      // 8 x state in the low 6 bits, as StuffCounter::state
+  std::uint64_t s = 0;  // 64 x the stuff bits
+  [[gnu::always_inline]] void step(std::uint8_t byte) {
+    x = kStuffTable[byte] >> (x & 63U);
+    s += x & 0xC0U;
+  }
+  unsigned state() const { return static_cast<unsigned>(x) & 63U; }
+  unsigned stuffed() const { return static_cast<unsigned>(s >> 6); }
+};
+
 #if defined(__x86_64__) && !defined(__BMI2__)
 #define HIL_CAN_STUFF_BMI2 1
 /// Whether this processor has BMI1 and BMI2 (read once, when the program starts): the

@@ -6,8 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
+#include <array>
 #include <cmath>
+#include <map>
+#include <random>
+#include <set>
+#include <span>
+#include <tuple>
 #include <vector>
 
 #include "reference_bits.hpp"
@@ -507,6 +512,50 @@ TEST(Metrics, CanbusloadCompatibleExactBits) {
   const int canbusload = stuffed_length(phantom) + 13 + reference_bits(data_frame(0x124, {1, 2}));
   EXPECT_EQ(m.bus.bits_exact_canbusload, static_cast<std::uint64_t>(canbusload));
   EXPECT_GT(m.bus.bits_exact_canbusload, m.bus.bits_exact);
+}
+
+// The exact length of a frame is counted from its data bytes on, from what its identifier's
+// header with that DLC gave the first such frame: over seeded random traffic (identifiers
+// sending several DLCs, remote frames, DLC 9..15, repeated and fresh payloads) every
+// identifier's bits and the bus's are the sums of each frame's length measured alone.
+TEST(Metrics, ExactBitsFromKeptHeadersAreEachFramesOwn) {
+  std::mt19937_64 rng(20261218);
+  MetricsEngine engine;
+  std::map<std::pair<std::uint32_t, bool>, std::uint64_t> per_id;
+  std::set<std::tuple<std::uint32_t, bool, int, bool>> headers;
+  std::uint64_t bus = 0;
+  std::size_t repeated_header_new_length = 0;
+  std::map<std::tuple<std::uint32_t, bool, int, bool>, int> first_length;
+  std::array<std::uint8_t, 8> bytes{};
+  for (int i = 0; i < 20'000; ++i) {
+    const std::uint64_t r = rng();
+    const bool extended = (r & 1U) != 0;
+    const std::uint32_t id = static_cast<std::uint32_t>((r >> 1) % 6) * (extended ? 0x1234567U : 0x123U);
+    const auto dlc = static_cast<std::uint8_t>((r >> 8) % 16);
+    const bool remote = (r >> 12) % 8 == 0;
+    if ((r >> 16) % 4 != 0) {  // else the bytes of the frame before
+      for (std::uint8_t& b : bytes) b = static_cast<std::uint8_t>(rng());
+    }
+    const std::size_t n = std::min<std::size_t>(dlc, 8);
+    const can::Frame f = remote ? can::Frame::make_remote(id, std::min<std::uint8_t>(dlc, 8), extended)
+                                : can::Frame::make_data_dlc(id, dlc, std::span<const std::uint8_t>(bytes.data(), n), extended);
+    const int bits = can::frame_bits_exact(f);
+    ASSERT_EQ(bits, reference_bits(f)) << "frame " << i;
+    per_id[{id, extended}] += static_cast<std::uint64_t>(bits);
+    bus += static_cast<std::uint64_t>(bits);
+    const auto key = std::make_tuple(id, extended, static_cast<int>(f.dlc), remote);
+    headers.insert(key);
+    const auto [it, fresh] = first_length.emplace(key, bits);
+    if (!fresh && it->second != bits) ++repeated_header_new_length;
+    engine.add(at_end(f, (i + 1) * kMs));
+  }
+  const Metrics m = engine.finish();
+  EXPECT_EQ(m.bus.bits_exact, bus);
+  ASSERT_EQ(m.ids.size(), per_id.size());
+  for (const IdMetrics& id : m.ids) EXPECT_EQ(id.bits_exact, (per_id[{id.id, id.extended}])) << id.id;
+  // Enough headers, and enough frames of a known header with another length, to mean something.
+  EXPECT_GT(headers.size(), 150U);
+  EXPECT_GT(repeated_header_new_length, 5'000U);
 }
 
 TEST(Metrics, RejectsBadConfiguration) {

@@ -186,5 +186,51 @@ TEST(FrameLength, TheExactLengthOfEveryBuildIsTheReferencesOne) {
   if (!detail::stuff_bmi2_available()) GTEST_SKIP() << "no BMI2: the portable loop compared with itself";
 }
 
+// A header kept from one frame measures every frame of that header from its data alone:
+// equal to frame_bits_exact() (both builds of the loop) and to the reference encoder, for
+// headers of every stuffing state and data of every kind.
+TEST(FrameLength, TheLengthFromAKeptHeaderIsTheFramesOwn) {
+  std::mt19937_64 rng(20261217);
+  std::array<int, 8> states{};  // headers seen ending in each stuffing state
+  int remote = 0, long_dlc = 0, differs_from_first = 0;
+  for (int i = 0; i < 200'000; ++i) {
+    Frame first = random_frame(rng);
+    if (i % 8 == 0 && first.is_data() && first.dlc == 8) {  // DLC 9..15 carry 8 bytes too
+      first.dlc = static_cast<std::uint8_t>(9 + i / 8 % 7);
+      ++long_dlc;
+    }
+    const ExactHeader header = exact_header(first);
+    ++states[header.state / 8U];
+    if (first.is_remote()) ++remote;
+    ASSERT_EQ(header.data_bytes, first.data_length());
+    // A later frame of the same header, other data.
+    Frame next = random_frame(rng);
+    next.id = first.id;
+    next.extended = first.extended;
+    next.kind = first.kind;
+    next.dlc = first.dlc;
+    if (first.is_remote()) next.data = first.data;
+    for (const Frame& f : {first, next}) {
+      const int reference = encode_frame(f).stuffed_size + kFixedTailBits + kIntermissionBits;
+      ASSERT_EQ(frame_bits_exact(header, f.data.data()), reference) << "frame " << i;
+      ASSERT_EQ(detail::frame_bits_exact_portable(header, f.data.data()), reference) << "frame " << i;
+    }
+    if (frame_bits_exact(next) != frame_bits_exact(first)) ++differs_from_first;
+  }
+  for (const int seen : states) EXPECT_GT(seen, 1000);
+  EXPECT_GT(remote, 20'000);
+  EXPECT_GT(long_dlc, 1500);
+  EXPECT_GT(differs_from_first, 50'000);
+}
+
+TEST(FrameLength, AHeaderIsRefusedAsTheFrameIs) {
+  const std::array<std::uint8_t, 8> d{};
+  EXPECT_THROW(exact_header(Frame::make_fd(0x123, d)), std::invalid_argument);
+  EXPECT_THROW(exact_header(Frame::make_error(CAN_ERR_PROT, d)), std::invalid_argument);
+  Frame f = Frame::make_data(0x123, d);
+  f.dlc = 16;
+  EXPECT_THROW(exact_header(f), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace hil::can

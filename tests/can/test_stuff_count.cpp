@@ -44,6 +44,36 @@ TEST(StuffCount, EqualsTheBitByBitRuleFromEveryState) {
   }
 }
 
+// StuffSteps (one byte at a time, for straight-line callers) is feed()'s count: the same
+// stuff bits and state from every state, for runs of 0..12 bytes, with enough differing
+// counts for agreement to mean something.
+TEST(StuffCount, StepsCountAsTheLoopDoes) {
+  std::mt19937_64 rng(20261219);
+  std::vector<int> lengths_seen(13, 0);
+  int stuffed_counts[16] = {};
+  for (int trial = 0; trial < 200'000; ++trial) {
+    const unsigned state = detail::stuff_state(static_cast<unsigned>(rng() & 1U), static_cast<unsigned>(rng() % 4) + 1);
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(rng() % 13));
+    const std::uint64_t style = rng();
+    for (std::size_t k = 0; k < bytes.size(); ++k) {
+      const unsigned s = (style >> (2 * k)) & 3U;
+      bytes[k] = s == 0 ? 0x00 : s == 1 ? 0xFF : static_cast<std::uint8_t>(rng());
+    }
+    detail::StuffCounter loop{state};
+    loop.feed(bytes.data(), bytes.size());
+    detail::StuffSteps steps{state};
+    for (const std::uint8_t b : bytes) steps.step(b);
+    ASSERT_EQ(steps.stuffed(), loop.stuffed) << "trial " << trial;
+    ASSERT_EQ(steps.state(), loop.state) << "trial " << trial;
+    ++lengths_seen[bytes.size()];
+    ++stuffed_counts[std::min(loop.stuffed, 15U)];
+  }
+  for (const int seen : lengths_seen) EXPECT_GT(seen, 10'000);
+  int distinct = 0;
+  for (const int c : stuffed_counts) distinct += c > 100 ? 1 : 0;
+  EXPECT_GE(distinct, 8);
+}
+
 TEST(StuffCount, HandCountedRuns) {
   // From (0, run 1) after a dominant SOF: 0000 completes five zeros (one stuff bit, a
   // recessive one that starts a run), then 1111 completes five ones with it (another,
