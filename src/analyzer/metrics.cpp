@@ -365,6 +365,10 @@ MetricsEngine::MetricsEngine(MetricsConfig config) : config_(std::move(config)) 
   bus_.fd_format = config_.fd_format;
   bus_.mode = config_.mode;
   if (config_.max_series_points < 2) throw std::invalid_argument("max_series_points must be at least 2");
+  // Room for every window size first: a WindowAcc (its deque) has no noexcept move, so a
+  // growing vector would copy each one's 1 MiB of load bins (3 MiB per engine, and per
+  // chunk with -j N).
+  windows_.reserve(config_.windows_ns.size());
   for (TimeNs w : config_.windows_ns) {
     WindowAcc acc;
     acc.size = w;
