@@ -19,34 +19,56 @@ std::uint64_t data_word(const std::uint8_t* data, unsigned n) {
   return n >= 8 ? w : w & ((std::uint64_t{1} << (8 * n)) - 1);
 }
 
+// Identifier, IDE, RTR and DLC as one word: a frame is measured from the kept state when
+// its word equals the last frame's. Never all ones (kNoHeader).
+std::uint64_t header_of(const Frame& frame) {
+  const std::uint64_t remote = frame.kind == FrameKind::remote ? 1U : 0U;
+  return frame.id | (std::uint64_t{frame.extended} << 32) | (remote << 33) | (std::uint64_t{frame.dlc} << 40);
+}
+
 }  // namespace
+
+// Inlined into bits(): a call's saved registers cost as much as the few bytes it counts.
+[[gnu::always_inline]] inline int ExactBitsMemo::finish_from(unsigned first) {
+  detail::StuffCounter stuff{state_[first]};
+  stuff.stuffed = stuffed_[first];
+  const std::uint64_t data = data_;
+  for (unsigned k = first; k < n_; ++k) {
+    stuff.feed(static_cast<std::uint8_t>(data >> (8 * k)));
+    state_[k + 1] = static_cast<std::uint8_t>(stuff.state);
+    stuffed_[k + 1] = static_cast<std::uint8_t>(stuff.stuffed);
+  }
+  const unsigned crc = crc_;
+  const std::uint8_t crc_bytes[2] = {static_cast<std::uint8_t>(crc >> 7),
+                                     static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U))};  // + the pad bit
+  stuff.feed(crc_bytes, 2);
+  bits_ = unstuffed_ + 8 * n_ + static_cast<int>(stuff.stuffed) + kFixedTailBits + kIntermissionBits;
+  return bits_;
+}
 
 int ExactBitsMemo::bits(const Frame& frame) {
   // What frame_bits_exact() refuses, it refuses with its own message.
   if (frame.kind == FrameKind::error || frame.fdf || frame.dlc > kMaxDlcCode) return frame_bits_exact(frame);
-  const bool remote = frame.kind == FrameKind::remote;
-  if (!valid_ || frame.id != id_ || frame.extended != extended_ || remote != remote_ || frame.dlc != dlc_) {
-    return measure_all(frame);
-  }
+  if (header_of(frame) != header_) return measure_all(frame);
   ++resumed_;
+  // One word each for the new and the kept data, so that the changed bytes, the CRC's
+  // update and the kept data take a few word operations and no loop over the bytes.
   const std::uint64_t now = data_word(frame.data.data(), n_);
-  std::uint64_t old;
-  std::memcpy(&old, data_, 8);
-  if constexpr (std::endian::native == std::endian::big) old = __builtin_bswap64(old);
-  std::uint64_t diff = now ^ old;
+  std::uint64_t diff = now ^ data_;
   if (diff == 0) {
     ++repeated_;
     return bits_;
   }
   const unsigned first = static_cast<unsigned>(std::countr_zero(diff)) / 8;
   unsigned crc = crc_;
-  while (diff != 0) {  // each changed byte
-    const unsigned k = static_cast<unsigned>(std::countr_zero(diff)) / 8;
-    diff &= ~(std::uint64_t{0xFF} << (8 * k));
-    const std::size_t d = n_ - 1U - k;
-    crc ^= detail::kCrc15Span[d][data_[k]] ^ detail::kCrc15Span[d][frame.data[k]];
-    data_[k] = frame.data[k];
-  }
+  const std::uint64_t old = data_;
+  do {  // each changed byte
+    const unsigned shift = static_cast<unsigned>(std::countr_zero(diff)) & ~7U;
+    diff &= ~(std::uint64_t{0xFF} << shift);
+    const std::size_t d = n_ - 1U - shift / 8;
+    crc ^= detail::kCrc15Span[d][(old >> shift) & 0xFFU] ^ detail::kCrc15Span[d][(now >> shift) & 0xFFU];
+  } while (diff != 0);
+  data_ = now;
   crc_ = static_cast<std::uint16_t>(crc);
   return finish_from(first);
 }
@@ -60,9 +82,9 @@ int ExactBitsMemo::measure_all(const Frame& frame) {
   const unsigned header = h.bytes;
   const unsigned prefix_mask = h.prefix_mask;
   unstuffed_ = h.unstuffed;
-  std::memset(data_, 0, sizeof data_);
-  std::memcpy(data_, frame.data.data(), n);
-  std::memcpy(buf + header, data_, 8);
+  data_ = data_word(frame.data.data(), n);
+  // Byte k of the word is data byte k (the order data_word() reads them in).
+  for (unsigned k = 0; k < 8; ++k) buf[header + k] = static_cast<std::uint8_t>(data_ >> (8 * k));
 
   detail::StuffCounter stuff{detail::stuff_state(1, 1)};
   stuff.feed(buf, header);
@@ -71,28 +93,9 @@ int ExactBitsMemo::measure_all(const Frame& frame) {
   buf[0] = static_cast<std::uint8_t>(buf[0] & prefix_mask);
   crc_ = crc15_short(buf, header + n);
 
-  valid_ = true;
-  id_ = frame.id;
-  extended_ = frame.extended;
-  remote_ = remote;
-  dlc_ = frame.dlc;
+  header_ = header_of(frame);
   n_ = static_cast<std::uint8_t>(n);
   return finish_from(0);
-}
-
-int ExactBitsMemo::finish_from(unsigned first) {
-  detail::StuffCounter stuff{state_[first]};
-  stuff.stuffed = stuffed_[first];
-  for (unsigned k = first; k < n_; ++k) {
-    stuff.feed(data_[k]);
-    state_[k + 1] = static_cast<std::uint8_t>(stuff.state);
-    stuffed_[k + 1] = static_cast<std::uint8_t>(stuff.stuffed);
-  }
-  const unsigned crc = crc_;
-  stuff.feed(static_cast<std::uint8_t>(crc >> 7));
-  stuff.feed(static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U)));  // + the pad bit
-  bits_ = unstuffed_ + 8 * n_ + static_cast<int>(stuff.stuffed) + kFixedTailBits + kIntermissionBits;
-  return bits_;
 }
 
 }  // namespace hil::can

@@ -40,13 +40,10 @@ class ExactBitsMemo {
   int measure_all(const Frame& frame);
   int finish_from(unsigned first);
 
-  bool valid_ = false;
-  std::uint32_t id_ = 0;
-  bool extended_ = false;
-  bool remote_ = false;
-  std::uint8_t dlc_ = 0;
-  std::uint8_t n_ = 0;          // data bytes on the wire
-  std::uint8_t data_[8] = {};   // the last frame's data (bytes past n_ zero)
+  static constexpr std::uint64_t kNoHeader = ~std::uint64_t{0};
+  std::uint64_t header_ = kNoHeader;  // the last frame's identifier, IDE, RTR and DLC (header_of())
+  std::uint64_t data_ = 0;            // its data, byte k in bits 8k..8k+7 (bytes past n_ zero)
+  std::uint8_t n_ = 0;                // data bytes on the wire
   // After the header and after data byte k (index k + 1): the counter's state (8 x state)
   // and the stuff bits so far.
   std::uint8_t state_[9] = {};

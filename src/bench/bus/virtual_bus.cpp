@@ -188,39 +188,48 @@ void VirtualBus::choose(int seg) {
   const TimeNs now = scheduler_.now();
   TimeNs sof = std::max(now, s.idle_at_ns);
 
-  // One pass over the segment: every controller with an offer that may start at `sof`
-  // goes into losers_, the lowest key is taken out again as the winner.
   int alive = 0;  // controllers not bus-off: they acknowledge
-  auto collect = [&](TimeNs t, TimeNs& later) -> int {
-    s.losers.clear();
-    alive = 0;
-    later = INT64_MAX;
-    int best = -1;
-    std::uint64_t best_key = 0;
-    for (const int id : s.ids) {
-      const Hot& h = hot_[static_cast<std::size_t>(id)];
-      if (h.bus_off) continue;
-      ++alive;
-      if (h.offered < 0) continue;
-      if (h.earliest_sof_ns > t) {
-        later = std::min(later, h.earliest_sof_ns);
-        continue;
-      }
-      if (best < 0 || h.offer_key < best_key) {
-        best = static_cast<int>(s.losers.size());
-        best_key = h.offer_key;
-      }
-      s.losers.push_back(Loser{id, h.offered, h.offer_serial});
-    }
-    return best;
-  };
   Loser w{-1, -1, 0};
-  if (seg == 0) {
+  if (seg == 0 && busoff_nodes_ == 0 && scanned_.empty()) {
+    // The common case (choose_bus()'s first): every offer is in the tree, whose root (or
+    // few offers) names the winner; nobody else's loss is counted one by one.
+    s.losers.clear();
+    alive = static_cast<int>(s.ids.size());
+    const std::uint64_t best = tree_.best();
+    if (best == ContenderTree::kNone) return;
+    const int n = ContenderTree::index_of(best);
+    const Hot& wh = hot(n);
+    w = Loser{n, wh.offered, wh.offer_serial};
+  } else if (seg == 0) {
     const bool any = choose_bus(s, sof, alive, w);
     if (busoff_nodes_ > 0) schedule_recoveries(seg, any ? sof : INT64_MAX);
     if (!any) return;
   } else {
-    // A node's own wire: one member at most, scanned.
+    // A node's own wire: one member at most, scanned. Every controller with an offer that
+    // may start at `sof` goes into losers, the lowest key is taken out again as the winner.
+    auto collect = [&](TimeNs t, TimeNs& later) -> int {
+      s.losers.clear();
+      alive = 0;
+      later = INT64_MAX;
+      int best = -1;
+      std::uint64_t best_key = 0;
+      for (const int id : s.ids) {
+        const Hot& h = hot_[static_cast<std::size_t>(id)];
+        if (h.bus_off) continue;
+        ++alive;
+        if (h.offered < 0) continue;
+        if (h.earliest_sof_ns > t) {
+          later = std::min(later, h.earliest_sof_ns);
+          continue;
+        }
+        if (best < 0 || h.offer_key < best_key) {
+          best = static_cast<int>(s.losers.size());
+          best_key = h.offer_key;
+        }
+        s.losers.push_back(Loser{id, h.offered, h.offer_serial});
+      }
+      return best;
+    };
     TimeNs later = INT64_MAX;
     int best = collect(sof, later);
     if (best < 0 && later != INT64_MAX) {
@@ -331,7 +340,8 @@ bool VirtualBus::choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner) 
   return true;
 }
 
-void VirtualBus::place(int node) {
+// Inlined into sync_hot(), its one caller, which runs twice per frame.
+[[gnu::always_inline]] inline void VirtualBus::place(int node) {
   using Place = Hot::Place;
   Hot& h = hot(node);
   Place want = Place::none;
@@ -398,14 +408,6 @@ void VirtualBus::join_tree(int node) {
     const auto it = std::find_if(s.losers.begin(), s.losers.end(), [node](const Loser& l) { return l.node == node; });
     if (it != s.losers.end()) s.losers.erase(it);
   }
-}
-
-void VirtualBus::request_gone(const Mcp2515& c, int slot) {
-  Hot& h = hot(c.index_);
-  if (h.place != Hot::Place::tree || h.settled || h.open_slot != slot || h.open_serial != h.slot_serial[slot]) return;
-  const std::int64_t k = segments_[0].started;
-  if (k > h.since) h.slot_lost[slot] += static_cast<std::int32_t>(k - h.since);
-  h.settled = true;
 }
 
 int VirtualBus::lost_rounds(int node, int slot) const {
@@ -496,13 +498,7 @@ void VirtualBus::recover(int node) {
   if (c.offered_ < 0 && s.active && scheduler_.now() <= s.sof_ns) choose(c.segment_);
 }
 
-void VirtualBus::update_state(Mcp2515& c, TimeNs t) {
-  // Every frame calls this for its sender: error-active with both counters below the
-  // warning level stays so (can::state_for_counters) without the call.
-  if (c.state_ == can::ControllerState::error_active && c.tec_ < CAN_ERROR_WARNING_THRESHOLD &&
-      c.rec_ < CAN_ERROR_WARNING_THRESHOLD) {
-    return;
-  }
+void VirtualBus::update_state_slow(Mcp2515& c, TimeNs t) {
   const can::ControllerState next = can::state_for_counters(c.tec_, c.rec_);
   if (next == c.state_) return;
   const can::ControllerState prev = c.state_;
@@ -569,8 +565,9 @@ void VirtualBus::finish(int seg) {
       sync_hot(c);
     }
   };
-  // The common case, kept lean: a frame received without error by every controller.
-  auto deliver_all = [&] {
+  // The common case, kept lean: a frame received without error by every controller
+  // (inlined: a call would build its captures for every frame).
+  auto deliver_all = [&]() __attribute__((always_inline)) {
     if (rec_nonzero_nodes_ > 0) {
       for (const int id : s.ids) {
         const Hot& h = hot(id);

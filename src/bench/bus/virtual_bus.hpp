@@ -208,8 +208,15 @@ class VirtualBus {
   /// the round on the wire, if it was in it, to the frame's losers.
   void settle_open(int node);
   void join_tree(int node);
-  /// A request leaves its slot (sent, aborted, replaced): settle its lost rounds.
-  void request_gone(const Mcp2515& c, int slot);
+  /// A request leaves its slot (sent, aborted, replaced): settle its lost rounds. Here, so
+  /// that the controller's confirmation of every frame inlines it.
+  void request_gone(const Mcp2515& c, int slot) {
+    Hot& h = hot(c.index_);
+    if (h.place != Hot::Place::tree || h.settled || h.open_slot != slot || h.open_serial != h.slot_serial[slot]) return;
+    const std::int64_t k = segments_[0].started;
+    if (k > h.since) h.slot_lost[slot] += static_cast<std::int32_t>(k - h.since);
+    h.settled = true;
+  }
   /// Lost rounds of the request in `slot`, the open contention included.
   int lost_rounds(int node, int slot) const;
   bool bus_on_wire() const {
@@ -259,7 +266,17 @@ class VirtualBus {
   void count_recessive_runs(int seg, TimeNs until_ns);
   void recover(int node);
   void move_to_segment(Mcp2515& c, int seg);
-  void update_state(Mcp2515& c, TimeNs t);
+  /// The controller's state from its counters, told to sinks and firmware if it changed.
+  /// Every frame calls this for its sender: error-active with both counters below the
+  /// warning level stays so (can::state_for_counters), decided here without a call.
+  void update_state(Mcp2515& c, TimeNs t) {
+    if (c.state_ == can::ControllerState::error_active && c.tec_ < CAN_ERROR_WARNING_THRESHOLD &&
+        c.rec_ < CAN_ERROR_WARNING_THRESHOLD) {
+      return;
+    }
+    update_state_slow(c, t);
+  }
+  void update_state_slow(Mcp2515& c, TimeNs t);
   void emit(const can::BenchEvent& event);
   bool tracing() const { return !sinks_.empty(); }
 
