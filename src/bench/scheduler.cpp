@@ -43,6 +43,28 @@ void Scheduler::cancel(EventId id) {
   --pending_;
 }
 
+void Scheduler::push_other(TimeNs at_ns, EventId id, TimeNs delay) {
+  // A delay whose entries overlap gets a lane (lane_for()); the others go to the heap.
+  // Nothing waiting: nothing to overlap with.
+  if (pending_ != 0) {
+    const std::size_t h = seen_index(delay);
+    if (seen_delay_[h] == delay && seen_at_ns_[h] > now_ns_) {
+      push_slow(at_ns, id);
+      return;
+    }
+    seen_delay_[h] = delay;
+    seen_at_ns_[h] = at_ns;
+  }
+  try {
+    heap_.push_back(Entry{at_ns, id});
+  } catch (...) {
+    release(slot_of(id), index_of(id));
+    throw;
+  }
+  std::push_heap(heap_.begin(), heap_.end(), Later{});
+  ++pending_;
+}
+
 void Scheduler::push_slow(TimeNs at_ns, EventId id) {
   try {
     const int k = lane_for(at_ns - now_ns_, at_ns);

@@ -182,26 +182,11 @@ class Scheduler {
         break;
       }
     }
-    // A delay whose entries overlap gets a lane (lane_for()); the others go to the heap.
-    // Nothing waiting: nothing to overlap with.
-    if (pending_ != 0) {
-      const std::size_t h = seen_index(delay);
-      if (seen_delay_[h] == delay && seen_at_ns_[h] > now_ns_) {
-        push_slow(at_ns, id);
-        return;
-      }
-      seen_delay_[h] = delay;
-      seen_at_ns_[h] = at_ns;
-    }
-    try {
-      heap_.push_back(Entry{at_ns, id});
-    } catch (...) {
-      release(slot_of(id), index_of(id));
-      throw;
-    }
-    std::push_heap(heap_.begin(), heap_.end(), Later{});
-    ++pending_;
+    push_other(at_ns, id, delay);
   }
+  /// push() for an entry that its delay's lane does not take (out of line, so that a
+  /// lane's timer is queued inline where it is scheduled).
+  void push_other(TimeNs at_ns, EventId id, TimeNs delay);
   static std::size_t seen_index(TimeNs delay) {
     return static_cast<std::size_t>((static_cast<std::uint64_t>(delay) * 0x9E3779B97F4A7C15ULL) >> 60);
   }

@@ -1,6 +1,7 @@
 #include "can/exact_bits_memo.hpp"
 
 #include <bit>
+#include <cstddef>
 #include <cstring>
 
 #include "can/classical_header.hpp"
@@ -19,11 +20,19 @@ std::uint64_t data_word(const std::uint8_t* data, unsigned n) {
   return n >= 8 ? w : w & ((std::uint64_t{1} << (8 * n)) - 1);
 }
 
-// Identifier, IDE, RTR and DLC as one word: a frame is measured from the kept state when
-// its word equals the last frame's. Never all ones (kNoHeader).
+// Identifier, IDE, kind (data or remote here) and DLC as one word: a frame is measured
+// from the kept state when its word equals the last frame's. Read as the frame's first
+// seven bytes, where Frame keeps these four fields (one load, not four); never all ones
+// (kNoHeader).
+static_assert(offsetof(Frame, id) == 0 && sizeof(Frame::id) == 4 && offsetof(Frame, extended) == 4 &&
+                  offsetof(Frame, kind) == 5 && sizeof(FrameKind) == 1 && offsetof(Frame, dlc) == 6 &&
+                  offsetof(Frame, data) == 7,
+              "header_of() reads the identifier, IDE, kind and DLC as the first 7 bytes");
 std::uint64_t header_of(const Frame& frame) {
-  const std::uint64_t remote = frame.kind == FrameKind::remote ? 1U : 0U;
-  return frame.id | (std::uint64_t{frame.extended} << 32) | (remote << 33) | (std::uint64_t{frame.dlc} << 40);
+  std::uint64_t w;
+  std::memcpy(&w, &frame, 8);  // the 8th byte, data[0], is masked off
+  if constexpr (std::endian::native == std::endian::big) w = __builtin_bswap64(w);
+  return w & 0x00FFFFFFFFFFFFFFULL;
 }
 
 }  // namespace

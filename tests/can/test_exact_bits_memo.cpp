@@ -4,6 +4,7 @@
 
 #include <array>
 #include <random>
+#include <vector>
 
 #include "can/bitstuff.hpp"
 #include "can/error_frame.hpp"
@@ -105,6 +106,40 @@ TEST(ExactBitsMemo, AChangedByteChangesTheLengthOftenEnoughToCatchAStaleMemo) {
   EXPECT_GT(changed, 200);
   EXPECT_EQ(memo.resumed(), 1000U);
   EXPECT_EQ(memo.repeated(), 0U);
+}
+
+// The header is compared as one word of the frame's identifier, IDE, kind and DLC: a frame
+// that differs from the last in one of them only, with the same data bytes, is measured
+// afresh. A word that left one of them out would resume from the other header's states.
+TEST(ExactBitsMemo, AFrameDifferingOnlyInIdeRtrDlcOrAnIdentifierBitIsMeasuredAfresh) {
+  const std::array<std::uint8_t, 8> bytes{0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
+  const Frame base = Frame::make_data(0x7F0, bytes);
+  std::vector<Frame> others;
+  Frame f = base;
+  f.extended = true;
+  others.push_back(f);
+  f = base;
+  f.kind = FrameKind::remote;
+  others.push_back(f);
+  f = base;
+  f.dlc = 7;
+  others.push_back(f);
+  // Identifiers one bit away from the base's whose length differs (so that a stale memo's
+  // answer would be wrong), the lowest bit first.
+  for (unsigned bit = 0; bit < 11; ++bit) {
+    f = base;
+    f.id = base.id ^ (1U << bit);
+    if (frame_bits_exact(f) != frame_bits_exact(base)) others.push_back(f);
+  }
+  ASSERT_GE(others.size(), 5U);
+  for (const Frame& other : others) {
+    ASSERT_NE(frame_bits_exact(other), frame_bits_exact(base)) << "id 0x" << std::hex << other.id;
+    ExactBitsMemo memo;
+    EXPECT_EQ(memo.bits(base), frame_bits_exact(base));
+    EXPECT_EQ(memo.bits(other), reference_bits(other)) << "id 0x" << std::hex << other.id;
+    EXPECT_EQ(memo.bits(base), reference_bits(base));
+    EXPECT_EQ(memo.resumed(), 0U);
+  }
 }
 
 TEST(ExactBitsMemo, RefusesWhatFrameBitsExactRefusesAndStaysUsable) {

@@ -29,6 +29,7 @@ Mcp2515::Mcp2515(VirtualBus& bus, int index, ControllerConfig config)
   }
   rx_latency_ns_ = config_.host_read_latency_ns;
   rollover_ = rx_config_.rollover;
+  update_rx_direct();
 }
 
 TimeNs Mcp2515::now() const { return bus_.now(); }
@@ -43,17 +44,21 @@ void Mcp2515::load(int slot, const can::Frame& frame, int txp, TimeNs queued_ns)
   if (slot == kBabbleSlot) bus_.request_gone(*this, slot);
   TxSlot& s = tx_[static_cast<std::size_t>(slot)];
   if (s.pinned == s.cur) s.cur ^= 1;  // loaded from the callback that reports the record
-  s.rec().buffer = slot;
-  s.rec().frame = frame;
+  // Named once: each store through s.rec() could change s.cur as far as the compiler knows.
+  TxResult& r = s.rec();
+  r.buffer = slot;
+  r.frame = frame;
+  r.queued_ns = queued_ns;
+  const std::uint64_t serial = next_serial_++;
   s.arb_key = arbitration_key(frame);
-  s.serial = next_serial_++;
-  s.rec().queued_ns = queued_ns;
+  s.serial = serial;
   s.bits = s.length.bits(frame);
   txp_[slot] = static_cast<std::uint8_t>(txp);
   s.attempts = 0;
   tx_pending_ |= static_cast<std::uint8_t>(1U << slot);
-  bus_.hot(index_).slot_serial[slot] = s.serial;
-  bus_.hot(index_).slot_lost[slot] = 0;
+  auto& h = bus_.hot(index_);
+  h.slot_serial[slot] = serial;
+  h.slot_lost[slot] = 0;
 }
 
 bool Mcp2515::submit(int buffer, const can::Frame& frame, int txp) { return submit_queued(buffer, frame, txp, now()); }
@@ -257,7 +262,11 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
     target = 1;
   }
   RxSlot& r = rx_[static_cast<std::size_t>(target)];
-  r.full = true;
+  const std::uint8_t flag = target == 0 ? kIntRx0 : kIntRx1;
+  // deliver_isr() at once, with nothing run in between that could have read the buffer:
+  // the buffer ends as it was (empty), its RXnIF clear.
+  const bool direct = rx_direct_ && !silent_;
+  r.full = !direct;
   r.reading = false;
   r.order = ++rx_order_;
   // Field by field: a whole RxMessage built on the stack and copied in stalled the copy's
@@ -266,16 +275,14 @@ void Mcp2515::receive_filtered(const can::Frame& frame, TimeNs eof_ns, int hit0,
   r.message.eof_ns = eof_ns;
   r.message.rx_buffer = target;
   r.message.filter_hit = hit;
-  intf_ |= target == 0 ? kIntRx0 : kIntRx1;
   ++frames_received_;
-  if (silent_) return;
-  if (!on_rx_irq_ && on_rx_ && rx_latency_ns_ == 0) {
-    // deliver_isr() at once, with nothing run in between that could have read the buffer.
-    r.full = false;
-    intf_ &= static_cast<std::uint8_t>(~(target == 0 ? kIntRx0 : kIntRx1));
+  if (direct) {
+    intf_ &= static_cast<std::uint8_t>(~flag);
     on_rx_(r.message);
     return;
   }
+  intf_ |= flag;
+  if (silent_) return;
   if (on_rx_irq_) on_rx_irq_();
   if (on_rx_) {
     // The service routine's SPI read completes host_read_latency_ns later.

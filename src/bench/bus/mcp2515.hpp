@@ -50,8 +50,14 @@ class Mcp2515 final : public CanPort {
   void set_one_shot(bool on) override;
   void on_tx(std::function<void(const TxResult&)> callback) override { on_tx_ = std::move(callback); }
   void configure_rx(const RxConfig& config) override;
-  void on_rx_interrupt(std::function<void()> callback) override { on_rx_irq_ = std::move(callback); }
-  void on_rx(std::function<void(const RxMessage&)> callback) override { on_rx_ = std::move(callback); }
+  void on_rx_interrupt(std::function<void()> callback) override {
+    on_rx_irq_ = std::move(callback);
+    update_rx_direct();
+  }
+  void on_rx(std::function<void(const RxMessage&)> callback) override {
+    on_rx_ = std::move(callback);
+    update_rx_direct();
+  }
   std::optional<RxMessage> read() override;
   int rx_pending() const override;
   ErrorStatus error_status() const override;
@@ -73,6 +79,7 @@ class Mcp2515 final : public CanPort {
   void set_host_read_latency_ns(TimeNs ns) {
     config_.host_read_latency_ns = ns;
     rx_latency_ns_ = ns;
+    update_rx_direct();
   }
   /// Arbitration rounds lost so far by the request in `buffer` (MLOA count).
   int lost_rounds(int buffer) const;
@@ -174,6 +181,10 @@ class Mcp2515 final : public CanPort {
   // the setters: a receiver reads this line and not the configuration's two.
   TimeNs rx_latency_ns_ = 0;
   bool rollover_ = false;
+  // An ISR (on_rx) with no interrupt callback and no read latency: a received frame is
+  // handed to it at once (update_rx_direct() keeps this with the three).
+  bool rx_direct_ = false;
+  void update_rx_direct() { rx_direct_ = !on_rx_irq_ && on_rx_ && rx_latency_ns_ == 0; }
 
   // The firmware's callbacks: the two of reception in one line, read at every reception,
   // then the confirmation's.

@@ -280,6 +280,35 @@ TEST(Mcp2515, InterruptServiceRoutineReadsAfterTheLatency) {
   }
 }
 
+// The ISR is handed a frame at its end only while it has no read latency and no interrupt
+// callback beside it, whichever order they are set in; otherwise the read comes
+// `latency` later, after the interrupt. 0x100 ends at 48 bits, 0x101 at 97, 0x102 at 148.
+TEST(Mcp2515, TheIsrIsCalledAtOnceOnlyWithNoLatencyAndNoInterruptCallback) {
+  Bench b(2);
+  auto& rx = b.bus.controller(1);
+  std::vector<TimeNs> read_at;
+  std::vector<TimeNs> irq_at;
+  rx.on_rx([&](const RxMessage&) { read_at.push_back(b.sched.now()); });
+  auto& tx = b.bus.controller(0);
+  tx.on_tx([&](const TxResult& done) {
+    if (done.frame.id == 0x100) rx.set_host_read_latency_ns(10 * kBit);  // set after on_rx
+    if (done.frame.id == 0x101) {
+      rx.set_host_read_latency_ns(0);
+      rx.on_rx_interrupt([&] { irq_at.push_back(b.sched.now()); });
+    }
+  });
+  tx.submit(0, data(0x100), 3);
+  tx.submit(1, data(0x101), 2);
+  tx.submit(2, data(0x102), 1);
+  b.sched.run_until(1'000'000'000);
+  // Receivers get a frame before its sender's confirmation, so each setting above takes
+  // effect from the next frame on.
+  EXPECT_EQ(read_at, (std::vector<TimeNs>{48 * kBit, (97 + 10) * kBit, 148 * kBit}));
+  EXPECT_EQ(irq_at, (std::vector<TimeNs>{148 * kBit}));
+  EXPECT_EQ(rx.rx_pending(), 0);
+  EXPECT_EQ(rx.interrupt_flags() & (kIntRx0 | kIntRx1), 0);
+}
+
 TEST(Mcp2515, ErrorFlagRegister) {
   Bench b(3);
   FaultRule rule;
