@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
 
   const std::vector<Frame> frames = make_frames(count, seed);
   long sink = 0;
-  const hil::bench::LengthPasses fast = hil::bench::time_length_passes(frames, repeats, hil::can::frame_bits_exact, sink);
+  const hil::bench::LengthPasses fast = hil::bench::time_length_passes(
+      frames, repeats, [](const Frame& f) { return hil::can::frame_bits_exact(f); }, sink);
   const std::vector<Frame> sample(frames.begin(), frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(count, 200'000)));
   const hil::bench::LengthPasses reference = hil::bench::time_length_passes(
       sample, hil::bench::kMinRuns, [](const Frame& f) { return hil::can::encode_frame(f).stuffed_size + 13; }, sink);
