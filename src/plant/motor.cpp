@@ -10,10 +10,18 @@ double motor_steady_current_a(const DcMotorParams& p, double voltage_v, double s
 
 DcMotorState step_motor(const DcMotorParams& p, const DcMotorState& s, double voltage_v,
                         double shaft_rad_s, bool powered, double dt_s) {
+  return step_motor_with_decay(p, s, voltage_v, shaft_rad_s, powered, motor_current_decay(p, dt_s));
+}
+
+double motor_current_decay(const DcMotorParams& p, double dt_s) {
+  return p.inductance_h <= 0.0 ? 0.0 : std::exp(-p.resistance_ohm * dt_s / p.inductance_h);
+}
+
+DcMotorState step_motor_with_decay(const DcMotorParams& p, const DcMotorState& s, double voltage_v,
+                                   double shaft_rad_s, bool powered, double decay) {
   if (!powered) return DcMotorState{0.0};
   const double i_ss = motor_steady_current_a(p, voltage_v, shaft_rad_s);
   if (p.inductance_h <= 0.0) return DcMotorState{i_ss};
-  const double decay = std::exp(-p.resistance_ohm * dt_s / p.inductance_h);
   return DcMotorState{i_ss + (s.current_a - i_ss) * decay};
 }
 

@@ -32,6 +32,15 @@ double motor_steady_current_a(const DcMotorParams& p, double voltage_v, double s
 DcMotorState step_motor(const DcMotorParams& p, const DcMotorState& s, double voltage_v,
                         double shaft_rad_s, bool powered, double dt_s);
 
+/// exp(-R dt / L): how much of the current's distance to its steady value is left after
+/// dt_s (0 without inductance).
+double motor_current_decay(const DcMotorParams& p, double dt_s);
+/// step_motor with its decay over dt_s given (motor_current_decay(p, dt_s)), bit for bit
+/// the same: the plant steps four motors every 1 ms sub-step with one dt, and the exp()
+/// was 1 % of a campaign's instructions.
+DcMotorState step_motor_with_decay(const DcMotorParams& p, const DcMotorState& s, double voltage_v,
+                                   double shaft_rad_s, bool powered, double decay);
+
 /// Torque at the wheel [N m] from the motor: N k_t i minus the reflected viscous loss.
 double motor_wheel_torque_nm(const DcMotorParams& p, const DcMotorState& s,
                              double wheel_rad_s);

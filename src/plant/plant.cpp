@@ -92,11 +92,16 @@ void Plant::substep(std::int64_t dt_ns) {
 
   // Motors: the H-bridge can apply at most the battery's terminal voltage.
   const double v_bus = std::max(0.0, battery_terminal_voltage_v());
+  if (dt_s != motor_decay_dt_s_) {  // anew only when dt changes: a run's sub-steps are all 1 ms
+    motor_decay_ = motor_current_decay(config_.motor, dt_s);
+    motor_decay_dt_s_ = dt_s;
+  }
+  const double decay = motor_decay_;
   double power_w = 0.0;
   for (int n = 0; n < kWheelCount; ++n) {
     voltage_applied_[n] = powered_[n] ? std::clamp(voltage_cmd_[n], -v_bus, v_bus) : 0.0;
     const double shaft = n_gear * wheels[n].rate_rad_s;
-    motors_[n] = step_motor(config_.motor, motors_[n], voltage_applied_[n], shaft, powered_[n], dt_s);
+    motors_[n] = step_motor_with_decay(config_.motor, motors_[n], voltage_applied_[n], shaft, powered_[n], decay);
     wheels[n].drive_torque_nm = motor_wheel_torque_nm(config_.motor, motors_[n], wheels[n].rate_rad_s);
     power_w += voltage_applied_[n] * motors_[n].current_a;
   }

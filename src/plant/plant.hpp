@@ -109,6 +109,8 @@ class Plant {
   std::array<double, kWheelCount> voltage_applied_{};
   std::array<bool, kWheelCount> powered_{true, true, true, true};
   std::array<DcMotorState, kWheelCount> motors_{};
+  double motor_decay_dt_s_ = -1;  // motor_decay_ is motor_current_decay over this dt
+  double motor_decay_ = 0;
   std::array<EncoderState, kWheelCount> encoders_{};
   BatteryState battery_;
   double battery_current_a_ = 0.0;

@@ -22,6 +22,28 @@ TEST(Motor, CurrentSettlesToOhmsLawWithBackEmf) {
   EXPECT_NEAR(motor_wheel_torque_nm(p, s, 5.0), 9.0 - 0.04, 1e-6);
 }
 
+// The plant computes exp(-R dt / L) once per dt (motor_current_decay) and steps with it:
+// the current is bit for bit that of step_motor, and the decay is the exponential's.
+TEST(Motor, StepWithItsDecayGivenIsStepMotorBitForBit) {
+  DcMotorParams p;
+  EXPECT_EQ(motor_current_decay(p, 1e-3), std::exp(-p.resistance_ohm * 1e-3 / p.inductance_h));
+  DcMotorState a, b;
+  const double decay = motor_current_decay(p, 1e-3);
+  for (int k = 0; k < 50; ++k) {
+    const double volts = 24.0 * std::sin(0.3 * k), shaft = 40.0 * std::cos(0.2 * k);
+    a = step_motor(p, a, volts, shaft, true, 1e-3);
+    b = step_motor_with_decay(p, b, volts, shaft, true, decay);
+    ASSERT_EQ(a.current_a, b.current_a) << k;
+  }
+  EXPECT_NE(a.current_a, 0.0);
+  EXPECT_EQ(step_motor_with_decay(p, a, 12.0, 0.0, false, decay).current_a, 0.0);
+  DcMotorParams no_inductance = p;
+  no_inductance.inductance_h = 0;
+  EXPECT_EQ(motor_current_decay(no_inductance, 1e-3), 0.0);
+  EXPECT_EQ(step_motor_with_decay(no_inductance, a, 12.0, 100.0, true, 0.0).current_a,
+            motor_steady_current_a(no_inductance, 12.0, 100.0));
+}
+
 TEST(Encoder, CountsWholeEdgesBothWays) {
   EncoderParams p{100.0};  // 100 counts per shaft radian
   EncoderState s;
