@@ -14,6 +14,8 @@
 
 #include <fmt/format.h>
 
+#include "can/file_syncer.hpp"
+
 namespace hil::can {
 namespace {
 
@@ -87,11 +89,15 @@ void AtomicFile::write(std::string_view text) {
   }
 }
 
-void AtomicFile::finish() {
+void AtomicFile::finish(FileSyncer* syncer) {
   if (finished_) return;
   if (file_ == nullptr) throw std::logic_error(path_ + ": finish after discard");
   if (std::fflush(file_) != 0) fail(fmt::format("{}: cannot write", temp_path_));
-  if (::fsync(::fileno(file_)) != 0) fail(fmt::format("{}: fsync", temp_path_));
+  if (syncer != nullptr) {
+    syncer->sync_duplicate(::fileno(file_), temp_path_);  // synced through the open file
+  } else if (::fsync(::fileno(file_)) != 0) {
+    fail(fmt::format("{}: fsync", temp_path_));
+  }
   const int closed = std::fclose(file_);
   file_ = nullptr;
   if (closed != 0) fail(fmt::format("{}: close", temp_path_));
@@ -182,6 +188,8 @@ void AtomicFileSet::absorb(AtomicFileSet& other) {
                    std::make_move_iterator(other.left_out_.end()));
   folders_.insert(folders_.end(), std::make_move_iterator(other.folders_.begin()),
                   std::make_move_iterator(other.folders_.end()));
+  for (FileSyncer* s : other.absorbed_syncers_) wait_also_for(s);
+  wait_also_for(other.syncer_);
   other.clear();
 }
 
@@ -219,6 +227,14 @@ void AtomicFileSet::clear() noexcept {
   member_at_.clear();
   left_out_.clear();
   folders_.clear();
+  absorbed_syncers_.clear();
+}
+
+void AtomicFileSet::wait_also_for(FileSyncer* syncer) {
+  if (syncer == nullptr || syncer == syncer_) return;
+  if (std::find(absorbed_syncers_.begin(), absorbed_syncers_.end(), syncer) == absorbed_syncers_.end()) {
+    absorbed_syncers_.push_back(syncer);
+  }
 }
 
 AtomicFileSetError::Holds AtomicFileSet::discard() noexcept {
@@ -237,7 +253,7 @@ void AtomicFileSet::abandon(const std::system_error& cause) {
 void AtomicFileSet::prepare() {
   for (auto& f : files_) {
     try {
-      f->finish();
+      f->finish(syncer_);
     } catch (const std::system_error& e) {
       abandon(e);
     }
@@ -246,7 +262,14 @@ void AtomicFileSet::prepare() {
 
 void AtomicFileSet::commit() {
   using Holds = AtomicFileSetError::Holds;
-  prepare();  // 1. every member whole and synced under its temporary name, and closed
+  prepare();  // 1. every member whole under its temporary name, and closed
+  //             ... and synced: no rename before the syncs handed over are done.
+  try {
+    for (FileSyncer* s : absorbed_syncers_) s->wait();
+    if (syncer_ != nullptr) syncer_->wait();
+  } catch (const std::system_error& e) {
+    abandon(e);
+  }
   // Places 0 .. files_.size() - 1 get the new members; the rest (left_out_) lose their file.
   const std::size_t places = files_.size() + left_out_.size();
   const Holds untouched = untouched_holds();

@@ -23,6 +23,12 @@
 // one. Sets made apart (one per scenario, on their own threads) are joined into one
 // (absorb) and committed in one step.
 //
+// A set given a FileSyncer (set_syncer) hands each member's sync to the syncer's thread
+// when it is finished (prepare, or AtomicFile::finish(syncer) earlier) instead of waiting
+// for fsync(2) in line; commit() waits for the syncer before any rename, so the order on
+// disk is the same: every member's data synced, then the renames. A failed sync fails the
+// commit like a failed write: nothing is put in place, and the error names the file.
+//
 // The residual case: once every temporary is written, the rename phase can still fail
 // (rename(2): EIO, EROFS after the file system turned read-only, ENOSPC or EDQUOT where a
 // folder must grow, EACCES or EPERM when a folder's permissions changed meanwhile, ENOENT
@@ -46,6 +52,8 @@
 #include <vector>
 
 namespace hil::can {
+
+class FileSyncer;
 
 /// A new, empty file beside `path`, open for writing.
 struct TemporaryFile {
@@ -75,8 +83,10 @@ class AtomicFile {
   /// Flushes, syncs and renames the file into place; throws std::system_error on failure
   /// (the temporary is then removed).
   void commit();
-  /// Flushes, syncs and closes the temporary without renaming it (AtomicFileSet).
-  void finish();
+  /// Flushes, syncs and closes the temporary without renaming it (AtomicFileSet); with
+  /// `syncer`, closes it and leaves the sync to the syncer's thread (its wait() says when
+  /// it is done, and whether it failed).
+  void finish(FileSyncer* syncer = nullptr);
   /// Removes the temporary now (idempotent).
   void discard() noexcept;
 
@@ -144,16 +154,23 @@ class AtomicFileSet {
   /// the ones it made: a failure of the set (or the set's end without a commit) removes
   /// them again when they are empty. Throws std::system_error with errno and the path.
   void make_folders(const std::string& path);
-  /// Finishes (flush, fsync, close) every member: the set then holds no descriptor. Throws
+  /// Finishes (flush, fsync, close) every member: the set then holds no descriptor (with a
+  /// syncer, the syncs are handed to it: commit() waits for them). Throws
   /// AtomicFileSetError after discarding the set (the folders hold what they held).
   void prepare();
+  /// Members' syncs go to `syncer` (which outlives the set) from now on; commit() waits
+  /// for it before it renames anything. Null: each member is synced in line.
+  void set_syncer(FileSyncer* syncer) { syncer_ = syncer; }
+  FileSyncer* syncer() const { return syncer_; }
   /// Takes every member, left-out place and made folder of `other` (prepared or not),
-  /// which is left empty; commit() then puts them in place with this set's own.
+  /// which is left empty; commit() then puts them in place with this set's own (after
+  /// waiting for `other`'s syncer too).
   void absorb(AtomicFileSet& other);
   /// Where the content that commit() puts at `path` is now: the temporary of the member
   /// at `path`, or `path` itself when no member is there.
   const std::string& current_path(const std::string& path) const;
-  /// prepare(), then renames all into place. Throws AtomicFileSetError after undoing
+  /// prepare(), waits for the syncs handed over, then renames all into place. Throws
+  /// AtomicFileSetError (a failed sync: "PATH: fsync" with its errno) after undoing
   /// whatever it had done: the previous files are back, no temporary is left, the folders
   /// it made are gone. After a success the set is empty (and may be used again).
   void commit();
@@ -173,11 +190,14 @@ class AtomicFileSet {
   AtomicFileSetError::Holds untouched_holds() const;
   void remove_folders() noexcept;
   void clear() noexcept;
+  void wait_also_for(FileSyncer* syncer);
   std::vector<std::unique_ptr<AtomicFile>> files_;
   std::unordered_map<std::string, std::size_t> member_at_;  // destination -> index in files_
   std::vector<std::string> left_out_;
   std::vector<std::string> folders_;  // made by make_folders, in the order made
   AtomicFileSetCalls calls_;
+  FileSyncer* syncer_ = nullptr;
+  std::vector<FileSyncer*> absorbed_syncers_;  // of absorbed sets, waited for too
 };
 
 }  // namespace hil::can

@@ -1,6 +1,7 @@
 #include "can/file_io.hpp"
 
 #include "can/atomic_file.hpp"
+#include "can/file_syncer.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -272,10 +273,14 @@ void OutputFile::write(const void* data, std::size_t n) {
   }
 }
 
-void OutputFile::commit() {
+void OutputFile::commit(FileSyncer* syncer) {
   if (fd_ < 0) throw std::logic_error("commit of " + path_ + " twice");
   flush();
-  if (::fsync(fd_) != 0) throw_errno("cannot fsync " + temp_path_);
+  if (syncer != nullptr) {
+    syncer->sync_duplicate(fd_, path_);  // named by where it goes: the rename below
+  } else if (::fsync(fd_) != 0) {
+    throw_errno("cannot fsync " + temp_path_);
+  }
   if (::close(fd_) != 0) {
     fd_ = -1;
     const int e = errno;

@@ -15,6 +15,8 @@
 
 namespace hil::can {
 
+class FileSyncer;
+
 class InputFile {
  public:
   /// Opens `path` for reading ("-": standard input, named "<stdin>"); throws
@@ -100,8 +102,10 @@ class OutputFile {
   OutputFile& operator=(const OutputFile&) = delete;
 
   void write(const void* data, std::size_t n);
-  /// Flushes, closes and renames the temporary file to the target path.
-  void commit();
+  /// Flushes, syncs, closes and renames the temporary file to the target path. With
+  /// `syncer`, the sync is left to its thread: only for a target that is itself a
+  /// temporary of an AtomicFileSet sharing that syncer, whose commit waits for it.
+  void commit(FileSyncer* syncer = nullptr);
   std::uint64_t offset() const { return offset_; }
   const std::string& path() const { return path_; }
 

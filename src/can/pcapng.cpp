@@ -261,7 +261,7 @@ void PcapngWriter::write(const TimedFrame& frame, std::string_view interface_nam
   ++frames_;
 }
 
-void PcapngWriter::commit() { file_.commit(); }
+void PcapngWriter::commit(FileSyncer* syncer) { file_.commit(syncer); }
 
 // ---------------------------------------------------------------------------- reader
 

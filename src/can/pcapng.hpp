@@ -89,8 +89,8 @@ class PcapngWriter {
   /// Writes the Interface Description Block of `interface_name` now (otherwise it is
   /// written with the interface's first frame), so a file without frames still names it.
   void declare_interface(std::string_view interface_name) { interface_id(interface_name); }
-  /// Finishes the file and renames it into place.
-  void commit();
+  /// Finishes the file and renames it into place (`syncer`: OutputFile::commit).
+  void commit(FileSyncer* syncer = nullptr);
   std::uint64_t frames_written() const { return frames_; }
 
  private:

@@ -10,7 +10,9 @@
 #include <fstream>
 #include <initializer_list>
 #include <map>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <system_error>
 #include <thread>
@@ -18,6 +20,7 @@
 
 #include "can/candump.hpp"
 #include "can/file_io.hpp"
+#include "can/file_syncer.hpp"
 
 namespace hil::can {
 namespace {
@@ -498,6 +501,78 @@ TEST_F(AtomicFileTest, FolderInTheWayIsRefusedBeforeAnyRename) {
   EXPECT_EQ(seam.calls, 0);
   EXPECT_EQ(read(dir / "a"), "old");
   EXPECT_EQ(entries(), 2U);
+}
+
+// With a syncer the members are synced on its thread, and commit renames none of them
+// before every sync handed over is done, members of absorbed sets too: the order on disk
+// is that of syncs in line.
+TEST_F(AtomicFileTest, FileSetWithASyncerRenamesOnlyAfterEveryMemberIsSynced) {
+  previous({"a", "summary"});
+  std::mutex mu;
+  std::set<std::string> synced;  // files whose fsync has returned
+  FileSyncer syncer([&](int fd) {
+    const std::string path = fs::read_symlink("/proc/self/fd/" + std::to_string(fd)).string();
+    const int r = ::fsync(fd);  // a real one: it takes the disk's time
+    std::lock_guard lock(mu);
+    synced.insert(path);
+    return r;
+  });
+  std::vector<std::string> renamed_unsynced;
+  int renames = 0;
+  AtomicFileSet run;
+  run.set_syncer(&syncer);
+  AtomicFileSetCalls calls = AtomicFileSetCalls::system();
+  calls.rename = [&](const char* from, const char* to) {
+    ++renames;
+    std::lock_guard lock(mu);
+    if (synced.count(from) == 0) renamed_unsynced.push_back(from);
+    return ::rename(from, to);
+  };
+  run.set_calls(calls);
+  for (const char* name : {"a", "b"}) {
+    AtomicFileSet scenario;
+    scenario.set_syncer(&syncer);
+    scenario.add(at(name)).write(std::string(1 << 20, 'n'));  // 1 MiB each
+    scenario.prepare();
+    run.absorb(scenario);
+  }
+  AtomicFile& summary = run.add(at("summary"));
+  summary.write("new summary");
+  summary.finish(&syncer);  // finished early, as the campaign's reports are
+  run.add(at("junit")).write("new junit");
+  run.commit();
+  EXPECT_EQ(renames, 4);
+  EXPECT_EQ(synced.size(), 4U);
+  EXPECT_TRUE(renamed_unsynced.empty()) << renamed_unsynced.front();
+  EXPECT_EQ(text("summary"), "new summary");
+  EXPECT_EQ(text("a"), std::string(1 << 20, 'n'));
+  EXPECT_EQ(entries(), 4U);  // no temporary, no backup
+}
+
+// A sync that fails on the syncer's thread fails the commit like a failed write: nothing
+// is put in place, no temporary is left, and the error names the file and errno.
+TEST_F(AtomicFileTest, FileSetWhoseSyncFailsKeepsThePreviousSet) {
+  previous({"a", "b"});
+  const auto before = tree(dir);
+  FileSyncer syncer([&](int fd) {
+    const std::string path = fs::read_symlink("/proc/self/fd/" + std::to_string(fd)).string();
+    if (path.rfind(at("b") + ".tmp.", 0) == 0) {
+      errno = EIO;
+      return -1;
+    }
+    return ::fsync(fd);
+  });
+  AtomicFileSet set;
+  set.set_syncer(&syncer);
+  add_new(set, {"a", "b", "c"});
+  const std::optional<AtomicFileSetError> e = commit_fails(set);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code().value(), EIO);
+  EXPECT_EQ(e->holds(), AtomicFileSetError::Holds::previous);
+  const std::string what = e->what();
+  EXPECT_EQ(what.rfind(at("b") + ".tmp.", 0), 0U) << what;
+  EXPECT_NE(what.find(": fsync"), std::string::npos) << what;
+  EXPECT_EQ(tree(dir), before);  // a and b old, c absent, no temporary
 }
 
 TEST_F(AtomicFileTest, SamePlaceTwiceInOneSetIsRefused) {

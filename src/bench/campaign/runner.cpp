@@ -19,13 +19,13 @@
 #include <thread>
 
 #include <fmt/format.h>
-#include <lcm/lcm-cpp.hpp>
 
 #include "bench/campaign/certificate.hpp"
 #include "bench/campaign/detail_store.hpp"
 #include "bench/campaign/run/common.hpp"
 #include "bench/campaign/run/scenario_run.hpp"
 #include "bench/io/schedstat.hpp"
+#include "bench/io/telemetry.hpp"
 #include "can/atomic_file.hpp"
 #include "can/candump.hpp"
 #include "can/file_io.hpp"
@@ -216,6 +216,7 @@ CampaignResult run_campaign(const Campaign& campaign, const Catalogue& catalogue
 
 void copy_scenario_files(const std::string& from, const std::string& to, RunFiles* files) {
   can::AtomicFileSet set;
+  if (files != nullptr) set.set_syncer(files->syncer());  // synced while the next one is copied
   try {
     set.make_folders(to);
     char buffer[1 << 16];
@@ -241,7 +242,7 @@ void copy_scenario_files(const std::string& from, const std::string& to, RunFile
   }
   try {
     if (files != nullptr) {
-      set.prepare();  // synced and closed; put in place with the campaign's set
+      set.prepare();  // closed, its syncs handed over; put in place with the campaign's set
       files->add(set);
     } else {
       set.commit();
@@ -358,6 +359,8 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
       html_writer.finish();
     }
     write_junit_xml(result, [&](std::string_view piece) { junit.write(piece); });
+    // Done: their syncs run while the joined traces are written (with the run's syncer).
+    for (can::AtomicFile* f : {&summary, &html, &junit}) f->finish(set.syncer());
     for (const auto& [name, content] : extra) set.add((out / name).string()).write(content);
     // A file of an earlier run's set this one lacks (certificate.json of a certify run)
     // goes with the commit.
@@ -368,22 +371,16 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
     // The joined traces: scenario k on its own interface agvK (its own bus in Wireshark and
     // cananalyze), k x 1000 s after the start, read from each scenario's staged temporaries
     // (or its folder, where nothing is staged for it: a merge in place). The pcapng writer
-    // writes beside the member's temporary and renames onto it whole and synced; the LCM
-    // log writer opens the member's temporary by name. Either way the set puts the file in
-    // place with the others.
+    // writes beside the member's temporary and renames onto it whole; the joined LCM log and
+    // trace.log are written into their members. Either way the set puts the file in place
+    // with the others.
     {
       can::PcapngWriter pw(pcap.temp_path(), kPcapngOptions);
-      constexpr std::size_t kBufferBytes = std::size_t{1} << 16;  // still in the cache when written
-      const auto lcm_buffer = std::make_unique<char[]>(kBufferBytes);  // before `joined`: outlives it
-      lcm::LogFile joined(lcm_member.temp_path(), "w");
-      if (!joined.good()) {
-        throw std::system_error(errno, std::generic_category(), lcm_member.temp_path() + ": cannot create LCM log");
-      }
-      // Large buffers for both: the joined files have a line or an event per frame or
-      // message of every scenario.
-      if (std::FILE* f = joined.getFilePtr(); f == nullptr || std::setvbuf(f, lcm_buffer.get(), _IOFBF, kBufferBytes) != 0) {
-        throw std::system_error(EIO, std::generic_category(), lcm_member.temp_path() + ": cannot set the LCM log's buffer");
-      }
+      // The joined files have a line or an event per frame or message of every scenario:
+      // written a piece of 64 KiB at a time, still in the cache when written.
+      constexpr std::size_t kBufferBytes = std::size_t{1} << 16;
+      std::string events;
+      events.reserve(2 * kBufferBytes);
       std::string lines;
       lines.reserve(kBufferBytes + can::kMaxCandumpLineChars);
       char line[can::kMaxCandumpLineChars];
@@ -423,24 +420,23 @@ void write_campaign_outputs(const CampaignResult& result, const std::string& out
         if (fs::exists(telemetry)) {
           // Back to back: this scenario's log time 0 is the gap after the previous one's end.
           const std::int64_t start_us = telemetry_end_us < 0 ? 0 : telemetry_end_us + kJoinedTelemetryGapNs / 1000;
-          lcm::LogFile in(telemetry, "r");
-          while (const lcm::LogEvent* ev = in.readNextEvent()) {
-            lcm::LogEvent copy = *ev;
-            copy.eventnum = telemetry_events++;
-            copy.timestamp += start_us;
-            copy.channel = ev->channel + "/" + s.name;
-            if (joined.writeEvent(&copy) != 0) {
-              throw std::system_error(errno, std::generic_category(), lcm_member.temp_path() + ": LCM log write failed");
+          const std::string suffix = "/" + s.name;
+          lcm_log::Reader in(telemetry);
+          lcm_log::Event ev;
+          while (in.next(ev)) {
+            const std::int64_t timestamp_us = ev.timestamp_us + start_us;
+            lcm_log::append_event(events, telemetry_events++, timestamp_us, ev.channel, suffix, ev.data);
+            if (events.size() >= kBufferBytes) {
+              lcm_member.write(events);
+              events.clear();
             }
-            telemetry_end_us = std::max(telemetry_end_us, copy.timestamp);
+            telemetry_end_us = std::max(telemetry_end_us, timestamp_us);
           }
         }
       }
       log.write(lines);
-      if (std::FILE* f = joined.getFilePtr(); f != nullptr && std::fflush(f) != 0) {
-        throw std::system_error(errno, std::generic_category(), "cannot write " + lcm_member.temp_path());
-      }
-      pw.commit();
+      lcm_member.write(events);
+      pw.commit(set.syncer());
     }
   } catch (const std::system_error& e) {
     set.abandon(e);  // throws AtomicFileSetError: the previous set stays, no temporary is left

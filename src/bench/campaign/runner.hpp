@@ -26,6 +26,7 @@
 #include "bench/nodes/messages.hpp"
 #include "bench/campaign/results.hpp"
 #include "can/atomic_file.hpp"
+#include "can/file_syncer.hpp"
 
 namespace hil::bench {
 
@@ -35,9 +36,12 @@ namespace hil::bench {
 /// write_campaign_outputs adds the campaign's own files and puts all of them in place in
 /// one commit, so after any failure OUT holds the previous run entirely or the new one
 /// entirely. Whatever is still staged when it ends is removed (temporaries and the folders
-/// the run made).
+/// the run made). The files are synced on a thread of their own while the run goes on
+/// (syncer(): can::FileSyncer), and the commit waits for every sync before any rename.
 class RunFiles {
  public:
+  /// `fsync`: the sync call of the run's files (::fsync; tests make it fail).
+  explicit RunFiles(can::FileSyncer::FsyncCall fsync = {}) : syncer_(std::move(fsync)) { set_.set_syncer(&syncer_); }
   /// Takes `set` (prepared), leaving it empty. Thread-safe.
   void add(can::AtomicFileSet& set) {
     std::lock_guard lock(mu_);
@@ -45,6 +49,8 @@ class RunFiles {
   }
   /// The whole set (write_campaign_outputs; not while scenarios add to it).
   can::AtomicFileSet& set() { return set_; }
+  /// Where the sets of the run's scenarios hand their syncs (thread-safe).
+  can::FileSyncer* syncer() { return &syncer_; }
   /// Gives the run up after an I/O error: removes everything staged, then says what OUT
   /// holds: "OUT holds the previous run" when any file of the campaign's set or of the
   /// folder of one of `scenarios` (names) is there, else "OUT holds no run (there was none
@@ -53,6 +59,7 @@ class RunFiles {
 
  private:
   std::mutex mu_;
+  can::FileSyncer syncer_;  // before set_: outlives it
   can::AtomicFileSet set_;
 };
 

@@ -1,50 +1,90 @@
 #include "bench/io/telemetry.hpp"
 
 #include <cerrno>
-#include <cstdio>
+#include <cstring>
 #include <stdexcept>
 #include <system_error>
-
-#include <unistd.h>
 
 #include <fmt/format.h>
 #include <lcm/lcm-cpp.hpp>
 
-#include "can/atomic_file.hpp"
+#include "can/file_syncer.hpp"
 
 namespace hil::bench {
 
-TelemetryLog::TelemetryLog(std::string path) : path_(std::move(path)) {
-  // A unique name, created with the umask's mode; LCM's writer then opens it by name.
-  can::TemporaryFile t = can::create_temporary_beside(path_);
-  ::close(t.fd);
-  temp_path_ = std::move(t.path);
-  errno = 0;
-  log_ = std::make_unique<lcm::LogFile>(temp_path_, "w");
-  if (!log_->good()) {
-    const int e = errno;
-    log_.reset();
-    std::remove(temp_path_.c_str());
-    throw std::system_error(e ? e : EIO, std::generic_category(), temp_path_ + ": cannot create LCM log");
-  }
-  // A run writes thousands of small events: a 64 KiB buffer instead of stdio's 4 KiB makes
-  // a write(2) per 64 KiB. Not larger, so the kernel copies a buffer that is still in the
-  // cache (with 1 MiB the run's system time rose). The bytes in the file are the same.
-  constexpr std::size_t kBufferBytes = std::size_t{1} << 16;
-  buffer_ = std::make_unique<char[]>(kBufferBytes);
-  if (std::FILE* f = log_->getFilePtr(); f == nullptr || std::setvbuf(f, buffer_.get(), _IOFBF, kBufferBytes) != 0) {
-    log_.reset();
-    std::remove(temp_path_.c_str());
-    throw std::system_error(EIO, std::generic_category(), temp_path_ + ": cannot set the LCM log's buffer");
+namespace lcm_log {
+namespace {
+
+constexpr std::uint32_t kSyncWord = 0xEDA1DA01;  // LCM's, before every event
+constexpr std::size_t kHeaderBytes = 4 + 8 + 8 + 4 + 4;
+constexpr std::uint32_t kMaxChannelBytes = 999;            // LCM's reader refuses longer ones
+constexpr std::uint32_t kMaxDataBytes = std::uint32_t{64} << 20;  // far beyond any message of ours
+
+void put_be(char* at, std::uint64_t value, int bytes) {
+  for (int i = bytes - 1; i >= 0; --i) {
+    at[i] = static_cast<char>(value & 0xFF);
+    value >>= 8;
   }
 }
 
-TelemetryLog::~TelemetryLog() {
-  if (log_) {
-    log_.reset();
-    std::remove(temp_path_.c_str());  // not committed: leave nothing behind
-  }
+std::uint64_t get_be(const unsigned char* at, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | at[i];
+  return v;
 }
+
+}  // namespace
+
+void append_event(std::string& out, std::int64_t eventnum, std::int64_t timestamp_us, std::string_view channel,
+                  std::string_view channel_suffix, std::string_view data) {
+  char header[kHeaderBytes];
+  put_be(header, kSyncWord, 4);
+  put_be(header + 4, static_cast<std::uint64_t>(eventnum), 8);
+  put_be(header + 12, static_cast<std::uint64_t>(timestamp_us), 8);
+  put_be(header + 20, channel.size() + channel_suffix.size(), 4);
+  put_be(header + 24, data.size(), 4);
+  out.append(header, sizeof header);
+  out.append(channel);
+  out.append(channel_suffix);
+  out.append(data);
+}
+
+Reader::Reader(const std::string& path) : in_(path, std::size_t{1} << 16) {}
+
+bool Reader::next(Event& out) {
+  const std::uint64_t at = in_.offset();
+  const auto bad = [&](const char* what) {
+    return std::system_error(EBADMSG, std::generic_category(),
+                             fmt::format("{}: byte {}: not a whole LCM log event ({})", in_.path(), at, what));
+  };
+  unsigned char header[kHeaderBytes];
+  const std::size_t got = in_.read(header, sizeof header);
+  if (got == 0) return false;
+  if (got < sizeof header) throw bad("the file ends in its header");
+  if (get_be(header, 4) != kSyncWord) throw bad("no sync word");
+  const std::uint64_t channel_bytes = get_be(header + 20, 4);
+  const std::uint64_t data_bytes = get_be(header + 24, 4);
+  if (channel_bytes == 0 || channel_bytes > kMaxChannelBytes) throw bad("channel length");
+  if (data_bytes > kMaxDataBytes) throw bad("data length");
+  channel_.resize(channel_bytes);
+  data_.resize(data_bytes);
+  if (in_.read(channel_.data(), channel_bytes) != channel_bytes || in_.read(data_.data(), data_bytes) != data_bytes) {
+    throw bad("the file ends in its channel or data");
+  }
+  out.eventnum = static_cast<std::int64_t>(get_be(header + 4, 8));
+  out.timestamp_us = static_cast<std::int64_t>(get_be(header + 12, 8));
+  out.channel = channel_;
+  out.data = data_;
+  return true;
+}
+
+}  // namespace lcm_log
+
+TelemetryLog::TelemetryLog(std::string path) : path_(std::move(path)) {
+  file_.emplace(path_, std::size_t{1} << 16);  // PATH.tmp.PID.N, with the umask's mode
+}
+
+TelemetryLog::~TelemetryLog() = default;  // an uncommitted file_ removes its temporary
 
 TelemetryLog::TelemetryLog(TelemetryLog&&) noexcept = default;
 TelemetryLog& TelemetryLog::operator=(TelemetryLog&&) noexcept = default;
@@ -60,16 +100,10 @@ void TelemetryLog::publish_to(const std::string& lcm_url, std::string channel_su
 
 void TelemetryLog::write_raw(const std::string& channel, can::TimeNs t_ns,
                              const std::string& bytes) {
-  if (!log_) throw std::logic_error("TelemetryLog: write after commit");
-  lcm::LogEvent ev{};
-  ev.eventnum = static_cast<int64_t>(events_);
-  ev.timestamp = t_ns / 1000;
-  ev.channel = channel;
-  ev.datalen = static_cast<int32_t>(bytes.size());
-  ev.data = const_cast<char*>(bytes.data());
-  if (log_->writeEvent(&ev) != 0) {
-    throw std::system_error(errno, std::generic_category(), temp_path_ + ": LCM log write failed");
-  }
+  if (!file_) throw std::logic_error("TelemetryLog: write after commit");
+  event_.clear();
+  lcm_log::append_event(event_, static_cast<std::int64_t>(events_), t_ns / 1000, channel, {}, bytes);
+  file_->write(event_.data(), event_.size());
   ++events_;
   // A message the provider refuses (a full socket buffer) is counted, not fatal: the log
   // keeps it, and the run reports the count.
@@ -78,21 +112,11 @@ void TelemetryLog::write_raw(const std::string& channel, can::TimeNs t_ns,
   }
 }
 
-void TelemetryLog::commit() {
-  if (!log_) return;
-  std::FILE* f = log_->getFilePtr();
-  if (f != nullptr && (std::fflush(f) != 0 || ::fsync(::fileno(f)) != 0)) {
-    const int e = errno;
-    log_.reset();
-    std::remove(temp_path_.c_str());
-    throw std::system_error(e, std::generic_category(), temp_path_ + ": flush failed");
-  }
-  log_.reset();
-  if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
-    const int e = errno;
-    std::remove(temp_path_.c_str());
-    throw std::system_error(e, std::generic_category(), fmt::format("cannot rename {} to {}", temp_path_, path_));
-  }
+void TelemetryLog::commit(can::FileSyncer* syncer) {
+  if (!file_) return;
+  std::optional<can::OutputFile> file = std::move(file_);
+  file_.reset();
+  file->commit(syncer);
 }
 
 }  // namespace hil::bench

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <map>
 #include <thread>
 #include <cmath>
@@ -527,6 +528,42 @@ TEST(Runner, CampaignSetFailureLeavesEveryScenarioFolderOfThePreviousRun) {
   fs::remove(out / "report.html");
   run_and_write(short_smoke(1), out);
   expect_all_new(previous, tree(out));
+  fs::remove_all(out);
+}
+
+// The run's files are synced on a thread of their own while scenarios run; a sync that
+// fails there (EIO from a failing disk) still fails the run at its commit, naming the
+// file, and OUT holds the previous run entirely.
+TEST(Runner, AFailedSyncOfAScenarioFileFailsTheRunAndKeepsThePreviousRun) {
+  const fs::path out = fs::temp_directory_path() / ("agv_run_sync_" + std::to_string(::getpid()));
+  fs::remove_all(out);
+  run_and_write(short_smoke(0), out);
+  const std::map<std::string, std::string> previous = tree(out);
+  const std::string failing = (out / "scenarios" / "drive" / "trace.bench").string() + ".tmp.";
+  int failed = 0;
+  {
+    RunFiles files([&](int fd) {
+      const std::string path = fs::read_symlink("/proc/self/fd/" + std::to_string(fd)).string();
+      if (path.rfind(failing, 0) == 0) {
+        ++failed;  // the syncer's one thread: no race
+        errno = EIO;
+        return -1;
+      }
+      return ::fsync(fd);
+    });
+    const CampaignResult r = run_into(short_smoke(1), out, files);
+    try {
+      write_campaign_outputs(r, out.string(), {}, &files);
+      ADD_FAILURE() << "expected an AtomicFileSetError";
+    } catch (const hil::can::AtomicFileSetError& e) {
+      EXPECT_EQ(e.code().value(), EIO);
+      EXPECT_EQ(e.holds_text("run", out.string()), out.string() + " holds the previous run");
+      EXPECT_EQ(std::string(e.what()).rfind(failing, 0), 0U) << e.what();
+      EXPECT_NE(std::string(e.what()).find(": fsync: Input/output error"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(failed, 1);
+  EXPECT_EQ(tree(out), previous);  // byte for byte; no temporary, no backup
   fs::remove_all(out);
 }
 

@@ -226,6 +226,9 @@ void Run::open_files() {
   // no '/', no empty name, at most 64 characters.
   dir_ = (fs::path(opt_.out_dir) / "scenarios" / sc_.name).string();
   files_ = std::make_unique<can::AtomicFileSet>();
+  // Staged with the run's files: synced on the run's syncer thread while the next
+  // scenario runs (the run's commit waits for it). On its own: synced in line.
+  if (opt_.files != nullptr) files_->set_syncer(opt_.files->syncer());
   try {
     files_->make_folders(dir_);  // the set removes them again if it is given up
     const fs::path dir(dir_);
@@ -265,7 +268,7 @@ void Run::write_files(const ScenarioResult& r) {
     can::PcapngWriter pw(pcapng_file_->temp_path(), kPcapngOptions);
     pw.declare_interface(kInterface);
     for (const auto& tf : recorder_.frames_all_) pw.write(tf, kInterface);
-    pw.commit();
+    pw.commit(files_->syncer());
   }
   // A requirements.yaml of an earlier run with other criteria may not stay beside this
   // trace: without bus criteria the set has none, and a previous one goes with the commit.
@@ -287,9 +290,9 @@ void Run::write_files(const ScenarioResult& r) {
     v.evidence = c.evidence;
     telemetry_->write("AGV_VERDICT", end_ns_, v);
   }
-  telemetry_->commit();  // onto its member's temporary, synced
+  telemetry_->commit(files_->syncer());  // onto its member's temporary, synced
   if (opt_.files != nullptr) {
-    files_->prepare();        // every member synced and closed under its temporary name
+    files_->prepare();        // every member closed under its temporary name, its sync handed over
     opt_.files->add(*files_);  // put in place with the campaign's set
   } else {
     files_->commit();
