@@ -40,6 +40,7 @@ agv_fuzz_target(fuzz_trace_stream LIBS agv::analyzer SEEDS ${F}/traces ${R}/fuzz
 if(NOT AGV_BUILD_ANALYZER_ONLY)
   agv_fuzz_target(fuzz_socketcand LIBS agv::bench SEEDS ${R}/fuzz_socketcand)
   agv_fuzz_target(fuzz_lms291 LIBS agv::bench SEEDS ${R}/fuzz_lms291)
+  agv_fuzz_target(fuzz_lcm_log LIBS agv::bench SEEDS ${R}/fuzz_lcm_log)
   agv_fuzz_target(fuzz_world LIBS agv::plant SEEDS ${F}/worlds ${R}/fuzz_world)
   agv_fuzz_target(fuzz_campaign LIBS agv::bench SEEDS ${F}/campaigns)
 endif()
