@@ -12,7 +12,9 @@
 // whereas a file closed before its sync and opened again later may lose that error with
 // its inode evicted from the cache. At most kMaxPending files wait at once (a hand-over
 // beyond that blocks until one is done), so the descriptors held stay bounded whatever
-// the number of files.
+// the number of files: 16, two scenarios' worth, so that a run of many short scenarios
+// keeps under the soak test's 64 descriptors (with 64 waiting it held 87) and waits for
+// the disk once it is that far ahead of it.
 
 #include <condition_variable>
 #include <cstddef>
@@ -48,7 +50,7 @@ class FileSyncer {
   /// every later call.
   void wait();
 
-  static constexpr std::size_t kMaxPending = 64;
+  static constexpr std::size_t kMaxPending = 16;
 
  private:
   void loop();

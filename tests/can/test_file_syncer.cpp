@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <filesystem>
 #include <mutex>
@@ -37,16 +38,19 @@ struct FileSyncerTest : ::testing::Test {
 };
 
 // Every file handed over is synced through a descriptor of it and closed, more files than
-// may wait at once too.
+// may wait at once too; the descriptors held meanwhile stay within kMaxPending and three:
+// the one being synced, and the test's file with its duplicate waiting for room.
 TEST_F(FileSyncerTest, SyncsAndClosesEveryFileHandedOver) {
   std::mutex mu;
   std::set<std::string> synced;
   const std::size_t before = open_descriptors();
+  std::size_t most_open = 0;
   {
     FileSyncer syncer([&](int fd) {
       std::lock_guard lock(mu);
       synced.insert(path_of(fd));
-      return ::fsync(fd);
+      most_open = std::max(most_open, open_descriptors());
+      return ::fsync(fd);  // a real one: the hand-overs run ahead of it
     });
     for (int i = 0; i < 3 * static_cast<int>(FileSyncer::kMaxPending); ++i) {
       const std::string name = "f" + std::to_string(i);
@@ -58,6 +62,7 @@ TEST_F(FileSyncerTest, SyncsAndClosesEveryFileHandedOver) {
     EXPECT_EQ(synced.size(), 3 * FileSyncer::kMaxPending);
     EXPECT_EQ(synced.count((dir / "f7").string()), 1U);
     EXPECT_EQ(open_descriptors(), before);  // each closed once synced
+    EXPECT_LE(most_open, before + FileSyncer::kMaxPending + 3);
   }
   EXPECT_EQ(open_descriptors(), before);
 }
