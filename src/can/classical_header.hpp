@@ -2,8 +2,9 @@
 // Internal to src/can: the header of a classical frame as the table-driven exact length
 // lays it out (frame_length.cpp's exact_bits and ExactBitsMemo share it): prefix bits that
 // leave the stuff counter in the state after the dominant SOF, then SOF..DLC, ending on a
-// byte boundary.
+// byte boundary; and the CRC with its pad bit, the bytes fed after the data.
 
+#include <array>
 #include <cstdint>
 
 #include "can/frame.hpp"
@@ -33,6 +34,13 @@ inline ClassicalHeader classical_header(const Frame& frame, unsigned rtr, std::u
   buf[1] = static_cast<std::uint8_t>(id >> 1);
   buf[2] = static_cast<std::uint8_t>(((id & 1U) << 7) | (rtr << 6) | frame.dlc);
   return {3, 0x03U, 1 + 18 + 15};
+}
+
+/// The 15 CRC bits and one pad bit, the complement of the last CRC bit, as the two bytes the
+/// stuff counter is fed after the data: the pad bit never completes a run of five, so it
+/// adds no stuff bit of its own (frame_length.cpp).
+constexpr std::array<std::uint8_t, 2> crc15_wire_bytes(unsigned crc) {
+  return {static_cast<std::uint8_t>(crc >> 7), static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U))};
 }
 
 }  // namespace hil::can::detail

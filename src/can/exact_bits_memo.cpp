@@ -1,5 +1,6 @@
 #include "can/exact_bits_memo.hpp"
 
+#include <array>
 #include <bit>
 #include <cstddef>
 #include <cstring>
@@ -47,10 +48,8 @@ std::uint64_t header_of(const Frame& frame) {
     state_[k + 1] = static_cast<std::uint8_t>(stuff.state);
     stuffed_[k + 1] = static_cast<std::uint8_t>(stuff.stuffed);
   }
-  const unsigned crc = crc_;
-  const std::uint8_t crc_bytes[2] = {static_cast<std::uint8_t>(crc >> 7),
-                                     static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U))};  // + the pad bit
-  stuff.feed(crc_bytes, 2);
+  const std::array<std::uint8_t, 2> tail = detail::crc15_wire_bytes(crc_);
+  stuff.feed(tail.data(), tail.size());
   bits_ = unstuffed_ + 8 * n_ + static_cast<int>(stuff.stuffed) + kFixedTailBits + kIntermissionBits;
   return bits_;
 }

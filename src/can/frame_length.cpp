@@ -51,9 +51,9 @@ namespace {
   detail::StuffCounter stuff{detail::stuff_state(1, 1)};
   stuff.feed(buf, end);
   buf[0] = static_cast<std::uint8_t>(buf[0] & prefix_mask);
-  const unsigned crc = crc15_short(buf, end);
-  stuff.feed(static_cast<std::uint8_t>(crc >> 7));
-  stuff.feed(static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U)));  // + the pad bit
+  const std::array<std::uint8_t, 2> tail = detail::crc15_wire_bytes(crc15_short(buf, end));
+  stuff.feed(tail[0]);
+  stuff.feed(tail[1]);
   return unstuffed + 8 * static_cast<int>(n) + static_cast<int>(stuff.stuffed) + kFixedTailBits +
          kIntermissionBits;
 }
@@ -94,8 +94,9 @@ int exact_bits(const Frame& frame, unsigned rtr, unsigned n, const std::uint8_t*
     case 1: byte(1); [[fallthrough]];
     default: break;  // exact_header() keeps at most 8
   }
-  stuff.step(static_cast<std::uint8_t>(crc >> 7));
-  stuff.step(static_cast<std::uint8_t>(((crc & 0x7FU) << 1) | (~crc & 1U)));  // + the pad bit
+  const std::array<std::uint8_t, 2> tail = detail::crc15_wire_bytes(crc);
+  stuff.step(tail[0]);
+  stuff.step(tail[1]);
   return h.known_bits + static_cast<int>(stuff.stuffed());
 }
 
