@@ -191,15 +191,11 @@ void VirtualBus::choose(int seg) {
   int alive = 0;  // controllers not bus-off: they acknowledge
   Loser w{-1, -1, 0};
   if (seg == 0 && busoff_nodes_ == 0 && scanned_.empty()) {
-    // The common case (choose_bus()'s first): every offer is in the tree, whose root (or
-    // few offers) names the winner; nobody else's loss is counted one by one.
+    // The common case, choose_bus()'s first without its count of the live nodes: every
+    // offer is in the tree, whose root (or few offers) names the winner.
     s.losers.clear();
     alive = static_cast<int>(s.ids.size());
-    const std::uint64_t best = tree_.best();
-    if (best == ContenderTree::kNone) return;
-    const int n = ContenderTree::index_of(best);
-    const Hot& wh = hot(n);
-    w = Loser{n, wh.offered, wh.offer_serial};
+    if (!tree_winner(w)) return;
   } else if (seg == 0) {
     const bool any = choose_bus(s, sof, alive, w);
     if (busoff_nodes_ > 0) schedule_recoveries(seg, any ? sof : INT64_MAX);
@@ -274,16 +270,8 @@ bool VirtualBus::choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner) 
     alive = 0;
     for (const int id : s.ids) alive += hot(id).bus_off ? 0 : 1;
   }
+  if (scanned_.empty()) return tree_winner(winner);  // every offer in the tree
   std::uint64_t best = tree_.best();
-  if (scanned_.empty()) {
-    // The common case: every offer is in the tree, whose root (or few offers) names the
-    // winner; nobody else's loss is counted one by one.
-    if (best == ContenderTree::kNone) return false;
-    const int w = ContenderTree::index_of(best);
-    const Hot& wh = hot(w);
-    winner = Loser{w, wh.offered, wh.offer_serial};
-    return true;
-  }
   // The scanned controllers: an offer whose wait is over moves into the tree; the others
   // contend if they may start at `sof`.
   candidates_.clear();

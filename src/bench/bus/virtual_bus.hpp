@@ -226,6 +226,16 @@ class VirtualBus {
   /// choose() for the bus: the winner at `sof` (or later) from the tree and the scanned
   /// controllers; fills losers with the scanned ones. Returns false if nobody offers.
   bool choose_bus(Segment& s, TimeNs& sof, int& alive, Loser& winner);
+  /// The winner when every offer is in the tree (nobody scanned): the tree's best, whose
+  /// loss nobody else counts one by one. Returns false if nobody offers.
+  bool tree_winner(Loser& winner) const {
+    const std::uint64_t best = tree_.best();
+    if (best == ContenderTree::kNone) return false;
+    const int w = ContenderTree::index_of(best);
+    const Hot& wh = hot(w);
+    winner = Loser{w, wh.offered, wh.offer_serial};
+    return true;
+  }
   void compile_rx(const Mcp2515& c);
   Hot& hot(int node) { return hot_[static_cast<std::size_t>(node)]; }
   const Hot& hot(int node) const { return hot_[static_cast<std::size_t>(node)]; }
